@@ -1,0 +1,476 @@
+//! Robot, fluid and simulation configuration (serde), its validation and the
+//! built-in configs.
+//!
+//! Every struct rejects unknown fields, and [`RobotConfig::resolve`] checks
+//! every value, naming the offending field (dotted path) and its allowed range.
+//! Defaults are the thesis's 6-link robot (Tables 4.1, 5.1).
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+use crate::error::{Error, Result, require_non_negative, require_positive};
+use crate::fluid::FlowConfig;
+use crate::waveform::WaveParams;
+
+/// Which dynamics the robot obeys (MODEL.md section 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// Stokes flow, no inertia: first order in z, state (z).
+    #[default]
+    LowRe,
+    /// Inertia and added mass: second order, state (z, zdot).
+    MediumRe,
+}
+
+/// A value given once for every link (or joint) or as one value per item.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerItem {
+    /// The same value for every item.
+    Same(f64),
+    /// One value per item, in the robot's order (index 0 = tail tip).
+    Each(Vec<f64>),
+}
+
+impl PerItem {
+    fn expand(&self, field: &str, n: usize) -> Result<Vec<f64>> {
+        match self {
+            PerItem::Same(v) => Ok(vec![*v; n]),
+            PerItem::Each(v) if v.len() == n => Ok(v.clone()),
+            PerItem::Each(v) => Err(Error::config(
+                field,
+                format!(
+                    "expected one value or a list of {n}, got a list of {}",
+                    v.len()
+                ),
+            )),
+        }
+    }
+}
+
+/// Fluid properties and velocity field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FluidConfig {
+    /// Dynamic viscosity mu (Pa s), > 0. Default 0.1 (the test-platform fluid, Table 4.1).
+    pub viscosity: f64,
+    /// Density rho (kg/m^3), > 0. Default 964 (Table 4.1).
+    pub density: f64,
+    /// The velocity field the robot swims in. Default at rest.
+    pub flow: FlowConfig,
+}
+
+impl Default for FluidConfig {
+    fn default() -> Self {
+        FluidConfig {
+            viscosity: 0.1,
+            density: 964.0,
+            flow: FlowConfig::Rest,
+        }
+    }
+}
+
+/// The chain of links. Scalars give every link (head included, unless a
+/// `head_*` value is set) the same value; the optional lists give one value per
+/// link in the robot's order, index 0 the tail tip and index `n_links - 1` the
+/// head, and override the scalars.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodyConfig {
+    /// Number of links N including the head, >= 2. Default 7 (6 tail links and the head).
+    pub n_links: usize,
+    /// Tail link length l_i (m), > 0. Default 0.1.
+    pub length: f64,
+    /// Tail link radius r_i (m), > 0. Default 0.0125.
+    pub radius: f64,
+    /// Tail link mass m_i (kg), >= 0. Default 0.0687.
+    pub mass: f64,
+    /// Head length (m); default: `length`.
+    pub head_length: Option<f64>,
+    /// Head radius (m); default: `radius`.
+    pub head_radius: Option<f64>,
+    /// Head mass (kg); default: `mass`.
+    pub head_mass: Option<f64>,
+    /// Per-link lengths (m), overriding `length`/`head_length`.
+    pub lengths: Option<Vec<f64>>,
+    /// Per-link radii (m).
+    pub radii: Option<Vec<f64>>,
+    /// Per-link masses (kg).
+    pub masses: Option<Vec<f64>>,
+    /// Link moments of inertia j_i (kg m^2), >= 0; default m_i l_i^2 / 12.
+    pub inertia: Option<PerItem>,
+    /// Tangential drag c_par (N s/m), > 0; default 2 pi mu l / (ln(2 l / r) - 1/2).
+    pub c_par: Option<PerItem>,
+    /// Normal drag c_perp (N s/m), > 0; default 2 c_par.
+    pub c_perp: Option<PerItem>,
+    /// Rotational drag c_rot (N m s), >= 0; default c_perp l^2 / 12.
+    pub c_rot: Option<PerItem>,
+    /// Tangential added mass ca_par (kg), >= 0; default 0.
+    pub ca_par: Option<PerItem>,
+    /// Normal added mass ca_perp (kg), >= 0; default rho pi r^2 l.
+    pub ca_perp: Option<PerItem>,
+    /// Rotational added inertia ca_rot (kg m^2), >= 0; default ca_perp l^2 / 12.
+    pub ca_rot: Option<PerItem>,
+}
+
+impl Default for BodyConfig {
+    fn default() -> Self {
+        BodyConfig {
+            n_links: 7,
+            length: 0.1,
+            radius: 0.0125,
+            mass: 0.0687,
+            head_length: None,
+            head_radius: None,
+            head_mass: Some(0.0229),
+            lengths: None,
+            radii: None,
+            masses: None,
+            inertia: None,
+            c_par: None,
+            c_perp: None,
+            c_rot: None,
+            ca_par: None,
+            ca_perp: None,
+            ca_rot: None,
+        }
+    }
+}
+
+/// The joints: joint k (0-based) joins link k and link k+1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointsConfig {
+    /// Which joints take a torque (one bool per joint); default all actuated.
+    pub actuated: Option<Vec<bool>>,
+    /// Torsional spring stiffness K_k (N m/rad), >= 0, rest angle 0; default 0.
+    pub stiffness: Option<PerItem>,
+    /// Joint damping B_k (N m s/rad), >= 0; default 0.
+    pub damping: Option<PerItem>,
+}
+
+/// Time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Physics step of fixed-step RK4 (s), in (0, 1]. Default 1e-3.
+    pub dt: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig { dt: 1e-3 }
+    }
+}
+
+/// A whole robot: body, joints, fluid, dynamics model, default waveform, stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// A name for reports.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Low-Re or medium-Re dynamics.
+    pub model: Model,
+    /// The fluid.
+    pub fluid: FluidConfig,
+    /// The links.
+    pub body: BodyConfig,
+    /// The joints.
+    pub joints: JointsConfig,
+    /// The default beating waveform.
+    pub waveform: WaveParams,
+    /// Time stepping.
+    pub sim: SimConfig,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig {
+            name: "custom".into(),
+            description: String::new(),
+            model: Model::LowRe,
+            fluid: FluidConfig::default(),
+            body: BodyConfig::default(),
+            joints: JointsConfig::default(),
+            waveform: WaveParams::default(),
+            sim: SimConfig::default(),
+        }
+    }
+}
+
+/// Per-link physical parameters after defaults are applied (SoA, index 0 = tail tip).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkParams {
+    /// Lengths l_i (m).
+    pub length: Vec<f64>,
+    /// Radii r_i (m).
+    pub radius: Vec<f64>,
+    /// Masses m_i (kg).
+    pub mass: Vec<f64>,
+    /// Moments of inertia j_i about the centre of mass (kg m^2).
+    pub inertia: Vec<f64>,
+    /// Tangential drag c_par (N s/m).
+    pub c_par: Vec<f64>,
+    /// Normal drag c_perp (N s/m).
+    pub c_perp: Vec<f64>,
+    /// Rotational drag c_rot (N m s).
+    pub c_rot: Vec<f64>,
+    /// Tangential added mass (kg).
+    pub ca_par: Vec<f64>,
+    /// Normal added mass (kg).
+    pub ca_perp: Vec<f64>,
+    /// Rotational added inertia (kg m^2).
+    pub ca_rot: Vec<f64>,
+}
+
+/// Per-joint parameters after defaults are applied (index k joins links k and k+1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointParams {
+    /// True where the joint takes a torque.
+    pub actuated: Vec<bool>,
+    /// Spring stiffness K_k (N m/rad).
+    pub stiffness: Vec<f64>,
+    /// Damping B_k (N m s/rad).
+    pub damping: Vec<f64>,
+}
+
+/// Default whole-link tangential drag of a slender rod by resistive force
+/// theory, c_par = 2 pi mu l / (ln(2 l / r) - 1/2) (MODEL.md section 2).
+pub fn rft_c_par(mu: f64, l: f64, r: f64) -> f64 {
+    2.0 * PI * mu * l / ((2.0 * l / r).ln() - 0.5)
+}
+
+fn each_positive(field: &str, v: &[f64]) -> Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        require_positive(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+fn each_non_negative(field: &str, v: &[f64]) -> Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        require_non_negative(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+fn list_or(
+    field: &str,
+    list: &Option<Vec<f64>>,
+    n: usize,
+    tail: f64,
+    head: f64,
+) -> Result<Vec<f64>> {
+    match list {
+        Some(v) if v.len() == n => Ok(v.clone()),
+        Some(v) => Err(Error::config(
+            field,
+            format!("expected a list of n_links = {n} values, got {}", v.len()),
+        )),
+        None => {
+            let mut v = vec![tail; n];
+            v[n - 1] = head;
+            Ok(v)
+        }
+    }
+}
+
+/// Largest number of links accepted (keeps dense solves reasonable).
+pub const MAX_LINKS: usize = 256;
+
+impl RobotConfig {
+    /// Parses a config from TOML text.
+    pub fn from_toml(text: &str) -> Result<RobotConfig> {
+        toml::from_str(text).map_err(|e| Error::config(toml_field(&e), e.message().to_string()))
+    }
+
+    /// Parses a config from JSON text.
+    pub fn from_json(text: &str) -> Result<RobotConfig> {
+        serde_json::from_str(text).map_err(|e| Error::config("<json>", e.to_string()))
+    }
+
+    /// Validates the config and applies the defaults of MODEL.md section 2.
+    pub fn resolve(&self) -> Result<(LinkParams, JointParams)> {
+        let b = &self.body;
+        let n = b.n_links;
+        if !(2..=MAX_LINKS).contains(&n) {
+            return Err(Error::config(
+                "body.n_links",
+                format!("must be an integer in [2, {MAX_LINKS}], got {n}"),
+            ));
+        }
+        let mu = self.fluid.viscosity;
+        let rho = self.fluid.density;
+        require_positive("fluid.viscosity", mu)?;
+        require_positive("fluid.density", rho)?;
+        self.fluid.flow.validate("fluid.flow")?;
+        crate::error::require_in_range("sim.dt", self.sim.dt, 1e-9, 1.0)?;
+        if !(self.sim.dt > 0.0) {
+            return Err(Error::config("sim.dt", "must be > 0"));
+        }
+        self.waveform.validate("waveform")?;
+
+        require_positive("body.length", b.length)?;
+        require_positive("body.radius", b.radius)?;
+        require_non_negative("body.mass", b.mass)?;
+        let hl = b.head_length.unwrap_or(b.length);
+        let hr = b.head_radius.unwrap_or(b.radius);
+        let hm = b.head_mass.unwrap_or(b.mass);
+        require_positive("body.head_length", hl)?;
+        require_positive("body.head_radius", hr)?;
+        require_non_negative("body.head_mass", hm)?;
+        let length = list_or("body.lengths", &b.lengths, n, b.length, hl)?;
+        let radius = list_or("body.radii", &b.radii, n, b.radius, hr)?;
+        let mass = list_or("body.masses", &b.masses, n, b.mass, hm)?;
+        each_positive("body.lengths", &length)?;
+        each_positive("body.radii", &radius)?;
+        each_non_negative("body.masses", &mass)?;
+
+        let opt = |field: &str, p: &Option<PerItem>| -> Result<Option<Vec<f64>>> {
+            p.as_ref().map(|p| p.expand(field, n)).transpose()
+        };
+        let inertia = match opt("body.inertia", &b.inertia)? {
+            Some(v) => v,
+            None => (0..n).map(|i| mass[i] * length[i].powi(2) / 12.0).collect(),
+        };
+        each_non_negative("body.inertia", &inertia)?;
+        let c_par = match opt("body.c_par", &b.c_par)? {
+            Some(v) => v,
+            None => {
+                let mut v = Vec::with_capacity(n);
+                for i in 0..n {
+                    if 2.0 * length[i] / radius[i] <= 1.0f64.exp().sqrt() * 1.0001 {
+                        return Err(Error::config(
+                            "body.c_par",
+                            format!(
+                                "link {i} is too stubby for the slender-rod default (needs l/r > 0.83, got {:.3}); give c_par explicitly",
+                                length[i] / radius[i]
+                            ),
+                        ));
+                    }
+                    v.push(rft_c_par(mu, length[i], radius[i]));
+                }
+                v
+            }
+        };
+        each_positive("body.c_par", &c_par)?;
+        let c_perp = match opt("body.c_perp", &b.c_perp)? {
+            Some(v) => v,
+            None => c_par.iter().map(|c| 2.0 * c).collect(),
+        };
+        each_positive("body.c_perp", &c_perp)?;
+        let c_rot = match opt("body.c_rot", &b.c_rot)? {
+            Some(v) => v,
+            None => (0..n)
+                .map(|i| c_perp[i] * length[i].powi(2) / 12.0)
+                .collect(),
+        };
+        each_non_negative("body.c_rot", &c_rot)?;
+        let ca_par = opt("body.ca_par", &b.ca_par)?.unwrap_or_else(|| vec![0.0; n]);
+        each_non_negative("body.ca_par", &ca_par)?;
+        let ca_perp = match opt("body.ca_perp", &b.ca_perp)? {
+            Some(v) => v,
+            None => (0..n)
+                .map(|i| rho * PI * radius[i].powi(2) * length[i])
+                .collect(),
+        };
+        each_non_negative("body.ca_perp", &ca_perp)?;
+        let ca_rot = match opt("body.ca_rot", &b.ca_rot)? {
+            Some(v) => v,
+            None => (0..n)
+                .map(|i| ca_perp[i] * length[i].powi(2) / 12.0)
+                .collect(),
+        };
+        each_non_negative("body.ca_rot", &ca_rot)?;
+
+        let nj = n - 1;
+        let j = &self.joints;
+        let actuated = match &j.actuated {
+            Some(v) if v.len() == nj => v.clone(),
+            Some(v) => {
+                return Err(Error::config(
+                    "joints.actuated",
+                    format!("expected n_links - 1 = {nj} booleans, got {}", v.len()),
+                ));
+            }
+            None => vec![true; nj],
+        };
+        let stiffness = match &j.stiffness {
+            Some(p) => p.expand("joints.stiffness", nj)?,
+            None => vec![0.0; nj],
+        };
+        each_non_negative("joints.stiffness", &stiffness)?;
+        let damping = match &j.damping {
+            Some(p) => p.expand("joints.damping", nj)?,
+            None => vec![0.0; nj],
+        };
+        each_non_negative("joints.damping", &damping)?;
+
+        if self.model == Model::MediumRe {
+            for i in 0..n {
+                if mass[i] + ca_par[i].min(ca_perp[i]) <= 0.0 || inertia[i] + ca_rot[i] <= 0.0 {
+                    return Err(Error::config(
+                        format!("body.masses[{i}]"),
+                        "the medium-Re model needs every link to have positive mass or added mass and inertia",
+                    ));
+                }
+            }
+        }
+
+        Ok((
+            LinkParams {
+                length,
+                radius,
+                mass,
+                inertia,
+                c_par,
+                c_perp,
+                c_rot,
+                ca_par,
+                ca_perp,
+                ca_rot,
+            },
+            JointParams {
+                actuated,
+                stiffness,
+                damping,
+            },
+        ))
+    }
+}
+
+fn toml_field(e: &toml::de::Error) -> String {
+    // toml reports a span, not a path; the message names the key for unknown
+    // fields and type errors, so keep the location as a line reference.
+    match e.span() {
+        Some(span) => format!("<toml @ byte {}>", span.start),
+        None => "<toml>".into(),
+    }
+}
+
+/// Names of the built-in robot configs.
+pub const BUILTIN_NAMES: [&str; 3] = ["six_link", "ipmc_3link", "purcell"];
+
+/// The TOML text of a built-in config (`configs/robots/NAME.toml`, compiled in).
+pub fn builtin_toml(name: &str) -> Result<&'static str> {
+    match name {
+        "six_link" => Ok(include_str!("../../../configs/robots/six_link.toml")),
+        "ipmc_3link" => Ok(include_str!("../../../configs/robots/ipmc_3link.toml")),
+        "purcell" => Ok(include_str!("../../../configs/robots/purcell.toml")),
+        other => Err(Error::config(
+            "robot",
+            format!(
+                "unknown built-in config `{other}`; known: {}",
+                BUILTIN_NAMES.join(", ")
+            ),
+        )),
+    }
+}
+
+/// A built-in config, parsed.
+pub fn builtin(name: &str) -> Result<RobotConfig> {
+    RobotConfig::from_toml(builtin_toml(name)?)
+}

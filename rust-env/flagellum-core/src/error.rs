@@ -1,0 +1,87 @@
+//! Typed errors of the core. Bad input names the field and the allowed range;
+//! numerical failure says what failed. The Python binding maps
+//! [`Error::InvalidConfig`] / [`Error::InvalidInput`] to `ValueError` and
+//! [`Error::Numerical`] to `RuntimeError`.
+
+use thiserror::Error as ThisError;
+
+/// Every failure the core reports.
+#[derive(Debug, Clone, PartialEq, ThisError)]
+pub enum Error {
+    /// A configuration value is missing, malformed or out of range.
+    #[error("invalid config field `{field}`: {reason}")]
+    InvalidConfig {
+        /// Dotted path of the offending field, e.g. `body.lengths[2]`.
+        field: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// A run-time input (action, torque vector, gait table, state) is malformed.
+    #[error("invalid input `{field}`: {reason}")]
+    InvalidInput {
+        /// Name of the offending argument.
+        field: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// The numerics failed (non-finite state, singular matrix, step size underflow).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+}
+
+/// Result alias of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Shorthand for [`Error::InvalidConfig`].
+    pub fn config(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidConfig {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for [`Error::InvalidInput`].
+    pub fn input(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidInput {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and strictly positive; names `field` otherwise.
+pub fn require_positive(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(
+            field,
+            format!("must be a finite number > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and non-negative; names `field` otherwise.
+pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(
+            field,
+            format!("must be a finite number >= 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and inside `[lo, hi]`; names `field` otherwise.
+pub fn require_in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::config(
+            field,
+            format!("must be a finite number in [{lo}, {hi}], got {value}"),
+        ))
+    }
+}

@@ -1,0 +1,254 @@
+//! Fluid velocity fields (MODEL.md section 7).
+//!
+//! A field answers, at a point `p` and time `t`, the fluid velocity `v_f`, its
+//! partial time derivative at the fixed point, and its spatial gradient
+//! `grad[(a, b)] = d v_a / d x_b`. The swimmer uses the gradient for the
+//! shear-induced rotation `Omega_f = n . (grad v_f t)` and, with the velocity of
+//! the link, for the derivative of `v_f` along the link's path in the
+//! added-mass terms.
+
+use nalgebra::{Matrix2, Vector2};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::fmt::Debug;
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+
+/// Fluid velocity, its time derivative and gradient at one point and time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowSample {
+    /// Fluid velocity v_f (m/s).
+    pub velocity: Vector2<f64>,
+    /// Partial time derivative dv_f/dt at the fixed point (m/s^2).
+    pub dvdt: Vector2<f64>,
+    /// Velocity gradient, `gradient[(a, b)] = d v_a / d x_b` (1/s).
+    pub gradient: Matrix2<f64>,
+}
+
+impl FlowSample {
+    /// Fluid at rest.
+    pub const REST: FlowSample = FlowSample {
+        velocity: Vector2::new(0.0, 0.0),
+        dvdt: Vector2::new(0.0, 0.0),
+        gradient: Matrix2::new(0.0, 0.0, 0.0, 0.0),
+    };
+}
+
+/// A fluid velocity field. Implementations must be cheap to sample: the
+/// swimmer samples it once per link per right-hand-side evaluation.
+pub trait FlowField: Send + Sync + Debug {
+    /// The field at point `p` (m) and time `t` (s).
+    fn sample(&self, p: &Vector2<f64>, t: f64) -> FlowSample;
+    /// True if the field is identically zero (lets the swimmer skip sampling).
+    fn is_rest(&self) -> bool {
+        false
+    }
+}
+
+/// The fluid velocity fields the engine knows, selected in config by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FlowConfig {
+    /// Fluid at rest everywhere.
+    #[default]
+    Rest,
+    /// Uniform, constant velocity `velocity` (m/s).
+    Uniform {
+        /// Velocity [v_x, v_y] in m/s.
+        velocity: [f64; 2],
+    },
+    /// Uniform, time-varying velocity
+    /// `v(t) = mean + amplitude * sin(2 pi frequency t + phase)` per component.
+    Oscillating {
+        /// Mean velocity [v_x, v_y] in m/s.
+        mean: [f64; 2],
+        /// Oscillation amplitude [a_x, a_y] in m/s.
+        amplitude: [f64; 2],
+        /// Frequency in Hz, >= 0.
+        frequency: f64,
+        /// Phase in rad.
+        #[serde(default)]
+        phase: f64,
+    },
+    /// Simple shear `v = (shear_rate * y, 0)` (tests the shear-induced rotation).
+    Shear {
+        /// Shear rate dv_x/dy in 1/s.
+        shear_rate: f64,
+    },
+}
+
+impl FlowConfig {
+    /// Checks every value (names the field on error).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        let finite = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::config(
+                    format!("{prefix}.{name}"),
+                    format!("must be finite, got {v}"),
+                ))
+            }
+        };
+        match self {
+            FlowConfig::Rest => Ok(()),
+            FlowConfig::Uniform { velocity } => {
+                finite("velocity[0]", velocity[0])?;
+                finite("velocity[1]", velocity[1])
+            }
+            FlowConfig::Oscillating {
+                mean,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                finite("mean[0]", mean[0])?;
+                finite("mean[1]", mean[1])?;
+                finite("amplitude[0]", amplitude[0])?;
+                finite("amplitude[1]", amplitude[1])?;
+                crate::error::require_non_negative(&format!("{prefix}.frequency"), *frequency)?;
+                finite("phase", *phase)
+            }
+            FlowConfig::Shear { shear_rate } => finite("shear_rate", *shear_rate),
+        }
+    }
+
+    /// Builds the field.
+    pub fn build(&self) -> Flow {
+        match *self {
+            FlowConfig::Rest => Flow::Rest,
+            FlowConfig::Uniform { velocity } => Flow::Uniform(Vector2::from(velocity)),
+            FlowConfig::Oscillating {
+                mean,
+                amplitude,
+                frequency,
+                phase,
+            } => Flow::Oscillating {
+                mean: Vector2::from(mean),
+                amplitude: Vector2::from(amplitude),
+                omega: 2.0 * PI * frequency,
+                phase,
+            },
+            FlowConfig::Shear { shear_rate } => Flow::Shear(shear_rate),
+        }
+    }
+}
+
+/// A built field: the closed set of built-in fields (dispatched without a
+/// virtual call) plus any [`FlowField`] behind an `Arc`.
+#[derive(Debug, Clone)]
+pub enum Flow {
+    /// At rest.
+    Rest,
+    /// Uniform constant velocity.
+    Uniform(Vector2<f64>),
+    /// Uniform sinusoidal velocity (see [`FlowConfig::Oscillating`]).
+    Oscillating {
+        /// Mean velocity (m/s).
+        mean: Vector2<f64>,
+        /// Amplitude (m/s).
+        amplitude: Vector2<f64>,
+        /// Angular frequency (rad/s).
+        omega: f64,
+        /// Phase (rad).
+        phase: f64,
+    },
+    /// Simple shear v = (rate * y, 0).
+    Shear(f64),
+    /// Any other field.
+    Custom(Arc<dyn FlowField>),
+}
+
+impl Flow {
+    /// True if the fluid is at rest everywhere.
+    pub fn is_rest(&self) -> bool {
+        match self {
+            Flow::Rest => true,
+            Flow::Custom(f) => f.is_rest(),
+            _ => false,
+        }
+    }
+
+    /// The field at point `p` and time `t`.
+    #[inline]
+    pub fn sample(&self, p: &Vector2<f64>, t: f64) -> FlowSample {
+        match self {
+            Flow::Rest => FlowSample::REST,
+            Flow::Uniform(v) => FlowSample {
+                velocity: *v,
+                ..FlowSample::REST
+            },
+            Flow::Oscillating {
+                mean,
+                amplitude,
+                omega,
+                phase,
+            } => {
+                let arg = omega * t + phase;
+                FlowSample {
+                    velocity: mean + amplitude * arg.sin(),
+                    dvdt: amplitude * (omega * arg.cos()),
+                    gradient: Matrix2::zeros(),
+                }
+            }
+            Flow::Shear(rate) => FlowSample {
+                velocity: Vector2::new(rate * p.y, 0.0),
+                dvdt: Vector2::zeros(),
+                gradient: Matrix2::new(0.0, *rate, 0.0, 0.0),
+            },
+            Flow::Custom(f) => f.sample(p, t),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn oscillating_derivative_matches_finite_difference() {
+        let f = FlowConfig::Oscillating {
+            mean: [0.1, -0.2],
+            amplitude: [0.3, 0.05],
+            frequency: 1.25,
+            phase: 0.4,
+        }
+        .build();
+        let p = Vector2::new(0.3, -1.0);
+        let (t, h) = (0.37, 1e-6);
+        let fd = (f.sample(&p, t + h).velocity - f.sample(&p, t - h).velocity) / (2.0 * h);
+        let s = f.sample(&p, t);
+        assert!((fd - s.dvdt).norm() < 1e-7);
+    }
+
+    #[test]
+    fn shear_gradient_matches_finite_difference() {
+        let f = Flow::Shear(2.5);
+        let p = Vector2::new(0.1, 0.2);
+        let h = 1e-6;
+        let s = f.sample(&p, 0.0);
+        for b in 0..2 {
+            let mut dp = Vector2::zeros();
+            dp[b] = h;
+            let fd =
+                (f.sample(&(p + dp), 0.0).velocity - f.sample(&(p - dp), 0.0).velocity) / (2.0 * h);
+            for a in 0..2 {
+                assert!((fd[a] - s.gradient[(a, b)]).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_frequency_is_named() {
+        let e = FlowConfig::Oscillating {
+            mean: [0.0; 2],
+            amplitude: [0.0; 2],
+            frequency: -1.0,
+            phase: 0.0,
+        }
+        .validate("fluid.flow")
+        .unwrap_err();
+        assert!(e.to_string().contains("fluid.flow.frequency"));
+    }
+}

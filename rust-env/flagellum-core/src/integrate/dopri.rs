@@ -1,0 +1,573 @@
+//! Adaptive embedded Dormand-Prince 5(4) with FSAL and step-size control.
+
+use super::OdeSystem;
+use crate::error::{Error, Result};
+
+// Butcher tableau of DOPRI5 (Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+// 5th-order weights (also row 7 of the tableau: FSAL).
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+// Error weights b - b_hat (5th minus embedded 4th order).
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+
+const SAFETY: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 5.0;
+/// Exponent of the elementary controller, 1 / (q + 1) with embedded order q = 4.
+const EXPO: f64 = 1.0 / 5.0;
+
+/// Adaptive Dormand-Prince 5(4) (Hairer-Norsett-Wanner coefficients) with FSAL,
+/// error control on the mixed RMS norm
+/// `err = sqrt(mean_i((e_i / (atol + rtol * max(|y_i|, |y_new_i|)))^2))` and the
+/// standard step-size controller (safety 0.9, factor limits `[0.2, 5]`, no growth
+/// right after a rejection). Steps are capped to `[h_min, h_max]`.
+#[derive(Debug, Clone)]
+pub struct DormandPrince {
+    /// Relative tolerance (>= 0).
+    pub rtol: f64,
+    /// Absolute tolerance (>= 0; `rtol + atol` must be > 0).
+    pub atol: f64,
+    /// Largest step size allowed (> 0, may be infinite).
+    pub h_max: f64,
+    /// Smallest step size allowed; a step below it is a numerical failure.
+    pub h_min: f64,
+    /// Maximum number of attempted (accepted + rejected) steps per `integrate` call.
+    pub max_steps: usize,
+    k: [Vec<f64>; 7],
+    ystage: Vec<f64>,
+    ynew: Vec<f64>,
+    /// Step size proposed at the end of the previous call (0 = choose automatically).
+    h_next: f64,
+}
+
+/// Counters of one [`DormandPrince::integrate`] call.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AdaptiveStats {
+    /// Accepted steps.
+    pub accepted: usize,
+    /// Rejected steps (error too large or non-finite trial values).
+    pub rejected: usize,
+    /// Right-hand-side evaluations, including the starting-step estimate.
+    pub rhs_evals: usize,
+    /// Size of the last accepted step (the final one may be shortened to land on `t1`).
+    pub last_h: f64,
+}
+
+impl DormandPrince {
+    /// Creates an integrator for `dim` components with defaults: rtol 1e-8,
+    /// atol 1e-10, h_max = infinity, h_min = 1e-14, max_steps 10_000_000.
+    pub fn new(dim: usize) -> DormandPrince {
+        Self::with_tolerances(dim, 1e-8, 1e-10)
+    }
+
+    /// Like [`DormandPrince::new`] with the given relative and absolute tolerances.
+    pub fn with_tolerances(dim: usize, rtol: f64, atol: f64) -> DormandPrince {
+        DormandPrince {
+            rtol,
+            atol,
+            h_max: f64::INFINITY,
+            h_min: 1e-14,
+            max_steps: 10_000_000,
+            k: std::array::from_fn(|_| vec![0.0; dim]),
+            ystage: vec![0.0; dim],
+            ynew: vec![0.0; dim],
+            h_next: 0.0,
+        }
+    }
+
+    /// Number of state components the workspace is sized for.
+    pub fn dim(&self) -> usize {
+        self.ynew.len()
+    }
+
+    /// Forgets the step size carried over from the previous call, so the next
+    /// call selects its initial step with Hairer's starting-step algorithm.
+    pub fn reset(&mut self) {
+        self.h_next = 0.0;
+    }
+
+    fn validate<S: OdeSystem + ?Sized>(&self, sys: &S, t0: f64, y: &[f64], t1: f64) -> Result<()> {
+        let dim = self.dim();
+        if y.len() != dim {
+            return Err(Error::input(
+                "y",
+                format!(
+                    "length must equal the integrator dimension {dim}, got {}",
+                    y.len()
+                ),
+            ));
+        }
+        if sys.dim() != dim {
+            return Err(Error::input(
+                "sys",
+                format!(
+                    "system dimension must equal the integrator dimension {dim}, got {}",
+                    sys.dim()
+                ),
+            ));
+        }
+        if !t0.is_finite() {
+            return Err(Error::input("t0", format!("must be finite, got {t0}")));
+        }
+        if !t1.is_finite() || t1 < t0 {
+            return Err(Error::input(
+                "t1",
+                format!("must be finite and >= t0 = {t0}, got {t1}"),
+            ));
+        }
+        if !(self.rtol >= 0.0 && self.rtol.is_finite()) {
+            return Err(Error::config(
+                "rtol",
+                format!("must be a finite number >= 0, got {}", self.rtol),
+            ));
+        }
+        if !(self.atol >= 0.0 && self.atol.is_finite()) {
+            return Err(Error::config(
+                "atol",
+                format!("must be a finite number >= 0, got {}", self.atol),
+            ));
+        }
+        if self.rtol + self.atol <= 0.0 {
+            return Err(Error::config("atol", "rtol + atol must be > 0"));
+        }
+        if self.h_max.is_nan() || self.h_max <= 0.0 {
+            return Err(Error::config(
+                "h_max",
+                format!("must be > 0, got {}", self.h_max),
+            ));
+        }
+        if !(self.h_min >= 0.0 && self.h_min <= self.h_max) {
+            return Err(Error::config(
+                "h_min",
+                format!("must be in [0, h_max = {}], got {}", self.h_max, self.h_min),
+            ));
+        }
+        Ok(())
+    }
+
+    /// RMS norm of `v` weighted by `atol + rtol * |y_i|`.
+    fn weighted_norm(&self, v: &[f64], y: &[f64]) -> f64 {
+        let sum: f64 = v
+            .iter()
+            .zip(y)
+            .map(|(&vi, &yi)| {
+                let r = vi / (self.atol + self.rtol * yi.abs());
+                r * r
+            })
+            .sum();
+        (sum / v.len().max(1) as f64).sqrt()
+    }
+
+    /// Hairer's starting-step algorithm (HNW I, II.4); expects f(t0, y0) in `k[0]`.
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &[f64],
+        stats: &mut AdaptiveStats,
+    ) -> Result<f64> {
+        let d0 = self.weighted_norm(y, y);
+        let d1 = self.weighted_norm(&self.k[0], y);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        let h0 = h0.min(self.h_max);
+        for ((ys, &yi), &fi) in self.ystage.iter_mut().zip(y).zip(&self.k[0]) {
+            *ys = yi + h0 * fi;
+        }
+        {
+            let (head, tail) = self.k.split_at_mut(1);
+            sys.rhs(t0 + h0, &self.ystage, &mut tail[0])?;
+            stats.rhs_evals += 1;
+            for (d, &f0) in tail[0].iter_mut().zip(&head[0]) {
+                *d -= f0;
+            }
+        }
+        let d2 = self.weighted_norm(&self.k[1], y) / h0;
+        let dmax = if d2.is_finite() { d1.max(d2) } else { d1 };
+        let h1 = if dmax <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / dmax).powf(EXPO)
+        };
+        let h = (100.0 * h0).min(h1).min(self.h_max);
+        Ok(if h.is_finite() && h > 0.0 { h } else { h0 })
+    }
+
+    /// Integrates `y` in place from `t0` to `t1 >= t0`, landing exactly on `t1`.
+    ///
+    /// The initial step is the step size proposed at the end of the previous
+    /// call, or Hairer's automatic estimate on the first call (or after
+    /// [`DormandPrince::reset`]). `t1 == t0` is a no-op.
+    ///
+    /// Errors: [`Error::InvalidInput`] for a wrong `y` length, non-finite times
+    /// or `t1 < t0`; [`Error::InvalidConfig`] for bad tolerances or caps;
+    /// [`Error::Numerical`] for a non-finite state or derivative, a step size
+    /// below `h_min`, or more than `max_steps` attempted steps. Right-hand-side
+    /// errors are passed through. On error `y` holds the last accepted state.
+    pub fn integrate<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        t1: f64,
+    ) -> Result<AdaptiveStats> {
+        self.validate(sys, t0, y, t1)?;
+        let mut stats = AdaptiveStats::default();
+        if t1 == t0 {
+            return Ok(stats);
+        }
+        if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::input(
+                "y",
+                format!("initial state component y[{i}] is not finite ({v})"),
+            ));
+        }
+
+        sys.rhs(t0, y, &mut self.k[0])?;
+        stats.rhs_evals += 1;
+        check_finite(&self.k[0], "derivative dy/dt", t0)?;
+
+        let mut h = if self.h_next > 0.0 && self.h_next.is_finite() {
+            self.h_next.min(self.h_max)
+        } else {
+            self.initial_step(sys, t0, y, &mut stats)?
+        };
+
+        let mut t = t0;
+        let mut reject = false;
+        let mut steps = 0usize;
+        loop {
+            if steps >= self.max_steps {
+                return Err(Error::Numerical(format!(
+                    "Dormand-Prince exceeded max_steps = {} at t = {t} (target t1 = {t1}, h = {h})",
+                    self.max_steps
+                )));
+            }
+            if h < self.h_min {
+                return Err(Error::Numerical(format!(
+                    "Dormand-Prince step size {h} fell below h_min = {} at t = {t} (target t1 = {t1})",
+                    self.h_min
+                )));
+            }
+            steps += 1;
+
+            // Shorten the step to land exactly on t1 (avoiding a tiny remainder).
+            let last = t + 1.01 * h >= t1;
+            let h_try = if last { t1 - t } else { h };
+            let t_new = if last { t1 } else { t + h_try };
+
+            self.stages(sys, t, y, h_try, t_new)?;
+            stats.rhs_evals += 6;
+
+            // Error estimate e = h * sum_j E_j k_j, normed against max(|y|, |y_new|).
+            let [k1, _, k3, k4, k5, k6, k7] = &self.k;
+            let mut sum = 0.0;
+            for i in 0..y.len() {
+                let e = h_try
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let sk = self.atol + self.rtol * y[i].abs().max(self.ynew[i].abs());
+                let r = e / sk;
+                sum += r * r;
+            }
+            let err = (sum / y.len().max(1) as f64).sqrt();
+            let finite = err.is_finite() && self.ynew.iter().all(|v| v.is_finite());
+
+            if finite && err <= 1.0 {
+                stats.accepted += 1;
+                stats.last_h = h_try;
+                y.copy_from_slice(&self.ynew);
+                self.k.swap(0, 6); // FSAL: f(t_new, y_new) is k1 of the next step.
+                t = t_new;
+
+                let mut fac = if err > 0.0 {
+                    SAFETY * err.powf(-EXPO)
+                } else {
+                    FAC_MAX
+                };
+                fac = fac.clamp(FAC_MIN, FAC_MAX);
+                if reject {
+                    fac = fac.min(1.0);
+                }
+                let h_prop = (h_try * fac).min(self.h_max);
+                if last {
+                    // Carry over the un-shortened step if the last step was cut short.
+                    self.h_next = h_prop.max(h).min(self.h_max);
+                    return Ok(stats);
+                }
+                h = h_prop;
+                reject = false;
+            } else {
+                stats.rejected += 1;
+                let fac = if finite {
+                    (SAFETY * err.powf(-EXPO)).clamp(FAC_MIN, 1.0)
+                } else {
+                    FAC_MIN
+                };
+                h = h_try * fac;
+                reject = true;
+            }
+        }
+    }
+
+    /// Evaluates stages 2..7 for a step of size `h` from `(t, y)` (`k[0]` holds
+    /// f(t, y)), writing the 5th-order solution to `ynew` and f(t_new, ynew) to `k[6]`.
+    fn stages<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        y: &[f64],
+        h: f64,
+        t_new: f64,
+    ) -> Result<()> {
+        let n = y.len();
+        let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+        let ys = &mut self.ystage;
+
+        for i in 0..n {
+            ys[i] = y[i] + h * A21 * k1[i];
+        }
+        sys.rhs(t + C2 * h, ys, k2)?;
+        for i in 0..n {
+            ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.rhs(t + C3 * h, ys, k3)?;
+        for i in 0..n {
+            ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.rhs(t + C4 * h, ys, k4)?;
+        for i in 0..n {
+            ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.rhs(t + C5 * h, ys, k5)?;
+        for i in 0..n {
+            ys[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.rhs(t_new, ys, k6)?;
+        for i in 0..n {
+            self.ynew[i] =
+                y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+        }
+        sys.rhs(t_new, &self.ynew, k7)?;
+        Ok(())
+    }
+}
+
+fn check_finite(v: &[f64], what: &str, t: f64) -> Result<()> {
+    match v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        Some((i, x)) => Err(Error::Numerical(format!(
+            "Dormand-Prince: non-finite {what} component [{i}] = {x} at t = {t}"
+        ))),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// x' = v, v' = -x; exact (cos t, -sin t) from (1, 0). Records the largest t seen.
+    struct Oscillator {
+        t_max: f64,
+    }
+    impl OdeSystem for Oscillator {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+            self.t_max = self.t_max.max(t);
+            dydt[0] = y[1];
+            dydt[1] = -y[0];
+            Ok(())
+        }
+    }
+
+    fn oscillator_run(tol: f64) -> (f64, AdaptiveStats, f64) {
+        let t1 = 20.0 * PI;
+        let mut dp = DormandPrince::with_tolerances(2, tol, tol);
+        let mut sys = Oscillator { t_max: 0.0 };
+        let mut y = [1.0, 0.0];
+        let stats = dp.integrate(&mut sys, 0.0, &mut y, t1).unwrap();
+        let err = ((y[0] - t1.cos()).powi(2) + (y[1] + t1.sin()).powi(2)).sqrt();
+        (err, stats, sys.t_max)
+    }
+
+    #[test]
+    fn oscillator_error_scales_with_tolerance() {
+        let t1 = 20.0 * PI;
+        let (e6, s6, tmax6) = oscillator_run(1e-6);
+        let (e10, s10, tmax10) = oscillator_run(1e-10);
+        assert!(e6 < 100.0 * 1e-6, "error {e6} at tol 1e-6");
+        assert!(e10 < 100.0 * 1e-10, "error {e10} at tol 1e-10");
+        assert!(e10 < e6 * 1e-2, "{e10} vs {e6}");
+        // Lands exactly on t1 (the last stage is evaluated at t1 itself).
+        assert_eq!(tmax6, t1);
+        assert_eq!(tmax10, t1);
+        assert!(s10.accepted > s6.accepted);
+        assert_eq!(s6.rhs_evals, 2 + 6 * (s6.accepted + s6.rejected));
+    }
+
+    #[test]
+    fn step_count_follows_fifth_order() {
+        let (_, s6, _) = oscillator_run(1e-6);
+        let (_, s9, _) = oscillator_run(1e-9);
+        let ratio = s9.accepted as f64 / s6.accepted as f64;
+        assert!(
+            (2.5..=6.5).contains(&ratio),
+            "accepted {} vs {}: ratio {ratio}, expected ~10^(3/5) = 3.98",
+            s9.accepted,
+            s6.accepted
+        );
+    }
+
+    /// y' = -1000 (y - cos t), y(0) = 0.
+    struct StiffDecay;
+    impl OdeSystem for StiffDecay {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+            dydt[0] = -1000.0 * (y[0] - t.cos());
+            Ok(())
+        }
+    }
+
+    fn stiff_exact(t: f64) -> f64 {
+        // Particular a cos t + b sin t with b = 1000 / (1e6 + 1), a = 1000 b; plus -a e^{-1000 t}.
+        let b = 1000.0 / (1e6 + 1.0);
+        let a = 1000.0 * b;
+        a * t.cos() + b * t.sin() - a * (-1000.0 * t).exp()
+    }
+
+    #[test]
+    fn stiff_decay_is_solved_to_tolerance() {
+        let mut dp = DormandPrince::with_tolerances(1, 1e-8, 1e-10);
+        let mut y = [0.0];
+        let stats = dp.integrate(&mut StiffDecay, 0.0, &mut y, 2.0).unwrap();
+        let err = (y[0] - stiff_exact(2.0)).abs();
+        assert!(err < 1e-6, "error {err}");
+        // Stability limits h to ~3.3e-3, so far more steps than accuracy alone needs.
+        assert!(stats.accepted > 400, "{stats:?}");
+
+        let mut dp_osc = DormandPrince::with_tolerances(2, 1e-8, 1e-10);
+        let mut y2 = [1.0, 0.0];
+        let osc = dp_osc
+            .integrate(&mut Oscillator { t_max: 0.0 }, 0.0, &mut y2, 2.0)
+            .unwrap();
+        assert!(stats.accepted > 5 * osc.accepted, "{stats:?} vs {osc:?}");
+    }
+
+    #[test]
+    fn continues_across_calls() {
+        let mut dp = DormandPrince::with_tolerances(2, 1e-10, 1e-12);
+        let mut sys = Oscillator { t_max: 0.0 };
+        let mut y = [1.0, 0.0];
+        let mut t = 0.0;
+        for _ in 0..20 {
+            dp.integrate(&mut sys, t, &mut y, t + PI / 10.0).unwrap();
+            t += PI / 10.0;
+        }
+        assert!((y[0] - t.cos()).abs() < 1e-8 && (y[1] + t.sin()).abs() < 1e-8);
+        dp.reset();
+        let s = dp.integrate(&mut sys, t, &mut y, t + 1.0).unwrap();
+        assert!(s.accepted > 0 && s.last_h > 0.0);
+    }
+
+    #[test]
+    fn t1_equal_t0_is_noop_and_backwards_is_invalid() {
+        let mut dp = DormandPrince::new(2);
+        let mut sys = Oscillator { t_max: 0.0 };
+        let mut y = [0.5, 0.25];
+        let s = dp.integrate(&mut sys, 1.0, &mut y, 1.0).unwrap();
+        assert_eq!(s, AdaptiveStats::default());
+        assert_eq!(y, [0.5, 0.25]);
+        assert!(matches!(
+            dp.integrate(&mut sys, 1.0, &mut y, 0.5),
+            Err(Error::InvalidInput { ref field, .. }) if field == "t1"
+        ));
+    }
+
+    #[test]
+    fn wrong_length_is_invalid_input() {
+        let mut dp = DormandPrince::new(2);
+        let mut y = [1.0, 0.0, 0.0];
+        assert!(matches!(
+            dp.integrate(&mut Oscillator { t_max: 0.0 }, 0.0, &mut y, 1.0),
+            Err(Error::InvalidInput { ref field, .. }) if field == "y"
+        ));
+    }
+
+    struct NanAfter {
+        t_bad: f64,
+    }
+    impl OdeSystem for NanAfter {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+            dydt[0] = if t >= self.t_bad { f64::NAN } else { -y[0] };
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn nan_rhs_is_numerical_error() {
+        let mut dp = DormandPrince::new(1);
+        let mut y = [1.0];
+        // NaN from the very first evaluation.
+        assert!(matches!(
+            dp.integrate(&mut NanAfter { t_bad: -1.0 }, 0.0, &mut y, 1.0),
+            Err(Error::Numerical(_))
+        ));
+        // NaN appearing mid-run: steps shrink until h_min, then a Numerical error.
+        let mut y = [1.0];
+        match dp.integrate(&mut NanAfter { t_bad: 0.5 }, 0.0, &mut y, 1.0) {
+            Err(Error::Numerical(msg)) => assert!(msg.contains("h_min"), "{msg}"),
+            other => panic!("expected Numerical, got {other:?}"),
+        }
+        assert!(y[0].is_finite());
+    }
+
+    #[test]
+    fn max_steps_is_reported() {
+        let mut dp = DormandPrince::new(1);
+        dp.max_steps = 10;
+        let mut y = [0.0];
+        match dp.integrate(&mut StiffDecay, 0.0, &mut y, 1.0) {
+            Err(Error::Numerical(msg)) => assert!(msg.contains("max_steps"), "{msg}"),
+            other => panic!("expected Numerical, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! ODE integrators: fixed-step classical RK4 for the hot loop and an adaptive
+//! embedded Dormand-Prince 5(4) with error control for validation runs.
+//!
+//! Both work on a caller-owned state slice and preallocated workspaces, so a
+//! step allocates nothing.
+
+mod dopri;
+mod rk4;
+
+pub use dopri::{AdaptiveStats, DormandPrince};
+pub use rk4::Rk4;
+
+use crate::error::Result;
+
+/// A first-order system dy/dt = f(t, y) of fixed dimension.
+pub trait OdeSystem {
+    /// Number of state components.
+    fn dim(&self) -> usize;
+    /// Writes f(t, y) into `dydt` (same length as `y`).
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()>;
+}

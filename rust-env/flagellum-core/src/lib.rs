@@ -1,0 +1,20 @@
+//! # flagellum-core
+//!
+//! The pure-Rust engine of flagellum: a planar N-link flagellum swimmer in a
+//! low-Reynolds (resistive force theory) or medium-Reynolds (added mass and
+//! inertia) fluid, beating waveforms and their discretization into joint
+//! references, fluid velocity fields and ODE integrators.
+//!
+//! Symbols and equation numbers follow `shared/spec/MODEL.md` (thesis numbers in
+//! brackets). Units are SI (m, s, kg, N, rad).
+#![deny(missing_docs)]
+
+pub mod config;
+pub mod error;
+pub mod fluid;
+pub mod integrate;
+pub mod sim;
+pub mod swimmer;
+pub mod waveform;
+
+pub use error::{Error, Result};

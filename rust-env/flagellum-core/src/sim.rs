@@ -1,0 +1,341 @@
+//! Running a swimmer: ODE adaptors for the prescribed-shape and torque-driven
+//! dynamics, sampled trajectories and the per-run swimming summary.
+
+use serde::Serialize;
+
+use crate::config::Model;
+use crate::error::{Error, Result};
+use crate::integrate::{DormandPrince, OdeSystem, Rk4};
+use crate::swimmer::Swimmer;
+use crate::waveform::JointReference;
+
+/// Prescribed-shape dynamics as an ODE in the body state (3 or 6 numbers):
+/// the joint angles come from `reference`.
+pub struct PrescribedSystem<'a> {
+    /// The robot.
+    pub swimmer: &'a mut Swimmer,
+    /// The joint-angle reference.
+    pub reference: &'a dyn JointReference,
+    alpha: Vec<f64>,
+    alphadot: Vec<f64>,
+    alphaddot: Vec<f64>,
+}
+
+impl<'a> PrescribedSystem<'a> {
+    /// Couples a swimmer with a reference of matching joint count.
+    pub fn new(swimmer: &'a mut Swimmer, reference: &'a dyn JointReference) -> Result<Self> {
+        let nj = swimmer.n_joints();
+        if reference.n_joints() != nj {
+            return Err(Error::input(
+                "reference",
+                format!(
+                    "gait has {} joint columns, the robot has {nj} joints",
+                    reference.n_joints()
+                ),
+            ));
+        }
+        Ok(PrescribedSystem {
+            swimmer,
+            reference,
+            alpha: vec![0.0; nj],
+            alphadot: vec![0.0; nj],
+            alphaddot: vec![0.0; nj],
+        })
+    }
+}
+
+impl OdeSystem for PrescribedSystem<'_> {
+    fn dim(&self) -> usize {
+        self.swimmer.body_state_dim()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+        self.reference
+            .eval(t, &mut self.alpha, &mut self.alphadot, &mut self.alphaddot);
+        self.swimmer
+            .prescribed_rhs(t, y, &self.alpha, &self.alphadot, &self.alphaddot, dydt)
+    }
+}
+
+/// Torque-driven dynamics with the joint torques held constant (zero-order
+/// hold over a control interval).
+pub struct TorqueSystem<'a> {
+    /// The robot.
+    pub swimmer: &'a mut Swimmer,
+    /// Joint torques u (N m), one per joint; ignored at passive joints.
+    pub torque: &'a [f64],
+}
+
+impl OdeSystem for TorqueSystem<'_> {
+    fn dim(&self) -> usize {
+        self.swimmer.state_dim()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+        self.swimmer.torque_rhs(t, y, self.torque, dydt)
+    }
+}
+
+/// Which integrator a run uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Fixed-step RK4 with step `dt` (s).
+    Rk4 {
+        /// Physics step (s).
+        dt: f64,
+    },
+    /// Adaptive Dormand-Prince 5(4) between samples.
+    Adaptive {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+}
+
+/// Options of a prescribed-shape swimming run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Beat periods simulated in all, > 0.
+    pub periods: f64,
+    /// Leading periods discarded before measuring (start-up transient), >= 0 and < periods.
+    pub transient_periods: f64,
+    /// Samples recorded per period, >= 1.
+    pub samples_per_period: usize,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Initial head angle (rad); the robot starts with its head at the origin.
+    pub theta0: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            periods: 6.0,
+            transient_periods: 1.0,
+            samples_per_period: 50,
+            integrator: Integrator::Rk4 { dt: 1e-3 },
+            theta0: 0.0,
+        }
+    }
+}
+
+/// A sampled trajectory. Row-major arrays: `link_pose` is samples x N x 3
+/// (theta_i, x_i, y_i), the joint arrays samples x (N-1).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Trajectory {
+    /// Sample times (s).
+    pub time: Vec<f64>,
+    /// Head pose (theta_head rad, q_x m, q_y m) per sample.
+    pub head_pose: Vec<[f64; 3]>,
+    /// Head velocity (thetadot_head rad/s, qdot_x, qdot_y m/s) per sample.
+    pub head_velocity: Vec<[f64; 3]>,
+    /// Every link's angle and centre of mass, samples x N x 3.
+    pub link_pose: Vec<f64>,
+    /// Joint angles alpha (rad), samples x (N-1).
+    pub alpha: Vec<f64>,
+    /// Joint rates alphadot (rad/s), samples x (N-1).
+    pub alphadot: Vec<f64>,
+    /// Joint torques u (N m), samples x (N-1).
+    pub torque: Vec<f64>,
+    /// Mechanical power per joint u_k alphadot_k (W), samples x (N-1).
+    pub joint_power: Vec<f64>,
+    /// Power dissipated in the fluid (W) per sample.
+    pub dissipated_power: Vec<f64>,
+}
+
+/// What a swimming run measured (over the periods after the transient).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SwimSummary {
+    /// Net head displacement over the measured periods divided by their duration (m/s).
+    pub mean_speed: f64,
+    /// Signed speed along the mean head direction, positive head first (m/s).
+    pub forward_speed: f64,
+    /// Net head displacement [dx, dy] over the measured periods (m).
+    pub net_displacement: [f64; 2],
+    /// Net change of the head angle over the measured periods (rad).
+    pub net_rotation: f64,
+    /// Beat period (s).
+    pub period: f64,
+    /// Number of periods measured.
+    pub periods_measured: f64,
+    /// Total chain length (m).
+    pub body_length: f64,
+    /// Mean speed in body lengths per second.
+    pub speed_body_lengths: f64,
+    /// Mean total joint power over the measured periods (W).
+    pub mean_joint_power: f64,
+    /// Mean power dissipated in the fluid over the measured periods (W).
+    pub mean_dissipated_power: f64,
+}
+
+fn validate(opts: &RunOptions) -> Result<()> {
+    if !(opts.periods.is_finite() && opts.periods > 0.0 && opts.periods <= 1e6) {
+        return Err(Error::input(
+            "periods",
+            format!("must be in (0, 1e6], got {}", opts.periods),
+        ));
+    }
+    if !(opts.transient_periods.is_finite()
+        && opts.transient_periods >= 0.0
+        && opts.transient_periods < opts.periods)
+    {
+        return Err(Error::input(
+            "transient_periods",
+            format!(
+                "must be in [0, periods = {}), got {}",
+                opts.periods, opts.transient_periods
+            ),
+        ));
+    }
+    if opts.samples_per_period == 0 || opts.samples_per_period > 100_000 {
+        return Err(Error::input("samples_per_period", "must be in [1, 100000]"));
+    }
+    match opts.integrator {
+        Integrator::Rk4 { dt } => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(Error::input("dt", format!("must be > 0, got {dt}")));
+            }
+        }
+        Integrator::Adaptive { rtol, atol } => {
+            if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
+                return Err(Error::input("rtol/atol", "must be finite and > 0"));
+            }
+        }
+    }
+    if !opts.theta0.is_finite() {
+        return Err(Error::input("theta0", "must be finite"));
+    }
+    Ok(())
+}
+
+/// Runs the prescribed-shape ("ideal discretized") motion of `swimmer`
+/// under `reference` and measures it.
+pub fn run_prescribed(
+    swimmer: &mut Swimmer,
+    reference: &dyn JointReference,
+    opts: &RunOptions,
+) -> Result<(Trajectory, SwimSummary)> {
+    validate(opts)?;
+    let period = reference.period();
+    let n = swimmer.n_links();
+    let nj = n - 1;
+    let medium = swimmer.model() == Model::MediumRe;
+    let total_samples = (opts.periods * opts.samples_per_period as f64).round() as usize;
+    let sample_dt = period / opts.samples_per_period as f64;
+    let first_measured = (opts.transient_periods * opts.samples_per_period as f64).round() as usize;
+
+    let mut body = vec![0.0; swimmer.body_state_dim()];
+    body[0] = opts.theta0;
+    let mut traj = Trajectory::default();
+    let (mut a, mut ad, mut add) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
+    let mut dbody = vec![0.0; body.len()];
+    let mut rk4 = Rk4::new(body.len());
+    let mut dp = match opts.integrator {
+        Integrator::Adaptive { rtol, atol } => {
+            Some(DormandPrince::with_tolerances(body.len(), rtol, atol))
+        }
+        Integrator::Rk4 { .. } => None,
+    };
+    for s in 0..=total_samples {
+        let t = s as f64 * sample_dt;
+        if s > 0 {
+            let t0 = (s - 1) as f64 * sample_dt;
+            let mut sys = PrescribedSystem::new(swimmer, reference)?;
+            match (&mut dp, opts.integrator) {
+                (Some(dp), _) => {
+                    dp.integrate(&mut sys, t0, &mut body, t)?;
+                }
+                (None, Integrator::Rk4 { dt }) => {
+                    let steps = (sample_dt / dt).ceil().max(1.0) as usize;
+                    rk4.integrate(&mut sys, t0, &mut body, sample_dt / steps as f64, steps)?;
+                }
+                _ => unreachable!("adaptive integrator without workspace"),
+            }
+        }
+        // Record the sample.
+        reference.eval(t, &mut a, &mut ad, &mut add);
+        let (z, zdot) = swimmer.prescribed_full_state(t, &body, &a, &ad, &add)?;
+        let zddot = if medium {
+            swimmer.prescribed_rhs(t, &body, &a, &ad, &add, &mut dbody)?;
+            let mut zdd = vec![0.0; n + 2];
+            let mut acc = 0.0;
+            for i in (0..n).rev() {
+                zdd[i] = dbody[3] + acc;
+                if i > 0 {
+                    acc -= add[i - 1];
+                }
+            }
+            zdd[n] = dbody[4];
+            zdd[n + 1] = dbody[5];
+            Some(zdd)
+        } else {
+            None
+        };
+        let u = swimmer.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+        let pw = swimmer.power(t, &z, &zdot, &u)?;
+        let pos = swimmer.link_positions(&z)?;
+        traj.time.push(t);
+        traj.head_pose.push([z[n - 1], z[n], z[n + 1]]);
+        traj.head_velocity.push([zdot[n - 1], zdot[n], zdot[n + 1]]);
+        for i in 0..n {
+            traj.link_pose.extend([z[i], pos[i][0], pos[i][1]]);
+        }
+        traj.alpha.extend_from_slice(&a);
+        traj.alphadot.extend_from_slice(&ad);
+        traj.torque.extend_from_slice(&u);
+        traj.joint_power.extend_from_slice(&pw.joint);
+        traj.dissipated_power.push(pw.dissipated);
+        if traj
+            .head_pose
+            .last()
+            .is_some_and(|h| h.iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::Numerical(format!("non-finite head pose at t = {t}")));
+        }
+    }
+    let summary = summarize(&traj, first_measured, period, swimmer.body_length(), nj);
+    Ok((traj, summary))
+}
+
+/// Measures a trajectory from sample `first` to the end.
+pub fn summarize(
+    traj: &Trajectory,
+    first: usize,
+    period: f64,
+    body_length: f64,
+    nj: usize,
+) -> SwimSummary {
+    let last = traj.time.len() - 1;
+    let duration = traj.time[last] - traj.time[first];
+    let (h0, h1) = (traj.head_pose[first], traj.head_pose[last]);
+    let dx = h1[1] - h0[1];
+    let dy = h1[2] - h0[2];
+    let mean_speed = (dx * dx + dy * dy).sqrt() / duration;
+    // Circular mean of the head angle over the measured samples.
+    let (mut sc, mut ss) = (0.0, 0.0);
+    for h in &traj.head_pose[first..last] {
+        sc += h[0].cos();
+        ss += h[0].sin();
+    }
+    let heading = ss.atan2(sc);
+    let forward_speed = (dx * heading.cos() + dy * heading.sin()) / duration;
+    let m = (last - first).max(1) as f64;
+    let mean_joint_power = (first..last)
+        .map(|s| traj.joint_power[s * nj..(s + 1) * nj].iter().sum::<f64>())
+        .sum::<f64>()
+        / m;
+    let mean_dissipated_power = traj.dissipated_power[first..last].iter().sum::<f64>() / m;
+    SwimSummary {
+        mean_speed,
+        forward_speed,
+        net_displacement: [dx, dy],
+        net_rotation: h1[0] - h0[0],
+        period,
+        periods_measured: duration / period,
+        body_length,
+        speed_body_lengths: mean_speed / body_length,
+        mean_joint_power,
+        mean_dissipated_power,
+    }
+}

@@ -1,0 +1,333 @@
+//! Kinematics of the planar chain and the operators built on its Jacobians
+//! (MODEL.md section 1, thesis [3.3-3.7]).
+//!
+//! Links are indexed 0..N-1 from the tail tip to the head (MODEL.md's
+//! i = 1..N shifted by one), z = (theta_0..theta_{N-1}, q_x, q_y) with q the
+//! head's centre of mass. Each link's tangent t_i = (cos theta_i, sin theta_i)
+//! points toward the head; link i sits behind link i+1:
+//!
+//! ```text
+//! p_i = p_{i+1} - (l_i/2) t_i - (l_{i+1}/2) t_{i+1},   p_{N-1} = q.
+//! ```
+//!
+//! Hence `d p_i / d theta_j = -c_ij n_j` with c_ij = l_i/2 for j = i < N-1,
+//! c_ij = l_j for i < j < N-1, c_ij = l_{N-1}/2 for j = N-1 > i, and 0 otherwise.
+//! Writing `chat_j` (the coefficient for every i < j) and `cdiag_j` (for i = j),
+//! every Jacobian product is a prefix or suffix sum, so the generalized force
+//! is O(N) and the chain matrix `sum_i J_i^T A_i J_i` is O(N^2) with a few
+//! flops per entry.
+
+use nalgebra::{DMatrix, Matrix2, Vector2};
+
+/// Geometry coefficients of the chain Jacobians.
+#[derive(Debug, Clone)]
+pub struct ChainGeometry {
+    /// Link lengths l_i (m).
+    pub length: Vec<f64>,
+    /// chat_j: coefficient of `-n_j` in `d p_i / d theta_j` for every i < j (m).
+    pub chat: Vec<f64>,
+    /// cdiag_j: coefficient of `-n_j` in `d p_j / d theta_j` (m); zero for the head.
+    pub cdiag: Vec<f64>,
+}
+
+impl ChainGeometry {
+    /// Builds the coefficients from the link lengths (index 0 = tail tip).
+    pub fn new(length: &[f64]) -> ChainGeometry {
+        let n = length.len();
+        let mut chat = length.to_vec();
+        let mut cdiag: Vec<f64> = length.iter().map(|l| 0.5 * l).collect();
+        chat[n - 1] = 0.5 * length[n - 1];
+        cdiag[n - 1] = 0.0;
+        ChainGeometry {
+            length: length.to_vec(),
+            chat,
+            cdiag,
+        }
+    }
+
+    /// Number of links N.
+    pub fn n(&self) -> usize {
+        self.length.len()
+    }
+
+    /// Link tangents and normals from the link angles.
+    pub fn frames(&self, theta: &[f64], t: &mut [Vector2<f64>], nrm: &mut [Vector2<f64>]) {
+        for i in 0..theta.len() {
+            let (s, c) = theta[i].sin_cos();
+            t[i] = Vector2::new(c, s);
+            nrm[i] = Vector2::new(-s, c);
+        }
+    }
+
+    /// Centres of mass p_i from the head position `q` and the tangents.
+    pub fn positions(&self, q: Vector2<f64>, t: &[Vector2<f64>], p: &mut [Vector2<f64>]) {
+        let n = self.n();
+        p[n - 1] = q;
+        for i in (0..n - 1).rev() {
+            p[i] = p[i + 1] - t[i] * (0.5 * self.length[i]) - t[i + 1] * (0.5 * self.length[i + 1]);
+        }
+    }
+
+    /// Link velocities v_i = J_i zdot from the angular rates and the head velocity.
+    pub fn velocities(
+        &self,
+        thetadot: &[f64],
+        qdot: Vector2<f64>,
+        nrm: &[Vector2<f64>],
+        v: &mut [Vector2<f64>],
+    ) {
+        let n = self.n();
+        v[n - 1] = qdot;
+        for i in (0..n - 1).rev() {
+            v[i] = v[i + 1]
+                - nrm[i] * (0.5 * self.length[i] * thetadot[i])
+                - nrm[i + 1] * (0.5 * self.length[i + 1] * thetadot[i + 1]);
+        }
+    }
+
+    /// Velocity-product accelerations `Jdot_i zdot` (centripetal part of a_i).
+    pub fn bias_accelerations(&self, thetadot: &[f64], t: &[Vector2<f64>], a: &mut [Vector2<f64>]) {
+        let n = self.n();
+        a[n - 1] = Vector2::zeros();
+        for i in (0..n - 1).rev() {
+            a[i] = a[i + 1]
+                + t[i] * (0.5 * self.length[i] * thetadot[i].powi(2))
+                + t[i + 1] * (0.5 * self.length[i + 1] * thetadot[i + 1].powi(2));
+        }
+    }
+
+    /// Generalized force `Q = sum_i J_i^T f_i + sum_i tau_i e_i` (virtual work)
+    /// of per-link forces `f` (N) and torques `tau` (N m); `out` has N+2 entries.
+    pub fn generalized_force(
+        &self,
+        f: &[Vector2<f64>],
+        tau: &[f64],
+        nrm: &[Vector2<f64>],
+        out: &mut [f64],
+    ) {
+        let n = self.n();
+        let mut prefix = Vector2::zeros();
+        for j in 0..n {
+            let lever = prefix * self.chat[j] + f[j] * self.cdiag[j];
+            out[j] = tau[j] - nrm[j].dot(&lever);
+            prefix += f[j];
+        }
+        out[n] = prefix.x;
+        out[n + 1] = prefix.y;
+    }
+
+    /// Assembles `K = sum_i J_i^T A_i J_i + diag(d)` (d on the angle block) into
+    /// `k` ((N+2) x (N+2), symmetric, fully written). `a` are the per-link 2x2
+    /// symmetric matrices (drag R_i or mass m_i I + A_i), `d` the rotational terms.
+    pub fn assemble(
+        &self,
+        a: &[Matrix2<f64>],
+        d: &[f64],
+        nrm: &[Vector2<f64>],
+        k: &mut DMatrix<f64>,
+    ) {
+        let n = self.n();
+        let mut prefix = Matrix2::zeros();
+        // rows[j] = n_j^T P_j with P_j = chat_j S_j + cdiag_j A_j.
+        for j in 0..n {
+            let pj = prefix * self.chat[j] + a[j] * self.cdiag[j];
+            let wj = prefix * self.chat[j].powi(2) + a[j] * self.cdiag[j].powi(2);
+            let row = pj.transpose() * nrm[j]; // (n_j^T P_j)^T
+            k[(j, j)] = nrm[j].dot(&(wj * nrm[j])) + d[j];
+            for kk in j + 1..n {
+                let v = self.chat[kk] * row.dot(&nrm[kk]);
+                k[(j, kk)] = v;
+                k[(kk, j)] = v;
+            }
+            k[(j, n)] = -row.x;
+            k[(j, n + 1)] = -row.y;
+            k[(n, j)] = -row.x;
+            k[(n + 1, j)] = -row.y;
+            prefix += a[j];
+        }
+        k[(n, n)] = prefix[(0, 0)];
+        k[(n, n + 1)] = prefix[(0, 1)];
+        k[(n + 1, n)] = prefix[(1, 0)];
+        k[(n + 1, n + 1)] = prefix[(1, 1)];
+    }
+
+    /// The dense Jacobian J_i (2 x (N+2)) of link i's centre of mass, for tests
+    /// and diagnostics (allocates).
+    pub fn jacobian(
+        &self,
+        i: usize,
+        nrm: &[Vector2<f64>],
+    ) -> nalgebra::OMatrix<f64, nalgebra::U2, nalgebra::Dyn> {
+        let n = self.n();
+        let mut j = nalgebra::OMatrix::<f64, nalgebra::U2, nalgebra::Dyn>::zeros(n + 2);
+        for col in i..n {
+            let c = if col == i {
+                self.cdiag[col]
+            } else {
+                self.chat[col]
+            };
+            j[(0, col)] = -c * nrm[col].x;
+            j[(1, col)] = -c * nrm[col].y;
+        }
+        j[(0, n)] = 1.0;
+        j[(1, n + 1)] = 1.0;
+        j
+    }
+}
+
+/// Adds the joint-difference term `D^T v` to a generalized force: with
+/// alpha_k = theta_{k+1} - theta_k, `(D^T v)_j = v_{j-1} - v_j`.
+pub fn add_joint_torques(v: &[f64], out: &mut [f64]) {
+    for (k, vk) in v.iter().enumerate() {
+        out[k] -= vk;
+        out[k + 1] += vk;
+    }
+}
+
+/// Joint angles alpha = D theta.
+pub fn joint_angles(theta: &[f64], alpha: &mut [f64]) {
+    for k in 0..alpha.len() {
+        alpha[k] = theta[k + 1] - theta[k];
+    }
+}
+
+/// Adds `D^T B D` (joint damping B_k) to the angle block of `k`.
+pub fn add_joint_damping(b: &[f64], k: &mut DMatrix<f64>) {
+    for (j, bj) in b.iter().enumerate() {
+        if *bj != 0.0 {
+            k[(j, j)] += bj;
+            k[(j + 1, j + 1)] += bj;
+            k[(j, j + 1)] -= bj;
+            k[(j + 1, j)] -= bj;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (ChainGeometry, Vec<f64>, Vector2<f64>) {
+        let g = ChainGeometry::new(&[0.1, 0.08, 0.12, 0.09, 0.15]);
+        let theta = vec![0.3, -0.4, 1.1, 0.2, -0.7];
+        (g, theta, Vector2::new(0.2, -0.1))
+    }
+
+    fn frames(g: &ChainGeometry, theta: &[f64]) -> (Vec<Vector2<f64>>, Vec<Vector2<f64>>) {
+        let mut t = vec![Vector2::zeros(); g.n()];
+        let mut n = vec![Vector2::zeros(); g.n()];
+        g.frames(theta, &mut t, &mut n);
+        (t, n)
+    }
+
+    #[test]
+    fn holonomic_constraints_hold() {
+        let (g, theta, q) = setup();
+        let (t, _) = frames(&g, &theta);
+        let mut p = vec![Vector2::zeros(); g.n()];
+        g.positions(q, &t, &mut p);
+        // The front end of link i coincides with the rear end of link i+1.
+        for i in 0..g.n() - 1 {
+            let front_i = p[i] + t[i] * (0.5 * g.length[i]);
+            let rear_next = p[i + 1] - t[i + 1] * (0.5 * g.length[i + 1]);
+            assert!((front_i - rear_next).norm() < 1e-15);
+        }
+        assert_eq!(p[g.n() - 1], q);
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let (g, theta, q) = setup();
+        let n = g.n();
+        let (_, nrm) = frames(&g, &theta);
+        let pos = |z: &[f64]| {
+            let (t, _) = frames(&g, &z[..n]);
+            let mut p = vec![Vector2::zeros(); n];
+            g.positions(Vector2::new(z[n], z[n + 1]), &t, &mut p);
+            p
+        };
+        let mut z: Vec<f64> = theta.clone();
+        z.extend([q.x, q.y]);
+        let h = 1e-6;
+        for i in 0..n {
+            let jac = g.jacobian(i, &nrm);
+            for c in 0..n + 2 {
+                let mut zp = z.clone();
+                let mut zm = z.clone();
+                zp[c] += h;
+                zm[c] -= h;
+                let fd = (pos(&zp)[i] - pos(&zm)[i]) / (2.0 * h);
+                assert!((fd.x - jac[(0, c)]).abs() < 1e-9, "J[{i}] col {c}");
+                assert!((fd.y - jac[(1, c)]).abs() < 1e-9, "J[{i}] col {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn velocities_and_bias_match_dense_jacobian_and_its_derivative() {
+        let (g, theta, _) = setup();
+        let n = g.n();
+        let (t, nrm) = frames(&g, &theta);
+        let thd = [0.5, -1.2, 0.3, 2.0, -0.4];
+        let qd = Vector2::new(0.03, -0.02);
+        let mut v = vec![Vector2::zeros(); n];
+        g.velocities(&thd, qd, &nrm, &mut v);
+        let mut zd: Vec<f64> = thd.to_vec();
+        zd.extend([qd.x, qd.y]);
+        let zd = nalgebra::DVector::from_vec(zd);
+        for i in 0..n {
+            let vi = g.jacobian(i, &nrm) * &zd;
+            assert!((vi - v[i]).norm() < 1e-14);
+        }
+        // Jdot zdot by central difference of J along theta(t) = theta + thd t.
+        let mut a = vec![Vector2::zeros(); n];
+        g.bias_accelerations(&thd, &t, &mut a);
+        let h = 1e-6;
+        for i in 0..n {
+            let tp: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x + d * h).collect();
+            let tm: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x - d * h).collect();
+            let (_, np) = frames(&g, &tp);
+            let (_, nm) = frames(&g, &tm);
+            let fd = (g.jacobian(i, &np) * &zd - g.jacobian(i, &nm) * &zd) / (2.0 * h);
+            assert!((fd - a[i]).norm() < 1e-8, "bias {i}");
+        }
+    }
+
+    #[test]
+    fn assembly_and_generalized_force_match_dense_products() {
+        let (g, theta, _) = setup();
+        let n = g.n();
+        let (t, nrm) = frames(&g, &theta);
+        let a: Vec<Matrix2<f64>> = (0..n)
+            .map(|i| {
+                let (cp, cn) = (0.02 + 0.01 * i as f64, 0.05 - 0.003 * i as f64);
+                t[i] * t[i].transpose() * cp + nrm[i] * nrm[i].transpose() * cn
+            })
+            .collect();
+        let d: Vec<f64> = (0..n).map(|i| 1e-3 * (i + 1) as f64).collect();
+        let mut k = DMatrix::zeros(n + 2, n + 2);
+        g.assemble(&a, &d, &nrm, &mut k);
+        let mut dense = DMatrix::<f64>::zeros(n + 2, n + 2);
+        for i in 0..n {
+            let j = g.jacobian(i, &nrm);
+            dense += j.transpose() * a[i] * &j;
+            dense[(i, i)] += d[i];
+        }
+        assert!((&k - &dense).amax() < 1e-15, "{k} vs {dense}");
+
+        let f: Vec<Vector2<f64>> = (0..n)
+            .map(|i| Vector2::new(0.1 * i as f64 - 0.2, 0.05 + 0.02 * i as f64))
+            .collect();
+        let tau: Vec<f64> = (0..n).map(|i| 0.01 * i as f64).collect();
+        let mut q = vec![0.0; n + 2];
+        g.generalized_force(&f, &tau, &nrm, &mut q);
+        let mut qd = nalgebra::DVector::<f64>::zeros(n + 2);
+        for i in 0..n {
+            qd += g.jacobian(i, &nrm).transpose() * f[i];
+            qd[i] += tau[i];
+        }
+        for c in 0..n + 2 {
+            assert!((q[c] - qd[c]).abs() < 1e-15);
+        }
+    }
+}

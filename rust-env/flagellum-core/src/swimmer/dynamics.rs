@@ -1,0 +1,491 @@
+//! Equations of motion (MODEL.md sections 2-3, thesis [3.13-3.57]).
+//!
+//! Fluid forces on link i with relative velocity w_i = v_i - v_f,i:
+//!
+//! ```text
+//! F_v,i   = -R_i w_i,          R_i = c_par t t^T + c_perp n n^T         [3.13-3.17]
+//! tau_v,i = -c_rot (thetadot_i - Omega_f,i),  Omega_f,i = n_i . (grad v_f t_i)
+//! F_a,i   = -A_i (a_i - vdot_f,i) - thetadot_i (ca_par (w.n) t - ca_perp (w.t) n)   [3.18-3.23]
+//! tau_a,i = -ca_rot thetaddot_i,  A_i = ca_par t t^T + ca_perp n n^T
+//! ```
+//!
+//! where vdot_f,i is the rate of change of the fluid velocity seen along the
+//! link's path, dv_f/dt + (grad v_f) v_i. Generalized forces come by virtual
+//! work (J_i^T F, tau e_i) and joints add D^T (u - K alpha - B alphadot).
+
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+use super::{Swimmer, check_len};
+use crate::config::Model;
+use crate::error::{Error, Result};
+use crate::fluid::FlowSample;
+
+/// Instantaneous power budget of a swimmer (W).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PowerReport {
+    /// Mechanical power per joint, u_k alphadot_k (W).
+    pub joint: Vec<f64>,
+    /// Power dissipated by the viscous (resistive) fluid forces, >= 0 (W).
+    pub dissipated: f64,
+    /// Power dissipated in the joint dampers, sum B_k alphadot_k^2 (W).
+    pub damper: f64,
+}
+
+#[inline]
+fn outer(a: &Vector2<f64>, c_a: f64, b: &Vector2<f64>, c_b: f64) -> Matrix2<f64> {
+    a * a.transpose() * c_a + b * b.transpose() * c_b
+}
+
+impl Swimmer {
+    /// Fills the frames from `theta`, and positions and fluid samples where
+    /// the fluid moves.
+    fn prepare(&mut self, t: f64, theta: &[f64], q: Vector2<f64>) {
+        let n = self.n_links();
+        let ws = &mut self.ws;
+        self.geometry.frames(theta, &mut ws.tangent, &mut ws.normal);
+        if self.flow.is_rest() {
+            ws.flow.fill(FlowSample::REST);
+        } else {
+            self.geometry.positions(q, &ws.tangent, &mut ws.pos);
+            for i in 0..n {
+                ws.flow[i] = self.flow.sample(&ws.pos[i], t);
+            }
+        }
+    }
+
+    /// Cholesky solve of the assembled `ws.k` against `ws.rhs` (in place).
+    fn solve_chain(&mut self) -> Result<()> {
+        let k = std::mem::replace(&mut self.ws.k, nalgebra::DMatrix::zeros(0, 0));
+        match k.cholesky() {
+            Some(ch) => {
+                ch.solve_mut(&mut self.ws.rhs);
+                self.ws.k = ch.unpack();
+                Ok(())
+            }
+            None => {
+                let n = self.n_links() + 2;
+                self.ws.k = nalgebra::DMatrix::zeros(n, n);
+                Err(Error::Numerical(
+                    "chain matrix is not positive definite (non-finite state?)".into(),
+                ))
+            }
+        }
+    }
+
+    /// Joint torque term `u - K alpha` (and `- B alphadot` if `with_damping`)
+    /// into `ws.joint`; passive joints take no actuator torque.
+    fn joint_torque(&mut self, u: &[f64], with_damping: bool) {
+        let ws = &mut self.ws;
+        for k in 0..ws.alpha.len() {
+            let act = if self.joints.actuated[k] { u[k] } else { 0.0 };
+            let mut tau = act - self.joints.stiffness[k] * ws.alpha[k];
+            if with_damping {
+                tau -= self.joints.damping[k] * ws.alphadot[k];
+            }
+            ws.joint[k] = tau;
+        }
+    }
+
+    /// Low-Re generalized velocity: solves
+    /// `(R(z) + D^T B D) zdot = sum J^T R v_f + sum c_rot Omega_f e + D^T (u - K alpha)`
+    /// [3.46-3.51] for `zdot` (N+2). Entries of `u` at passive joints are ignored.
+    pub fn low_re_velocity(
+        &mut self,
+        t: f64,
+        z: &[f64],
+        u: &[f64],
+        zdot: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n_links();
+        check_len("z", z, n + 2)?;
+        check_len("u", u, n - 1)?;
+        check_len("zdot", zdot, n + 2)?;
+        self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
+        let l = &self.links;
+        let ws = &mut self.ws;
+        let moving = !self.flow.is_rest();
+        for i in 0..n {
+            ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
+            if moving {
+                let s = &ws.flow[i];
+                ws.force[i] = ws.mats[i] * s.velocity;
+                ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
+            } else {
+                ws.force[i] = Vector2::zeros();
+                ws.torque[i] = 0.0;
+            }
+        }
+        self.geometry
+            .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+        super::add_joint_damping(&self.joints.damping, &mut ws.k);
+        self.geometry
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, ws.rhs.as_mut_slice());
+        super::joint_angles(&z[..n], &mut ws.alpha);
+        self.joint_torque(u, false);
+        super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
+        self.solve_chain()?;
+        zdot.copy_from_slice(self.ws.rhs.as_slice());
+        Ok(())
+    }
+
+    /// Medium-Re per-link forces and torques, except the joint terms, into
+    /// `ws.force` / `ws.torque`, and the mass matrix into `ws.k`. Needs
+    /// `ws.thetadot` set and `prepare` called.
+    fn medium_re_forces(&mut self, qdot: Vector2<f64>) {
+        let n = self.n_links();
+        let l = &self.links;
+        let ws = &mut self.ws;
+        self.geometry
+            .velocities(&ws.thetadot, qdot, &ws.normal, &mut ws.vel);
+        self.geometry
+            .bias_accelerations(&ws.thetadot, &ws.tangent, &mut ws.bias);
+        for i in 0..n {
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let s = &ws.flow[i];
+            let w = ws.vel[i] - s.velocity;
+            let drag = outer(&t, l.c_par[i], &nr, l.c_perp[i]);
+            let added = outer(&t, l.ca_par[i], &nr, l.ca_perp[i]);
+            let inertia = added + Matrix2::identity() * l.mass[i];
+            let vdot_f = s.dvdt + s.gradient * ws.vel[i];
+            let omega_f = nr.dot(&(s.gradient * t));
+            let thd = ws.thetadot[i];
+            ws.force[i] = -(drag * w) + added * vdot_f
+                - (t * (l.ca_par[i] * w.dot(&nr)) - nr * (l.ca_perp[i] * w.dot(&t))) * thd
+                - inertia * ws.bias[i];
+            ws.torque[i] = -l.c_rot[i] * (thd - omega_f);
+            ws.mats[i] = inertia;
+            ws.rot[i] = l.inertia[i] + l.ca_rot[i];
+        }
+        self.geometry
+            .assemble(&ws.mats, &ws.rot, &ws.normal, &mut ws.k);
+    }
+
+    /// Medium-Re generalized acceleration: solves `M(z) zddot = Q(z, zdot, t) +
+    /// D^T (u - K alpha - B alphadot)` [3.24-3.34] for `zddot` (N+2).
+    pub fn medium_re_acceleration(
+        &mut self,
+        t: f64,
+        z: &[f64],
+        zdot: &[f64],
+        u: &[f64],
+        zddot: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n_links();
+        check_len("z", z, n + 2)?;
+        check_len("zdot", zdot, n + 2)?;
+        check_len("u", u, n - 1)?;
+        check_len("zddot", zddot, n + 2)?;
+        self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
+        self.ws.thetadot.copy_from_slice(&zdot[..n]);
+        self.medium_re_forces(Vector2::new(zdot[n], zdot[n + 1]));
+        let ws = &mut self.ws;
+        self.geometry
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, ws.rhs.as_mut_slice());
+        super::joint_angles(&z[..n], &mut ws.alpha);
+        super::joint_angles(&zdot[..n], &mut ws.alphadot);
+        self.joint_torque(u, true);
+        super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
+        self.solve_chain()?;
+        zddot.copy_from_slice(self.ws.rhs.as_slice());
+        Ok(())
+    }
+
+    /// Time derivative of the torque-driven state (see [`Swimmer::state_dim`]).
+    pub fn torque_rhs(
+        &mut self,
+        t: f64,
+        state: &[f64],
+        u: &[f64],
+        dstate: &mut [f64],
+    ) -> Result<()> {
+        let m = self.n_links() + 2;
+        check_len("state", state, self.state_dim())?;
+        check_len("dstate", dstate, self.state_dim())?;
+        match self.model {
+            Model::LowRe => self.low_re_velocity(t, state, u, dstate),
+            Model::MediumRe => {
+                let (z, zdot) = state.split_at(m);
+                let (dz, dzdot) = dstate.split_at_mut(m);
+                dz.copy_from_slice(zdot);
+                self.medium_re_acceleration(t, z, zdot, u, dzdot)
+            }
+        }
+    }
+
+    /// Link angles from the head angle and joint angles into `ws.theta`, and
+    /// the shape part of the rates `-sum_{k>=i} alphadot_k` into `shape`.
+    fn shape_angles(&mut self, theta_head: f64, alpha: &[f64]) {
+        let n = self.n_links();
+        let th = &mut self.ws.theta;
+        th[n - 1] = theta_head;
+        for i in (0..n - 1).rev() {
+            th[i] = th[i + 1] - alpha[i];
+        }
+    }
+
+    /// `out[i] = -sum_{k >= i} rate_k` for the angle block, zero for q: the
+    /// generalized velocity (or acceleration) of a pure shape change that keeps
+    /// the head fixed.
+    fn shape_vector(rate: &[f64], out: &mut [f64]) {
+        let n = rate.len() + 1;
+        out[n - 1] = 0.0;
+        for i in (0..n - 1).rev() {
+            out[i] = out[i + 1] - rate[i];
+        }
+        out[n] = 0.0;
+        out[n + 1] = 0.0;
+    }
+
+    /// Projects the balance `E^T (K x - g) = 0` onto the three body
+    /// coordinates y = (theta_head, q): `E^T K E y = E^T g`, with E mapping y
+    /// to a rigid motion of z. Reads `ws.k`, `ws.gforce` (g); returns y.
+    fn solve_body(&self) -> Result<Vector3<f64>> {
+        let n = self.n_links();
+        let k = &self.ws.k;
+        let g = &self.ws.gforce;
+        // Columns of K E: angle-block row sums, then the q columns.
+        let mut a = Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        let mut ke = [[0.0; 3]; 2];
+        for r in 0..n + 2 {
+            let mut s = 0.0;
+            for c in 0..n {
+                s += k[(r, c)];
+            }
+            let row = [s, k[(r, n)], k[(r, n + 1)]];
+            if r < n {
+                for c in 0..3 {
+                    a[(0, c)] += row[c];
+                }
+                b[0] += g[r];
+            } else {
+                ke[r - n] = row;
+                b[r - n + 1] = g[r];
+            }
+        }
+        for c in 0..3 {
+            a[(1, c)] = ke[0][c];
+            a[(2, c)] = ke[1][c];
+        }
+        a.cholesky().map(|ch| ch.solve(&b)).ok_or_else(|| {
+            Error::Numerical("body resistance matrix is not positive definite".into())
+        })
+    }
+
+    /// Prescribed-shape body dynamics ("ideal discretized motion"): the joint
+    /// angles follow `alpha(t)` exactly (with rates `alphadot` and, at medium
+    /// Re, accelerations `alphaddot`), and the body coordinates
+    /// y = (theta_head, q_x, q_y) move so that net fluid force and torque
+    /// balance (low Re) or obey Newton's laws (medium Re). `body` is y (low Re)
+    /// or (y, ydot) (medium Re); writes its time derivative into `dbody`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn prescribed_rhs(
+        &mut self,
+        t: f64,
+        body: &[f64],
+        alpha: &[f64],
+        alphadot: &[f64],
+        alphaddot: &[f64],
+        dbody: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n_links();
+        check_len("body", body, self.body_state_dim())?;
+        check_len("dbody", dbody, self.body_state_dim())?;
+        check_len("alpha", alpha, n - 1)?;
+        check_len("alphadot", alphadot, n - 1)?;
+        check_len("alphaddot", alphaddot, n - 1)?;
+        self.shape_angles(body[0], alpha);
+        let theta = std::mem::take(&mut self.ws.theta);
+        self.prepare(t, &theta, Vector2::new(body[1], body[2]));
+        self.ws.theta = theta;
+        let mut shape = std::mem::take(&mut self.ws.shape);
+        match self.model {
+            Model::LowRe => {
+                let l = &self.links;
+                let ws = &mut self.ws;
+                for i in 0..n {
+                    ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
+                    let s = &ws.flow[i];
+                    ws.force[i] = ws.mats[i] * s.velocity;
+                    ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
+                }
+                self.geometry
+                    .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+                self.geometry
+                    .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
+                Self::shape_vector(alphadot, &mut shape);
+                subtract_product(&ws.k, &shape, &mut ws.gforce);
+                let y = self.solve_body();
+                self.ws.shape = shape;
+                let y = y?;
+                dbody.copy_from_slice(y.as_slice());
+            }
+            Model::MediumRe => {
+                Self::shape_vector(alphadot, &mut shape);
+                for i in 0..n {
+                    self.ws.thetadot[i] = body[3] + shape[i];
+                }
+                self.medium_re_forces(Vector2::new(body[4], body[5]));
+                let ws = &mut self.ws;
+                self.geometry
+                    .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
+                Self::shape_vector(alphaddot, &mut shape);
+                subtract_product(&ws.k, &shape, &mut ws.gforce);
+                let y = self.solve_body();
+                self.ws.shape = shape;
+                let y = y?;
+                dbody[..3].copy_from_slice(&body[3..]);
+                dbody[3..].copy_from_slice(y.as_slice());
+            }
+        }
+        Ok(())
+    }
+
+    /// Full generalized coordinates and velocities of a prescribed-shape state:
+    /// returns (z, zdot) from the body state and the shape (alpha, alphadot).
+    /// At low Re the body rates are computed from the balance (needs `t`).
+    pub fn prescribed_full_state(
+        &mut self,
+        t: f64,
+        body: &[f64],
+        alpha: &[f64],
+        alphadot: &[f64],
+        alphaddot: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let n = self.n_links();
+        let z = self.pose_to_z(body[0], [body[1], body[2]], alpha)?;
+        let ydot: Vec<f64> = match self.model {
+            Model::LowRe => {
+                let mut d = vec![0.0; 3];
+                self.prescribed_rhs(t, body, alpha, alphadot, alphaddot, &mut d)?;
+                d
+            }
+            Model::MediumRe => body[3..6].to_vec(),
+        };
+        let mut zdot = vec![0.0; n + 2];
+        Self::shape_vector(alphadot, &mut zdot);
+        for v in zdot.iter_mut().take(n) {
+            *v += ydot[0];
+        }
+        zdot[n] = ydot[1];
+        zdot[n + 1] = ydot[2];
+        Ok((z, zdot))
+    }
+
+    /// Joint torques u (N m) that make the motion (z, zdot[, zddot]) happen:
+    /// the actuator torque at every joint (springs and dampers supply their
+    /// share), from the balance `D^T (u - K alpha - B alphadot) = K zdot - Q`
+    /// (low Re) or `M zddot - Q` (medium Re). Used to report the torques of
+    /// prescribed-shape runs, where every joint acts as an ideal servo.
+    pub fn joint_torques_for_motion(
+        &mut self,
+        t: f64,
+        z: &[f64],
+        zdot: &[f64],
+        zddot: Option<&[f64]>,
+    ) -> Result<Vec<f64>> {
+        let n = self.n_links();
+        check_len("z", z, n + 2)?;
+        check_len("zdot", zdot, n + 2)?;
+        self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
+        let acc_or_vel: Vec<f64> = match self.model {
+            Model::LowRe => {
+                let l = &self.links;
+                let ws = &mut self.ws;
+                for i in 0..n {
+                    ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
+                    let s = &ws.flow[i];
+                    ws.force[i] = ws.mats[i] * s.velocity;
+                    ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
+                }
+                self.geometry
+                    .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+                zdot.to_vec()
+            }
+            Model::MediumRe => {
+                let zddot = zddot.ok_or_else(|| Error::input("zddot", "needed at medium Re"))?;
+                check_len("zddot", zddot, n + 2)?;
+                self.ws.thetadot.copy_from_slice(&zdot[..n]);
+                self.medium_re_forces(Vector2::new(zdot[n], zdot[n + 1]));
+                zddot.to_vec()
+            }
+        };
+        let ws = &mut self.ws;
+        self.geometry
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
+        // g = K x - Q = D^T tau, tau the net joint torque.
+        let mut g = vec![0.0; n + 2];
+        for r in 0..n + 2 {
+            let mut s = -ws.gforce[r];
+            for c in 0..n + 2 {
+                s += ws.k[(r, c)] * acc_or_vel[c];
+            }
+            g[r] = s;
+        }
+        // (D^T tau)_j = tau_{j-1} - tau_j  =>  tau_j = tau_{j-1} - g_j.
+        let mut u = vec![0.0; n - 1];
+        let mut prev = 0.0;
+        for j in 0..n - 1 {
+            let tau = prev - g[j];
+            let alpha = z[j + 1] - z[j];
+            let alphadot = zdot[j + 1] - zdot[j];
+            u[j] = tau + self.joints.stiffness[j] * alpha + self.joints.damping[j] * alphadot;
+            prev = tau;
+        }
+        Ok(u)
+    }
+
+    /// Power budget at (z, zdot) under actuator torques `u`: joint power
+    /// u_k alphadot_k, viscous dissipation `sum w^T R w + c_rot (thetadot -
+    /// Omega_f)^2` and damper dissipation.
+    pub fn power(&mut self, t: f64, z: &[f64], zdot: &[f64], u: &[f64]) -> Result<PowerReport> {
+        let n = self.n_links();
+        check_len("z", z, n + 2)?;
+        check_len("zdot", zdot, n + 2)?;
+        check_len("u", u, n - 1)?;
+        self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
+        let ws = &mut self.ws;
+        self.geometry.velocities(
+            &zdot[..n],
+            Vector2::new(zdot[n], zdot[n + 1]),
+            &ws.normal,
+            &mut ws.vel,
+        );
+        let l = &self.links;
+        let mut dissipated = 0.0;
+        for i in 0..n {
+            let s = &ws.flow[i];
+            let w = ws.vel[i] - s.velocity;
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let omega_f = nr.dot(&(s.gradient * t));
+            dissipated += l.c_par[i] * w.dot(&t).powi(2)
+                + l.c_perp[i] * w.dot(&nr).powi(2)
+                + l.c_rot[i] * (zdot[i] - omega_f).powi(2);
+        }
+        let mut joint = vec![0.0; n - 1];
+        let mut damper = 0.0;
+        for k in 0..n - 1 {
+            let ad = zdot[k + 1] - zdot[k];
+            joint[k] = u[k] * ad;
+            damper += self.joints.damping[k] * ad * ad;
+        }
+        Ok(PowerReport {
+            joint,
+            dissipated,
+            damper,
+        })
+    }
+}
+
+/// `g -= K x` for the dense chain matrix.
+fn subtract_product(k: &nalgebra::DMatrix<f64>, x: &[f64], g: &mut [f64]) {
+    let m = x.len();
+    for c in 0..m {
+        let xc = x[c];
+        if xc != 0.0 {
+            for r in 0..m {
+                g[r] -= k[(r, c)] * xc;
+            }
+        }
+    }
+}

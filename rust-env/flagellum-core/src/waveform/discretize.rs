@@ -1,0 +1,717 @@
+//! Discretization of a [`Wave`] onto the rigid tail links: projection [4.13]
+//! and fitting [4.16] methods, and the joint-angle reference built on them.
+
+use super::{Discretization, JointReference, Wave, WaveParams};
+use crate::error::{Error, Result, require_positive};
+use std::f64::consts::FRAC_PI_2;
+
+/// Minimum number of equal sub-intervals of (x_{j-1}, x_{j-1} + l] scanned for
+/// the first sign change of the chord-length residual before the safeguarded
+/// Newton refinement (guards against non-monotone chords at large amplitudes).
+const FIT_SCAN_MIN: usize = 8;
+/// Scan points per wavelength of the wave (spacing lambda / 64).
+const FIT_SCAN_PER_WAVELENGTH: f64 = 64.0;
+/// Cap on the number of scan points per link.
+const FIT_SCAN_MAX: usize = 4096;
+/// Maximum safeguarded-Newton iterations per link (bisection alone needs ~60).
+const FIT_MAX_ITER: usize = 100;
+/// Time step of the finite differences as a fraction of the period.
+const FD_STEP_FRACTION: f64 = 1e-4;
+
+/// Joint-angle reference from a [`Wave`] discretized onto the robot's tail links.
+///
+/// Conventions (MODEL.md sections 1 and 5; 0-based robot link indices, index 0
+/// is the tail tip and N-1 the head):
+///
+/// * Head frame: origin at the joint between the head and the first tail link,
+///   x axis from the head toward the tail (along -t_head), rotated by
+///   theta_head + pi from the global frame. The tail link j = 1..N-1 counted
+///   from the head (robot index N-1-j) spans head-frame x in [x_{j-1}, x_j]
+///   (x_0 = 0); its chord angle phi_j = atan2(y_w(x_j) - y_w(x_{j-1}), x_j - x_{j-1})
+///   is its angle relative to the head: theta_{N-1-j} - theta_{N-1} = phi_j.
+/// * Projection [4.13]: x_j is the cumulative sum of the tail link lengths.
+/// * Fitting [4.16]: x_j > x_{j-1} is the first point at which the chord from
+///   the previous knot on the wave has exactly the link's length.
+/// * Joint angles: alpha_k = theta_{k+1} - theta_k = rel_{k+1} - rel_k with
+///   rel_i = theta_i - theta_{N-1} (rel_{N-1} = 0), and the joint next to the
+///   head gains the turning offset: alpha_{N-2} = -rel_{N-2} + phi_t.
+/// * The wave travels toward the tail, so the robot swims head first; the head
+///   stays on the wave axis (only relative angles are produced).
+///
+/// Time derivatives are analytic for the projection method and 5-point
+/// central finite differences of the discretized angles for the fitting method.
+#[derive(Debug, Clone)]
+pub struct WaveformReference {
+    wave: Wave,
+    method: Discretization,
+    /// Tail link lengths from the head outward: tail[j-1] is link j (robot index N-1-j).
+    tail: Vec<f64>,
+    /// Projection knots x_0 = 0, x_j = sum of tail[0..j] (length N).
+    x_proj: Vec<f64>,
+    /// Fitting scan sub-intervals per tail link (same order as `tail`).
+    scan: Vec<usize>,
+    phi_t: f64,
+}
+
+impl WaveformReference {
+    /// Builds the reference. `params` is validated (prefix `wave`).
+    /// `link_lengths`: ALL N link lengths in m in the robot's order: index 0 is
+    /// the tail tip, index N-1 the head (N >= 2, each > 0). The tail links
+    /// counted from the head outward are indices N-2, N-3, ..., 0; the head
+    /// length is only validated.
+    pub fn new(params: &WaveParams, link_lengths: &[f64]) -> Result<WaveformReference> {
+        let wave = Wave::new(params)?;
+        let n = link_lengths.len();
+        if n < 2 {
+            return Err(Error::config(
+                "link_lengths",
+                format!("need at least 2 links (head and one tail link), got {n}"),
+            ));
+        }
+        for (i, &l) in link_lengths.iter().enumerate() {
+            require_positive(&format!("link_lengths[{i}]"), l)?;
+        }
+        let tail: Vec<f64> = link_lengths[..n - 1].iter().rev().copied().collect();
+        let mut x_proj = Vec::with_capacity(n);
+        let mut x = 0.0;
+        x_proj.push(x);
+        for &l in &tail {
+            x += l;
+            x_proj.push(x);
+        }
+        let scan = tail
+            .iter()
+            .map(|&l| {
+                let per_lambda = (FIT_SCAN_PER_WAVELENGTH * l / params.wavelength).ceil();
+                (per_lambda.min(FIT_SCAN_MAX as f64) as usize).max(FIT_SCAN_MIN)
+            })
+            .collect();
+        Ok(WaveformReference {
+            wave,
+            method: params.discretization,
+            tail,
+            x_proj,
+            scan,
+            phi_t: params.phi_t,
+        })
+    }
+
+    /// The continuous wave being discretized.
+    pub fn wave(&self) -> &Wave {
+        &self.wave
+    }
+
+    /// Discretization method in use.
+    pub fn method(&self) -> Discretization {
+        self.method
+    }
+
+    /// Number of links N (head included).
+    pub fn n_links(&self) -> usize {
+        self.tail.len() + 1
+    }
+
+    /// Sets the fractional order alpha_w (clamped to [0, 1], NaN ignored);
+    /// only changes the fractional shape. Cheap, for online speed control.
+    pub fn set_alpha_w(&mut self, a: f64) {
+        self.wave.set_alpha_w(a);
+    }
+
+    /// Sets the turning offset phi_t in rad (clamped to [-pi/2, pi/2], NaN ignored).
+    pub fn set_phi_t(&mut self, phi: f64) {
+        if !phi.is_nan() {
+            self.phi_t = phi.clamp(-FRAC_PI_2, FRAC_PI_2);
+        }
+    }
+
+    /// Turning offset phi_t in rad added to the joint next to the head.
+    pub fn phi_t(&self) -> f64 {
+        self.phi_t
+    }
+
+    /// Fractional order alpha_w in [0, 1].
+    pub fn alpha_w(&self) -> f64 {
+        self.wave.alpha_w()
+    }
+
+    /// Walks the tail links from the head outward at time `t` and calls
+    /// `f(j, x0, y0, x1, y1)` with the chord ends of link j = 1..N-1 in the head frame.
+    #[inline]
+    fn for_each_chord(&self, t: f64, mut f: impl FnMut(usize, f64, f64, f64, f64)) {
+        let w = &self.wave;
+        match self.method {
+            Discretization::Projection => {
+                let mut x0 = 0.0;
+                let mut y0 = w.y(0.0, t);
+                for j in 1..self.x_proj.len() {
+                    let x1 = self.x_proj[j];
+                    let y1 = w.y(x1, t);
+                    f(j, x0, y0, x1, y1);
+                    x0 = x1;
+                    y0 = y1;
+                }
+            }
+            Discretization::Fitting => {
+                let mut x0 = 0.0;
+                let mut y0 = w.y(0.0, t);
+                for (jm1, (&l, &n_scan)) in self.tail.iter().zip(&self.scan).enumerate() {
+                    let x1 = fit_chord(w, t, x0, y0, l, n_scan);
+                    let y1 = w.y(x1, t);
+                    f(jm1 + 1, x0, y0, x1, y1);
+                    x0 = x1;
+                    y0 = y1;
+                }
+            }
+        }
+    }
+
+    /// Knots of the discretization at time t (s): `x[j]`, `y[j]` (m, head frame)
+    /// for j = 0..N-1 (`x[0] = 0` at the head joint); link j spans knots j-1..j.
+    /// For the fitting method these are the robot's joint positions relative to
+    /// the head; for the projection method they are the wave points whose rise
+    /// sets the angles. Each slice must have length N.
+    pub fn knots(&self, t: f64, x: &mut [f64], y: &mut [f64]) {
+        let t = self.reduce(t);
+        x[0] = 0.0;
+        y[0] = self.wave.y(0.0, t);
+        self.for_each_chord(t, |j, _, _, x1, y1| {
+            x[j] = x1;
+            y[j] = y1;
+        });
+    }
+
+    /// Tail link angles relative to the head in rad: `out[i] = theta_i - theta_{N-1}`
+    /// for i = 0..N-2 (0-based robot link index) at time t (s); `out` has length N-1.
+    /// Each value lies in (-pi/2, pi/2).
+    pub fn relative_angles(&self, t: f64, out: &mut [f64]) {
+        let t = self.reduce(t);
+        self.relative_angles_reduced(t, out);
+    }
+
+    fn relative_angles_reduced(&self, t: f64, out: &mut [f64]) {
+        let nm1 = self.tail.len();
+        self.for_each_chord(t, |j, x0, y0, x1, y1| {
+            out[nm1 - j] = (y1 - y0).atan2(x1 - x0);
+        });
+    }
+
+    /// Reduces t to [0, period): the wave is exactly periodic, and this keeps
+    /// the finite-difference steps accurate at large t.
+    #[inline]
+    fn reduce(&self, t: f64) -> f64 {
+        t.rem_euclid(self.wave.period())
+    }
+
+    /// Analytic relative angles and their first two time derivatives for the
+    /// projection method (each slice length N-1, robot order).
+    fn projection_derivatives(
+        &self,
+        t: f64,
+        rel: &mut [f64],
+        rel_d: &mut [f64],
+        rel_dd: &mut [f64],
+    ) {
+        let w = &self.wave;
+        let nm1 = self.tail.len();
+        let mut x0 = 0.0;
+        let mut y0 = w.y(x0, t);
+        let mut yt0 = w.dy_dt(x0, t);
+        let mut ytt0 = w.d2y_dt2(x0, t);
+        for j in 1..self.x_proj.len() {
+            let x1 = self.x_proj[j];
+            let y1 = w.y(x1, t);
+            let yt1 = w.dy_dt(x1, t);
+            let ytt1 = w.d2y_dt2(x1, t);
+            // phi = atan2(e, d) with d constant: phi' = d e' / r2,
+            // phi'' = d e'' / r2 - 2 d e e'^2 / r2^2, r2 = d^2 + e^2.
+            let d = x1 - x0;
+            let e = y1 - y0;
+            let ed = yt1 - yt0;
+            let edd = ytt1 - ytt0;
+            let r2 = d * d + e * e;
+            let i = nm1 - j;
+            rel[i] = e.atan2(d);
+            rel_d[i] = d * ed / r2;
+            rel_dd[i] = d * edd / r2 - 2.0 * d * e * ed * ed / (r2 * r2);
+            x0 = x1;
+            y0 = y1;
+            yt0 = yt1;
+            ytt0 = ytt1;
+        }
+    }
+
+    /// Relative angles and their time derivatives by 5-point central finite
+    /// differences with step h = FD_STEP_FRACTION * period.
+    ///
+    /// Trade-off: the truncation error of both stencils is O((omega h)^4 / 30)
+    /// per harmonic omega; with h = 1e-4 period it is ~5e-15 relative on the
+    /// fundamental and stays below ~1e-9 for the strongly non-sinusoidal angles of
+    /// large-amplitude fitted waves (harmonics up to ~10x the beat frequency).
+    /// Round-off (the fitted angles are accurate to a few ulps) grows as
+    /// eps / h for the first and ~5 eps / h^2 for the second derivative:
+    /// ~1e-12 rad/s and ~1e-7 rad/s^2 for T = 2 s. A larger step (1e-3 period)
+    /// lowers the round-off but its truncation error reaches ~1e-5 relative at
+    /// large amplitudes; a smaller one (1e-5) makes alpha_ddot noisy (~1e-5).
+    fn fd_derivatives(&self, t: f64, rel: &mut [f64], rel_d: &mut [f64], rel_dd: &mut [f64]) {
+        let h = FD_STEP_FRACTION * self.wave.period();
+        let wd = 1.0 / (12.0 * h);
+        let wdd = 1.0 / (12.0 * h * h);
+        rel_d.fill(0.0);
+        rel_dd.fill(0.0);
+        // (offset in steps, first-derivative weight, second-derivative weight)
+        for (s, cd, cdd) in [
+            (-2.0, 1.0, -1.0),
+            (-1.0, -8.0, 16.0),
+            (1.0, 8.0, 16.0),
+            (2.0, -1.0, -1.0),
+        ] {
+            self.relative_angles_reduced(t + s * h, rel);
+            for ((d, dd), &r) in rel_d.iter_mut().zip(rel_dd.iter_mut()).zip(rel.iter()) {
+                *d += cd * wd * r;
+                *dd += cdd * wdd * r;
+            }
+        }
+        self.relative_angles_reduced(t, rel);
+        for (dd, &r) in rel_dd.iter_mut().zip(rel.iter()) {
+            *dd -= 30.0 * wdd * r;
+        }
+    }
+}
+
+/// Converts relative angles rel_i (i = 0..N-2, rel_{N-1} = 0) in place into
+/// joint quantities v_k = rel_{k+1} - rel_k, plus `offset` on the last joint.
+#[inline]
+fn rel_to_joints(v: &mut [f64], offset: f64) {
+    let n = v.len();
+    for k in 0..n - 1 {
+        v[k] = v[k + 1] - v[k];
+    }
+    v[n - 1] = offset - v[n - 1];
+}
+
+/// Finds the first x in (x0, x0 + l] where the chord from (x0, y0) to
+/// (x, y_w(x, t)) has length l: scan `n_scan` equal sub-intervals for the first
+/// sign change of g(x) = (x - x0)^2 + (y_w(x) - y0)^2 - l^2 (g(x0) = -l^2 < 0
+/// and g(x0 + l) >= 0 always), then safeguarded Newton (bisection fallback) to
+/// ~1 ulp. A pair of roots closer than the scan spacing can be missed.
+fn fit_chord(w: &Wave, t: f64, x0: f64, y0: f64, l: f64, n_scan: usize) -> f64 {
+    let g = |x: f64| {
+        let dx = x - x0;
+        let dy = w.y(x, t) - y0;
+        dx * dx + dy * dy - l * l
+    };
+    // Bracket [a, b] with g(a) < 0 <= g(b).
+    let mut a = x0;
+    let mut b = x0 + l;
+    for i in 1..=n_scan {
+        let xi = if i == n_scan {
+            x0 + l
+        } else {
+            x0 + l * (i as f64) / (n_scan as f64)
+        };
+        let gi = g(xi);
+        if gi >= 0.0 {
+            if gi == 0.0 {
+                return xi;
+            }
+            b = xi;
+            break;
+        }
+        a = xi;
+    }
+    let mut x = 0.5 * (a + b);
+    let mut dx_old = b - a;
+    for _ in 0..FIT_MAX_ITER {
+        let ddx = x - x0;
+        let dy = w.y(x, t) - y0;
+        let gx = ddx * ddx + dy * dy - l * l;
+        if gx == 0.0 {
+            return x;
+        }
+        if gx < 0.0 {
+            a = x;
+        } else {
+            b = x;
+        }
+        let dg = 2.0 * (ddx + dy * w.dy_dx(x, t));
+        let newton = x - gx / dg;
+        let step_ok = newton.is_finite()
+            && newton > a
+            && newton < b
+            && (2.0 * gx).abs() <= (dx_old * dg).abs();
+        let xn = if step_ok { newton } else { 0.5 * (a + b) };
+        dx_old = (xn - x).abs();
+        x = xn;
+        let tol = 2.0 * f64::EPSILON * x.abs().max(l);
+        if dx_old <= tol || b - a <= tol {
+            break;
+        }
+    }
+    x
+}
+
+impl JointReference for WaveformReference {
+    fn n_joints(&self) -> usize {
+        self.tail.len()
+    }
+
+    fn period(&self) -> f64 {
+        self.wave.period()
+    }
+
+    /// Joint angles alpha_k (rad), rates (rad/s) and accelerations (rad/s^2)
+    /// at time t (s); each slice has length N-1. Allocation-free.
+    fn eval(&self, t: f64, alpha: &mut [f64], alpha_dot: &mut [f64], alpha_ddot: &mut [f64]) {
+        let t = self.reduce(t);
+        match self.method {
+            Discretization::Projection => {
+                self.projection_derivatives(t, alpha, alpha_dot, alpha_ddot)
+            }
+            Discretization::Fitting => self.fd_derivatives(t, alpha, alpha_dot, alpha_ddot),
+        }
+        rel_to_joints(alpha, self.phi_t);
+        rel_to_joints(alpha_dot, 0.0);
+        rel_to_joints(alpha_ddot, 0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::waveform::WaveShape;
+
+    const N: usize = 7; // the 6-link robot of Table 5.1 plus the head
+
+    fn lengths() -> Vec<f64> {
+        // Unequal lengths to check the ordering (index 0 = tail tip, N-1 = head).
+        vec![0.08, 0.09, 0.1, 0.11, 0.1, 0.12, 0.05]
+    }
+
+    fn make(shape: WaveShape, method: Discretization, amplitude: f64) -> WaveformReference {
+        let p = WaveParams {
+            shape,
+            amplitude,
+            discretization: method,
+            alpha_w: 0.3,
+            ..Default::default()
+        };
+        WaveformReference::new(&p, &lengths()).unwrap()
+    }
+
+    /// Independent wave formula for the tests (harmonic/linear only).
+    fn y_indep(shape: WaveShape, a: f64, x: f64, t: f64) -> f64 {
+        let k = 2.0 * std::f64::consts::PI / 0.6;
+        let env = match shape {
+            WaveShape::Harmonic => a,
+            WaveShape::Linear => a * x / 0.6,
+            _ => unreachable!(),
+        };
+        env * (k * (x - 0.3 * t)).sin()
+    }
+
+    #[test]
+    fn projection_reproduces_atan2_of_rise() {
+        let ls = lengths();
+        for shape in [WaveShape::Harmonic, WaveShape::Linear] {
+            let r = make(shape, Discretization::Projection, 0.094);
+            let mut rel = vec![0.0; N - 1];
+            let mut xs = vec![0.0; N];
+            let mut ys = vec![0.0; N];
+            for &t in &[0.0, 0.33, 1.21] {
+                r.relative_angles(t, &mut rel);
+                r.knots(t, &mut xs, &mut ys);
+                let mut x0 = 0.0;
+                for j in 1..N {
+                    let l = ls[N - 1 - j];
+                    let x1 = x0 + l;
+                    assert!((xs[j] - xs[j - 1] - l).abs() < 1e-15);
+                    let rise = y_indep(shape, 0.094, x1, t) - y_indep(shape, 0.094, x0, t);
+                    let expect = rise.atan2(l);
+                    assert!((rel[N - 1 - j] - expect).abs() < 1e-13, "{shape:?} j={j}");
+                    x0 = x1;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fitting_chords_have_link_length_and_lie_on_wave() {
+        let ls = lengths();
+        for shape in [
+            WaveShape::Harmonic,
+            WaveShape::Linear,
+            WaveShape::Quadratic,
+            WaveShape::Fractional,
+        ] {
+            // Table 4.1 amplitude and a large one (steep wave).
+            for amp in [0.094, 0.3] {
+                let r = make(shape, Discretization::Fitting, amp);
+                let w = r.wave().clone();
+                let mut xs = vec![0.0; N];
+                let mut ys = vec![0.0; N];
+                let mut rel = vec![0.0; N - 1];
+                for i in 0..40 {
+                    let t = 2.0 * i as f64 / 40.0;
+                    r.knots(t, &mut xs, &mut ys);
+                    r.relative_angles(t, &mut rel);
+                    for j in 1..N {
+                        let l = ls[N - 1 - j];
+                        let dx = xs[j] - xs[j - 1];
+                        let dy = ys[j] - ys[j - 1];
+                        assert!(dx > 0.0);
+                        assert!(((dx * dx + dy * dy).sqrt() - l).abs() < 1e-10);
+                        assert!((ys[j] - w.y(xs[j], t)).abs() < 1e-15);
+                        assert!((rel[N - 1 - j] - dy.atan2(dx)).abs() < 1e-14);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fitting_takes_first_root_for_non_monotone_chord() {
+        // A very steep short wave (lambda = 0.1 m, amplitude 0.2 m) on 0.1 m links:
+        // the chord length from a knot is not monotone in x.
+        let p = WaveParams {
+            amplitude: 0.2,
+            wavelength: 0.1,
+            discretization: Discretization::Fitting,
+            ..Default::default()
+        };
+        let ls = vec![0.1; 4];
+        let r = WaveformReference::new(&p, &ls).unwrap();
+        let w = r.wave().clone();
+        let mut xs = vec![0.0; 4];
+        let mut ys = vec![0.0; 4];
+        for i in 0..50 {
+            let t = 2.0 * i as f64 / 50.0;
+            r.knots(t, &mut xs, &mut ys);
+            for j in 1..4 {
+                let chord =
+                    |x: f64| ((x - xs[j - 1]).powi(2) + (w.y(x, t) - ys[j - 1]).powi(2)).sqrt();
+                assert!((chord(xs[j]) - 0.1).abs() < 1e-10);
+                // No earlier crossing on a fine grid.
+                for m in 1..2000 {
+                    let x = xs[j - 1] + (xs[j] - xs[j - 1]) * m as f64 / 2000.0;
+                    assert!(chord(x) < 0.1 + 1e-9, "t={t} j={j}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn small_amplitude_methods_agree_to_second_order() {
+        let mut rp = vec![0.0; N - 1];
+        let mut rf = vec![0.0; N - 1];
+        let mut errs = Vec::new();
+        for amp in [1e-3, 5e-4] {
+            let p = make(WaveShape::Harmonic, Discretization::Projection, amp);
+            let f = make(WaveShape::Harmonic, Discretization::Fitting, amp);
+            let mut e: f64 = 0.0;
+            for i in 0..20 {
+                let t = 0.1 * i as f64;
+                p.relative_angles(t, &mut rp);
+                f.relative_angles(t, &mut rf);
+                for (a, b) in rp.iter().zip(&rf) {
+                    e = e.max((a - b).abs());
+                }
+            }
+            // Angles are O(k amp) ~ 1e-2; the difference must be O(amp^2).
+            assert!(e < 20.0 * amp * amp, "amp={amp} err={e}");
+            errs.push(e);
+        }
+        // Halving the amplitude shrinks the gap by >= ~4x (second order or better).
+        assert!(errs[1] < 0.3 * errs[0], "{errs:?}");
+    }
+
+    #[test]
+    fn joint_angles_sum_to_relative_angles_and_phi_t_only_on_last_joint() {
+        for method in [Discretization::Projection, Discretization::Fitting] {
+            let mut r = make(WaveShape::Quadratic, method, 0.094);
+            let (mut a, mut ad, mut add) = (vec![0.0; N - 1], vec![0.0; N - 1], vec![0.0; N - 1]);
+            let mut rel = vec![0.0; N - 1];
+            let t = 0.77;
+            r.eval(t, &mut a, &mut ad, &mut add);
+            r.relative_angles(t, &mut rel);
+            for i in 0..N - 1 {
+                let s: f64 = a[i..].iter().sum();
+                assert!((rel[i] + s).abs() < 1e-14);
+            }
+            let a0 = a.clone();
+            r.set_phi_t(0.1);
+            assert_eq!(r.phi_t(), 0.1);
+            r.eval(t, &mut a, &mut ad, &mut add);
+            for k in 0..N - 2 {
+                assert_eq!(a[k], a0[k]);
+            }
+            assert!((a[N - 2] - a0[N - 2] - 0.1).abs() < 1e-15);
+            r.set_phi_t(10.0);
+            assert_eq!(r.phi_t(), FRAC_PI_2);
+        }
+    }
+
+    #[test]
+    fn reference_is_periodic() {
+        for method in [Discretization::Projection, Discretization::Fitting] {
+            let r = make(WaveShape::Fractional, method, 0.094);
+            let tp = r.period();
+            assert_eq!(tp, 2.0);
+            let mut b1 = [vec![0.0; N - 1], vec![0.0; N - 1], vec![0.0; N - 1]];
+            let mut b2 = b1.clone();
+            for &t in &[0.0, 0.4, 1.9, 13.3] {
+                let [a, ad, add] = &mut b1;
+                r.eval(t, a, ad, add);
+                let [c, cd, cdd] = &mut b2;
+                r.eval(t + tp, c, cd, cdd);
+                // alpha and alpha_dot to round-off; alpha_ddot of the fitting method is a
+                // finite difference with ~1e-7 rad/s^2 round-off noise.
+                for (q, tol) in [(0, 1e-12), (1, 1e-9), (2, 1e-6)] {
+                    for k in 0..N - 1 {
+                        let (u, v) = (b1[q][k], b2[q][k]);
+                        assert!((u - v).abs() < tol, "{method:?} q={q} t={t} {u} {v}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn wave_travels_toward_the_tail_in_the_link_angles() {
+        // Equal links, small harmonic wave: link angle phi_j(t) ~ A k cos(k(x_mid_j - V_p t)),
+        // so link j+1 at t + l / V_p equals link j at t.
+        let p = WaveParams {
+            amplitude: 1e-4,
+            discretization: Discretization::Projection,
+            ..Default::default()
+        };
+        let r = WaveformReference::new(&p, &[0.1; 5]).unwrap();
+        let mut r1 = [0.0; 4];
+        let mut r2 = [0.0; 4];
+        let dt = 0.1 / 0.3;
+        let t = 0.25;
+        r.relative_angles(t, &mut r1);
+        r.relative_angles(t + dt, &mut r2);
+        // Robot index 3 is the head-adjacent link (j = 1), index 2 is j = 2.
+        for j in 1..4 {
+            assert!((r1[4 - j] - r2[4 - j - 1]).abs() < 1e-12);
+        }
+        // And it is not the same one period-fraction earlier (i.e. not a backward wave).
+        r.relative_angles(t - dt, &mut r2);
+        assert!((r1[3] - r2[2]).abs() > 1e-5);
+    }
+
+    fn check_derivatives(r: &WaveformReference, tol_d: f64, tol_dd: f64) {
+        let n = r.n_joints();
+        let (mut a, mut ad, mut add) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut b, mut bd, mut bdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let h = 1e-4;
+        let mut fp = vec![vec![0.0; n]; 5];
+        for i in 0..15 {
+            let t = 0.13 * i as f64;
+            r.eval(t, &mut a, &mut ad, &mut add);
+            // Independent 5-point differences of eval's alpha at a different step
+            // (and 5-point of the returned alpha_dot for the second derivative).
+            for (m, s) in [-2.0, -1.0, 0.0, 1.0, 2.0].iter().enumerate() {
+                r.eval(t + s * h, &mut b, &mut bd, &mut bdd);
+                fp[m].copy_from_slice(&b);
+            }
+            let (mut dmax, mut ddmax) = (1e-30f64, 1e-30f64);
+            for k in 0..n {
+                let fd = (fp[0][k] - 8.0 * fp[1][k] + 8.0 * fp[3][k] - fp[4][k]) / (12.0 * h);
+                dmax = dmax.max(ad[k].abs());
+                ddmax = ddmax.max(add[k].abs());
+                assert!(
+                    (ad[k] - fd).abs() < tol_d * (1.0 + ad[k].abs()),
+                    "dot k={k} t={t}"
+                );
+            }
+            for k in 0..n {
+                let mut g = [0.0; 5];
+                for (m, s) in [-2.0, -1.0, 0.0, 1.0, 2.0].iter().enumerate() {
+                    r.eval(t + s * h, &mut b, &mut bd, &mut bdd);
+                    g[m] = bd[k];
+                }
+                let fdd = (g[0] - 8.0 * g[1] + 8.0 * g[3] - g[4]) / (12.0 * h);
+                assert!(
+                    (add[k] - fdd).abs() < tol_dd * (1.0 + add[k].abs()),
+                    "ddot k={k} t={t}"
+                );
+            }
+            assert!(dmax > 1e-3 && ddmax > 1e-3);
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_projection() {
+        for shape in [WaveShape::Harmonic, WaveShape::Fractional] {
+            for amp in [0.094, 0.3] {
+                let r = make(shape, Discretization::Projection, amp);
+                check_derivatives(&r, 1e-9, 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_fitting() {
+        for shape in [
+            WaveShape::Harmonic,
+            WaveShape::Quadratic,
+            WaveShape::Fractional,
+        ] {
+            for amp in [0.094, 0.2] {
+                let r = make(shape, Discretization::Fitting, amp);
+                check_derivatives(&r, 1e-7, 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn projection_and_fitting_derivative_paths_agree_via_fd() {
+        // The projection reference's analytic derivatives vs the FD path applied to it.
+        let r = make(WaveShape::Linear, Discretization::Projection, 0.094);
+        let n = r.n_joints();
+        let (mut a, mut ad, mut add) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut b, mut bd, mut bdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let t = 0.61;
+        r.projection_derivatives(t, &mut a, &mut ad, &mut add);
+        r.fd_derivatives(t, &mut b, &mut bd, &mut bdd);
+        for k in 0..n {
+            assert!((a[k] - b[k]).abs() < 1e-15);
+            assert!((ad[k] - bd[k]).abs() < 1e-8);
+            assert!((add[k] - bdd[k]).abs() < 1e-7);
+        }
+    }
+
+    #[test]
+    fn rejects_bad_links() {
+        let p = WaveParams::default();
+        assert!(matches!(
+            WaveformReference::new(&p, &[0.1]),
+            Err(Error::InvalidConfig { .. })
+        ));
+        match WaveformReference::new(&p, &[0.1, -0.1, 0.1]) {
+            Err(Error::InvalidConfig { field, .. }) => assert_eq!(field, "link_lengths[1]"),
+            other => panic!("{other:?}"),
+        }
+        let bad = WaveParams {
+            frequency: 0.0,
+            ..Default::default()
+        };
+        match WaveformReference::new(&bad, &[0.1, 0.1]) {
+            Err(Error::InvalidConfig { field, .. }) => assert_eq!(field, "wave.frequency"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn set_alpha_w_changes_fractional_wave() {
+        let mut r = make(WaveShape::Fractional, Discretization::Fitting, 0.094);
+        let mut r1 = vec![0.0; N - 1];
+        let mut r2 = vec![0.0; N - 1];
+        r.relative_angles(0.3, &mut r1);
+        r.set_alpha_w(0.9);
+        assert_eq!(r.alpha_w(), 0.9);
+        r.relative_angles(0.3, &mut r2);
+        assert!(r1.iter().zip(&r2).any(|(a, b)| (a - b).abs() > 1e-3));
+    }
+}

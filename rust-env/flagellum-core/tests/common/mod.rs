@@ -1,0 +1,89 @@
+//! Shared helpers of the integration tests.
+#![allow(dead_code)]
+
+use flagellum_core::config::{JointParams, LinkParams, Model, RobotConfig};
+use flagellum_core::fluid::Flow;
+use flagellum_core::integrate::Rk4;
+use flagellum_core::sim::PrescribedSystem;
+use flagellum_core::swimmer::Swimmer;
+use flagellum_core::waveform::JointReference;
+
+/// A joint reference given by closures (value, first and second derivative).
+pub struct FnRef {
+    pub nj: usize,
+    pub period: f64,
+    pub f: Box<dyn Fn(f64, &mut [f64], &mut [f64], &mut [f64]) + Send + Sync>,
+}
+
+impl JointReference for FnRef {
+    fn n_joints(&self) -> usize {
+        self.nj
+    }
+    fn period(&self) -> f64 {
+        self.period
+    }
+    fn eval(&self, t: f64, a: &mut [f64], ad: &mut [f64], add: &mut [f64]) {
+        (self.f)(t, a, ad, add)
+    }
+}
+
+/// A chain of `n` equal links of length `l` with drag (c_par, c_perp), c_rot =
+/// c_perp l^2 / 12, masses `m` and added masses zero.
+pub fn uniform_chain(n: usize, l: f64, c_par: f64, c_perp: f64, m: f64, model: Model) -> Swimmer {
+    let links = LinkParams {
+        length: vec![l; n],
+        radius: vec![0.01; n],
+        mass: vec![m; n],
+        inertia: vec![m * l * l / 12.0; n],
+        c_par: vec![c_par; n],
+        c_perp: vec![c_perp; n],
+        c_rot: vec![c_perp * l * l / 12.0; n],
+        ca_par: vec![0.0; n],
+        ca_perp: vec![0.0; n],
+        ca_rot: vec![0.0; n],
+    };
+    let joints = JointParams {
+        actuated: vec![true; n - 1],
+        stiffness: vec![0.0; n - 1],
+        damping: vec![0.0; n - 1],
+    };
+    Swimmer::new(links, joints, model, Flow::Rest)
+}
+
+/// The thesis's 6-link robot.
+pub fn six_link() -> Swimmer {
+    Swimmer::from_config(&flagellum_core::config::builtin("six_link").unwrap()).unwrap()
+}
+
+/// Integrates the prescribed-shape body state from `body` over `[t0, t1]` by RK4 with step `dt`.
+pub fn run_body(
+    swimmer: &mut Swimmer,
+    reference: &dyn JointReference,
+    body: &mut [f64],
+    t0: f64,
+    t1: f64,
+    dt: f64,
+) {
+    let steps = ((t1 - t0) / dt).round() as usize;
+    let mut rk = Rk4::new(body.len());
+    let mut sys = PrescribedSystem::new(swimmer, reference).unwrap();
+    rk.integrate(&mut sys, t0, body, (t1 - t0) / steps as f64, steps)
+        .unwrap();
+}
+
+/// Config of the 6-link robot with a changed waveform shape.
+pub fn six_link_config() -> RobotConfig {
+    flagellum_core::config::builtin("six_link").unwrap()
+}
+
+/// J0 Bessel function by its power series (|x| < 10).
+pub fn bessel_j0(x: f64) -> f64 {
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let q = -(x * x) / 4.0;
+    for k in 1..80 {
+        term *= q / (k as f64 * k as f64);
+        sum += term;
+    }
+    sum
+}
