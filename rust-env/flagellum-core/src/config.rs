@@ -282,14 +282,27 @@ fn list_or(
 pub const MAX_LINKS: usize = 256;
 
 impl RobotConfig {
-    /// Parses a config from TOML text.
+    /// Parses a config from TOML text; errors name the field's dotted path.
     pub fn from_toml(text: &str) -> Result<RobotConfig> {
-        toml::from_str(text).map_err(|e| Error::config(toml_field(&e), e.message().to_string()))
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| Error::config("<toml>", e.message().to_string()))?;
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            Error::config(path, e.into_inner().message().to_string())
+        })
     }
 
-    /// Parses a config from JSON text.
+    /// Parses a config from JSON text; errors name the field's dotted path.
     pub fn from_json(text: &str) -> Result<RobotConfig> {
-        serde_json::from_str(text).map_err(|e| Error::config("<json>", e.to_string()))
+        let mut de = serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            // serde_json appends "at line L column C"; keep only the message.
+            let msg = inner.to_string();
+            let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
+            Error::config(path, msg)
+        })
     }
 
     /// Validates the config and applies the defaults of MODEL.md section 2.
@@ -439,15 +452,6 @@ impl RobotConfig {
                 damping,
             },
         ))
-    }
-}
-
-fn toml_field(e: &toml::de::Error) -> String {
-    // toml reports a span, not a path; the message names the key for unknown
-    // fields and type errors, so keep the location as a line reference.
-    match e.span() {
-        Some(span) => format!("<toml @ byte {}>", span.start),
-        None => "<toml>".into(),
     }
 }
 

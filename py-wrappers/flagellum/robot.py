@@ -1,0 +1,127 @@
+"""The user-facing robot: build from a config, swim under a waveform or gait, step under torques."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .config import ConfigLike, apply_override, load_config, resolve_parameters
+
+WAVE_SHAPES = ("harmonic", "linear", "quadratic", "fractional")
+
+
+@dataclass(frozen=True)
+class SwimResult:
+    """A prescribed-shape run: ``summary`` (floats) and ``trajectory`` (numpy arrays).
+
+    Summary keys: ``mean_speed`` (m/s, net head displacement over the measured periods
+    divided by their duration), ``forward_speed`` (m/s along the mean heading, positive
+    head first), ``net_displacement`` ([dx, dy] m), ``net_rotation`` (rad), ``period`` (s),
+    ``periods_measured``, ``body_length`` (m), ``speed_body_lengths`` (1/s),
+    ``mean_joint_power`` and ``mean_dissipated_power`` (W).
+
+    Trajectory keys: ``time`` (S,), ``head_pose`` (S, 3: theta, x, y), ``head_velocity``
+    (S, 3), ``link_pose`` (S, N, 3), ``alpha``, ``alphadot``, ``torque``, ``joint_power``
+    (S, N-1) and ``dissipated_power`` (S,).
+    """
+
+    summary: dict[str, Any]
+    trajectory: dict[str, np.ndarray]
+
+
+class Robot:
+    """A simulated robot from a config (built-in name, file or dict) with overrides.
+
+    >>> robot = Robot("six_link", overrides=["waveform.shape=fractional", "waveform.alpha_w=0.5"])
+    >>> robot.swim(periods=3).summary["mean_speed"] > 0
+    True
+    """
+
+    def __init__(
+        self,
+        config: ConfigLike = "six_link",
+        overrides: Iterable[str] | Mapping[str, Any] = (),
+    ) -> None:
+        self.config: dict[str, Any] = load_config(config, overrides)
+        self.links, self.joints = resolve_parameters(self.config)
+        self.swimmer = _core.Swimmer(json.dumps(self.config))
+
+    @property
+    def n_links(self) -> int:
+        """Number of links N, head included."""
+        return self.swimmer.n_links
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints N-1."""
+        return self.swimmer.n_joints
+
+    @property
+    def body_length(self) -> float:
+        """Total chain length (m)."""
+        return self.swimmer.body_length
+
+    def waveform(self, **overrides: Any) -> _core.Waveform:
+        """The config's waveform with field overrides (e.g. ``shape="linear"``, ``alpha_w=0.2``)."""
+        params = dict(self.config["waveform"])
+        for key, value in overrides.items():
+            apply_override(params, key, value)
+        return _core.Waveform(json.dumps(params), np.asarray(self.links["length"], dtype=np.float64))
+
+    def gait(self, times: np.ndarray, angles: np.ndarray, period: float | None = None) -> _core.Gait:
+        """A periodic gait table: ``times`` (T,), ``angles`` (T, N-1) in rad."""
+        angles = np.ascontiguousarray(angles, dtype=np.float64)
+        if angles.ndim != 2 or angles.shape[1] != self.n_joints:
+            raise ValueError(
+                f"invalid input `gait.angles`: expected shape (T, {self.n_joints}), got {angles.shape}"
+            )
+        return _core.Gait(np.ascontiguousarray(times, dtype=np.float64), angles, period)
+
+    def swim(
+        self,
+        reference: _core.Waveform | _core.Gait | None = None,
+        periods: float = 6.0,
+        transient_periods: float = 1.0,
+        samples_per_period: int = 50,
+        integrator: str = "rk4",
+        dt: float | None = None,
+    ) -> SwimResult:
+        """Prescribed-shape swimming (ideal joint servos) under a waveform or gait."""
+        ref = reference if reference is not None else self.waveform()
+        traj, summary = self.swimmer.run_prescribed(
+            ref,
+            periods=periods,
+            transient_periods=transient_periods,
+            samples_per_period=samples_per_period,
+            integrator=integrator,
+            dt=dt,
+        )
+        return SwimResult(summary=summary, trajectory=traj)
+
+    def initial_state(
+        self, theta_head: float = 0.0, q: tuple[float, float] = (0.0, 0.0), alpha: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Torque-driven state at rest: z = (theta_0..theta_{N-1}, q_x, q_y) [, zdot]."""
+        a = None if alpha is None else np.ascontiguousarray(alpha, dtype=np.float64)
+        return self.swimmer.initial_state(theta_head, q, a)
+
+    def step(
+        self, state: np.ndarray, torque: np.ndarray, n_steps: int = 1, dt: float | None = None, t: float = 0.0
+    ) -> np.ndarray:
+        """Torque-driven dynamics: ``n_steps`` RK4 steps with the joint torques (N m) held."""
+        return self.swimmer.step(
+            np.ascontiguousarray(state, dtype=np.float64),
+            np.ascontiguousarray(torque, dtype=np.float64),
+            n_steps,
+            dt,
+            t,
+        )
+
+    def link_positions(self, state: np.ndarray) -> np.ndarray:
+        """Centres of mass (N, 2) in m of every link for a state."""
+        return self.swimmer.link_positions(np.ascontiguousarray(state, dtype=np.float64))
