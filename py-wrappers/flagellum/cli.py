@@ -40,7 +40,9 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
         default=1.0,
         help="leading periods discarded before measuring (default 1)",
     )
-    p.add_argument("--samples", type=int, default=50, help="samples recorded per period (default 50)")
+    p.add_argument(
+        "--samples", type=int, default=50, help="samples recorded per period (default 50)"
+    )
     p.add_argument(
         "--integrator",
         choices=("rk4", "adaptive"),
@@ -55,14 +57,22 @@ def _build_parser() -> argparse.ArgumentParser:
 
     swim = sub.add_parser("swim", help="swim a robot under a waveform or gait (prescribed shape)")
     _add_robot_args(swim)
-    swim.add_argument("--waveform", choices=WAVE_SHAPES, help="beating waveform (default: the config's)")
-    swim.add_argument("--alpha", type=float, help="fractional order alpha_w in [0, 1] (fractional waveform)")
-    swim.add_argument("--gait", metavar="FILE.csv", help="gait table: time, then one column per joint (rad)")
+    swim.add_argument(
+        "--waveform", choices=WAVE_SHAPES, help="beating waveform (default: the config's)"
+    )
+    swim.add_argument(
+        "--alpha", type=float, help="fractional order alpha_w in [0, 1] (fractional waveform)"
+    )
+    swim.add_argument(
+        "--gait", metavar="FILE.csv", help="gait table: time, then one column per joint (rad)"
+    )
     swim.add_argument("--json", action="store_true", help="print one JSON object")
 
     speeds = sub.add_parser("speeds", help="mean speed of a robot for every waveform (a table)")
     _add_robot_args(speeds)
-    speeds.add_argument("--alphas", default="0.2,0.5,0.8", help="fractional orders (comma separated)")
+    speeds.add_argument(
+        "--alphas", default="0.2,0.5,0.8", help="fractional orders (comma separated)"
+    )
     speeds.add_argument("--json", action="store_true", help="print JSON rows")
 
     cfgs = sub.add_parser("configs", help="list the built-in configs or print one")
@@ -77,8 +87,10 @@ def _swim(args: argparse.Namespace) -> dict[str, Any]:
     if args.alpha is not None:
         shape = args.waveform or "fractional"
         if shape != "fractional":
-            raise ValueError(f"invalid input `--alpha`: applies to the fractional waveform, not {shape}")
-        overrides.append("waveform.shape=\"fractional\"")
+            raise ValueError(
+                f"invalid input `--alpha`: applies to the fractional waveform, not {shape}"
+            )
+        overrides.append('waveform.shape="fractional"')
         overrides.append(f"waveform.alpha_w={args.alpha!r}")
     robot = Robot(args.robot, overrides)
     if args.gait:
@@ -114,16 +126,26 @@ def _print_swim(out: dict[str, Any]) -> None:
     print(f"robot        {out['robot']} ({out['n_links']} links, {out['model']})")
     print(f"waveform     {wave}, period {out['period']:.4g} s")
     print(f"measured     {out['periods_measured']:.4g} periods")
-    print(f"mean speed   {out['mean_speed'] * 1e3:.3f} mm/s  ({out['speed_body_lengths']:.4f} body lengths/s)")
+    print(
+        f"mean speed   {out['mean_speed'] * 1e3:.3f} mm/s  ({out['speed_body_lengths']:.4f} body lengths/s)"
+    )
     print(f"forward      {out['forward_speed'] * 1e3:.3f} mm/s (along the mean heading)")
-    print(f"displacement [{dx * 1e3:.3f}, {dy * 1e3:.3f}] mm, rotation {out['net_rotation']:.4g} rad")
-    print(f"power        joints {out['mean_joint_power'] * 1e3:.4g} mW, fluid {out['mean_dissipated_power'] * 1e3:.4g} mW")
+    print(
+        f"displacement [{dx * 1e3:.3f}, {dy * 1e3:.3f}] mm, rotation {out['net_rotation']:.4g} rad"
+    )
+    print(
+        f"power        joints {out['mean_joint_power'] * 1e3:.4g} mW, fluid {out['mean_dissipated_power'] * 1e3:.4g} mW"
+    )
 
 
 def _speeds(args: argparse.Namespace) -> list[dict[str, Any]]:
     rows = []
     alphas = [float(a) for a in args.alphas.split(",") if a.strip()]
-    cases: list[tuple[str, float | None]] = [("harmonic", None), ("quadratic", None), ("linear", None)]
+    cases: list[tuple[str, float | None]] = [
+        ("harmonic", None),
+        ("quadratic", None),
+        ("linear", None),
+    ]
     cases += [("fractional", a) for a in alphas]
     for shape, alpha in cases:
         ns = argparse.Namespace(**vars(args), waveform=shape, alpha=alpha, gait=None)
@@ -153,11 +175,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.json:
                 print(json.dumps(rows))
             else:
-                print(f"| waveform | alpha_w | mean speed (mm/s) | body lengths/s |  ({rows[0]['robot']})")
+                print(
+                    f"| waveform | alpha_w | mean speed (mm/s) | body lengths/s |  ({rows[0]['robot']})"
+                )
                 print("| --- | --- | --- | --- |")
                 for r in rows:
                     a = f"{r['alpha_w']:g}" if "alpha_w" in r else "-"
-                    print(f"| {r['waveform']} | {a} | {r['mean_speed'] * 1e3:.2f} | {r['speed_body_lengths']:.4f} |")
+                    print(
+                        f"| {r['waveform']} | {a} | {r['mean_speed'] * 1e3:.2f} | {r['speed_body_lengths']:.4f} |"
+                    )
     except (ValueError, RuntimeError) as e:
         print(f"flagellum: error: {e}", file=sys.stderr)
         return 2

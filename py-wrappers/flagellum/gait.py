@@ -14,7 +14,9 @@ def read_gait_csv(path: str | Path, n_joints: int, period: float | None = None) 
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"invalid input `gait`: no such file {path}")
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = [
+        ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")
+    ]
     if lines and any(c.isalpha() for c in lines[0].replace("e", "").replace("E", "")):
         lines = lines[1:]  # header row
     try:
@@ -23,7 +25,9 @@ def read_gait_csv(path: str | Path, n_joints: int, period: float | None = None) 
         raise ValueError(f"invalid input `gait`: {path}: {e}") from None
     widths = {len(r) for r in rows}
     if len(widths) > 1:
-        raise ValueError(f"invalid input `gait`: {path}: rows have different widths {sorted(widths)}")
+        raise ValueError(
+            f"invalid input `gait`: {path}: rows have different widths {sorted(widths)}"
+        )
     table = np.asarray(rows, dtype=np.float64)
     if table.ndim != 2 or table.shape[0] < 3:
         raise ValueError(f"invalid input `gait`: {path}: needs at least 3 rows of numbers")

@@ -71,9 +71,13 @@ class Robot:
         params = dict(self.config["waveform"])
         for key, value in overrides.items():
             apply_override(params, key, value)
-        return _core.Waveform(json.dumps(params), np.asarray(self.links["length"], dtype=np.float64))
+        return _core.Waveform(
+            json.dumps(params), np.asarray(self.links["length"], dtype=np.float64)
+        )
 
-    def gait(self, times: np.ndarray, angles: np.ndarray, period: float | None = None) -> _core.Gait:
+    def gait(
+        self, times: np.ndarray, angles: np.ndarray, period: float | None = None
+    ) -> _core.Gait:
         """A periodic gait table: ``times`` (T,), ``angles`` (T, N-1) in rad."""
         angles = np.ascontiguousarray(angles, dtype=np.float64)
         if angles.ndim != 2 or angles.shape[1] != self.n_joints:
@@ -104,14 +108,22 @@ class Robot:
         return SwimResult(summary=summary, trajectory=traj)
 
     def initial_state(
-        self, theta_head: float = 0.0, q: tuple[float, float] = (0.0, 0.0), alpha: np.ndarray | None = None
+        self,
+        theta_head: float = 0.0,
+        q: tuple[float, float] = (0.0, 0.0),
+        alpha: np.ndarray | None = None,
     ) -> np.ndarray:
         """Torque-driven state at rest: z = (theta_0..theta_{N-1}, q_x, q_y) [, zdot]."""
         a = None if alpha is None else np.ascontiguousarray(alpha, dtype=np.float64)
         return self.swimmer.initial_state(theta_head, q, a)
 
     def step(
-        self, state: np.ndarray, torque: np.ndarray, n_steps: int = 1, dt: float | None = None, t: float = 0.0
+        self,
+        state: np.ndarray,
+        torque: np.ndarray,
+        n_steps: int = 1,
+        dt: float | None = None,
+        t: float = 0.0,
     ) -> np.ndarray:
         """Torque-driven dynamics: ``n_steps`` RK4 steps with the joint torques (N m) held."""
         return self.swimmer.step(

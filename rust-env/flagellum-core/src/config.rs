@@ -321,7 +321,7 @@ impl RobotConfig {
         require_positive("fluid.density", rho)?;
         self.fluid.flow.validate("fluid.flow")?;
         crate::error::require_in_range("sim.dt", self.sim.dt, 1e-9, 1.0)?;
-        if !(self.sim.dt > 0.0) {
+        if self.sim.dt.is_nan() || self.sim.dt <= 0.0 {
             return Err(Error::config("sim.dt", "must be > 0"));
         }
         self.waveform.validate("waveform")?;

@@ -16,6 +16,10 @@
 //! every Jacobian product is a prefix or suffix sum, so the generalized force
 //! is O(N) and the chain matrix `sum_i J_i^T A_i J_i` is O(N^2) with a few
 //! flops per entry.
+//!
+//! The chain matrix lives in an (N+2) x (N+2) column-major `DMatrix`; the hot
+//! path ([`ChainGeometry::assemble`]) writes only its lower triangle, which is
+//! all a Cholesky factorization reads. Nothing here allocates.
 
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
@@ -52,10 +56,10 @@ impl ChainGeometry {
 
     /// Link tangents and normals from the link angles.
     pub fn frames(&self, theta: &[f64], t: &mut [Vector2<f64>], nrm: &mut [Vector2<f64>]) {
-        for i in 0..theta.len() {
-            let (s, c) = theta[i].sin_cos();
-            t[i] = Vector2::new(c, s);
-            nrm[i] = Vector2::new(-s, c);
+        for ((th, ti), ni) in theta.iter().zip(t.iter_mut()).zip(nrm.iter_mut()) {
+            let (s, c) = th.sin_cos();
+            *ti = Vector2::new(c, s);
+            *ni = Vector2::new(-s, c);
         }
     }
 
@@ -116,9 +120,23 @@ impl ChainGeometry {
         out[n + 1] = prefix.y;
     }
 
-    /// Assembles `K = sum_i J_i^T A_i J_i + diag(d)` (d on the angle block) into
-    /// `k` ((N+2) x (N+2), symmetric, fully written). `a` are the per-link 2x2
-    /// symmetric matrices (drag R_i or mass m_i I + A_i), `d` the rotational terms.
+    /// Assembles the lower triangle (row >= column) of
+    /// `K = sum_i J_i^T A_i J_i + diag(d)` (d on the angle block) into `k`
+    /// ((N+2) x (N+2); the strict upper triangle is not touched, see
+    /// [`mirror_lower`] for the full symmetric matrix). `a` are the per-link
+    /// 2x2 symmetric matrices (drag R_i or mass m_i I + A_i), `d` the
+    /// rotational terms.
+    ///
+    /// With S_j = sum_{i<j} A_i (a prefix sum) and P_j = chat_j S_j + cdiag_j A_j,
+    /// the entries are
+    ///
+    /// ```text
+    /// K[j][j] = n_j . (chat_j^2 S_j + cdiag_j^2 A_j) n_j + d_j
+    /// K[k][j] = chat_k n_k . P_j n_j          (j < k < N)
+    /// K[q][j] = -P_j n_j,   K[q][q] = S_N = sum_i A_i
+    /// ```
+    ///
+    /// so column j (rows j..N+1) is written front to back in one pass.
     pub fn assemble(
         &self,
         a: &[Matrix2<f64>],
@@ -127,28 +145,34 @@ impl ChainGeometry {
         k: &mut DMatrix<f64>,
     ) {
         let n = self.n();
+        let m = n + 2;
+        assert_eq!(k.shape(), (m, m), "chain matrix must be (N+2) x (N+2)");
+        let cols = k.as_mut_slice();
         let mut prefix = Matrix2::zeros();
-        // rows[j] = n_j^T P_j with P_j = chat_j S_j + cdiag_j A_j.
-        for j in 0..n {
-            let pj = prefix * self.chat[j] + a[j] * self.cdiag[j];
-            let wj = prefix * self.chat[j].powi(2) + a[j] * self.cdiag[j].powi(2);
+        for (j, col) in cols.chunks_exact_mut(m).take(n).enumerate() {
+            let (chat, cdiag) = (self.chat[j], self.cdiag[j]);
+            let pj = prefix * chat + a[j] * cdiag;
+            let wj = prefix * chat.powi(2) + a[j] * cdiag.powi(2);
             let row = pj.transpose() * nrm[j]; // (n_j^T P_j)^T
-            k[(j, j)] = nrm[j].dot(&(wj * nrm[j])) + d[j];
-            for kk in j + 1..n {
-                let v = self.chat[kk] * row.dot(&nrm[kk]);
-                k[(j, kk)] = v;
-                k[(kk, j)] = v;
+            // Rows j (diagonal), j+1..N-1 (angles) and N, N+1 (q) of column j.
+            let (diag, below) = col[j..].split_at_mut(1);
+            let (angles, q) = below.split_at_mut(n - 1 - j);
+            diag[0] = nrm[j].dot(&(wj * nrm[j])) + d[j];
+            for ((kv, ck), nk) in angles
+                .iter_mut()
+                .zip(&self.chat[j + 1..])
+                .zip(&nrm[j + 1..])
+            {
+                *kv = ck * row.dot(nk);
             }
-            k[(j, n)] = -row.x;
-            k[(j, n + 1)] = -row.y;
-            k[(n, j)] = -row.x;
-            k[(n + 1, j)] = -row.y;
+            q[0] = -row.x;
+            q[1] = -row.y;
             prefix += a[j];
         }
-        k[(n, n)] = prefix[(0, 0)];
-        k[(n, n + 1)] = prefix[(0, 1)];
-        k[(n + 1, n)] = prefix[(1, 0)];
-        k[(n + 1, n + 1)] = prefix[(1, 1)];
+        // The q block: K[n][n], K[n+1][n] (column n) and K[n+1][n+1].
+        cols[n * m + n] = prefix[(0, 0)];
+        cols[n * m + n + 1] = prefix[(1, 0)];
+        cols[(n + 1) * m + n + 1] = prefix[(1, 1)];
     }
 
     /// The dense Jacobian J_i (2 x (N+2)) of link i's centre of mass, for tests
@@ -186,12 +210,19 @@ pub fn add_joint_torques(v: &[f64], out: &mut [f64]) {
 
 /// Joint angles alpha = D theta.
 pub fn joint_angles(theta: &[f64], alpha: &mut [f64]) {
-    for k in 0..alpha.len() {
-        alpha[k] = theta[k + 1] - theta[k];
+    for (a, w) in alpha.iter_mut().zip(theta.windows(2)) {
+        *a = w[1] - w[0];
     }
 }
 
-/// Adds `D^T B D` (joint damping B_k) to the angle block of `k`.
+/// Copies the lower triangle of the square matrix `k` onto its upper
+/// triangle, completing a matrix from [`ChainGeometry::assemble`].
+pub fn mirror_lower(k: &mut DMatrix<f64>) {
+    k.fill_upper_triangle_with_lower_triangle();
+}
+
+/// Adds `D^T B D` (joint damping B_k) to the angle block of `k` (both
+/// triangles).
 pub fn add_joint_damping(b: &[f64], k: &mut DMatrix<f64>) {
     for (j, bj) in b.iter().enumerate() {
         if *bj != 0.0 {
@@ -275,21 +306,21 @@ mod tests {
         let mut zd: Vec<f64> = thd.to_vec();
         zd.extend([qd.x, qd.y]);
         let zd = nalgebra::DVector::from_vec(zd);
-        for i in 0..n {
-            let vi = g.jacobian(i, &nrm) * &zd;
-            assert!((vi - v[i]).norm() < 1e-14);
+        for (i, vi) in v.iter().enumerate() {
+            let dense = g.jacobian(i, &nrm) * &zd;
+            assert!((dense - vi).norm() < 1e-14);
         }
         // Jdot zdot by central difference of J along theta(t) = theta + thd t.
         let mut a = vec![Vector2::zeros(); n];
         g.bias_accelerations(&thd, &t, &mut a);
         let h = 1e-6;
-        for i in 0..n {
-            let tp: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x + d * h).collect();
-            let tm: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x - d * h).collect();
-            let (_, np) = frames(&g, &tp);
-            let (_, nm) = frames(&g, &tm);
+        let tp: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x + d * h).collect();
+        let tm: Vec<f64> = theta.iter().zip(&thd).map(|(x, d)| x - d * h).collect();
+        let (_, np) = frames(&g, &tp);
+        let (_, nm) = frames(&g, &tm);
+        for (i, ai) in a.iter().enumerate() {
             let fd = (g.jacobian(i, &np) * &zd - g.jacobian(i, &nm) * &zd) / (2.0 * h);
-            assert!((fd - a[i]).norm() < 1e-8, "bias {i}");
+            assert!((fd - ai).norm() < 1e-8, "bias {i}");
         }
     }
 
@@ -305,8 +336,11 @@ mod tests {
             })
             .collect();
         let d: Vec<f64> = (0..n).map(|i| 1e-3 * (i + 1) as f64).collect();
-        let mut k = DMatrix::zeros(n + 2, n + 2);
+        // Poison the upper triangle: assemble must write the lower one only.
+        let mut k = DMatrix::from_element(n + 2, n + 2, f64::NAN);
         g.assemble(&a, &d, &nrm, &mut k);
+        mirror_lower(&mut k);
+        assert!(k.iter().all(|v| v.is_finite()), "lower triangle not fully written");
         let mut dense = DMatrix::<f64>::zeros(n + 2, n + 2);
         for i in 0..n {
             let j = g.jacobian(i, &nrm);

@@ -1,0 +1,54 @@
+# One set of commands for people, hooks and CI.
+#   make demo   - the main job: swim every built-in robot and print the 6-link speed table
+#   make test   - lint, Rust tests (unit + physics invariants) and Python tests
+#   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
+#   make bench  - criterion benchmarks of the physics step
+#   make build  - (re)build the Python extension into the project's virtual environment
+# Every target installs what it needs into ./.venv (python3 -m venv) first.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+CARGO  ?= cargo
+
+.PHONY: build demo test test-rust test-py lint fmt bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+
+build: $(BIN)/python
+	$(BIN)/pip install --quiet -e ".[test,plot]"
+
+demo: build
+	@for robot in six_link purcell ipmc_3link; do \
+		echo "== flagellum swim $$robot"; $(BIN)/flagellum swim $$robot || exit 1; echo; \
+	done
+	@echo "== flagellum speeds six_link (README table)"
+	$(BIN)/flagellum speeds six_link
+
+lint: build
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(BIN)/ruff check py-wrappers tests agents
+	$(BIN)/ruff format --check py-wrappers tests agents
+
+fmt: build
+	$(CARGO) fmt --all
+	$(BIN)/ruff check --fix py-wrappers tests agents
+
+test-rust:
+	$(CARGO) test -p flagellum-core --release
+
+# pytest exits 5 when it collected no test: that is a failure here, like any non-zero code.
+test-py: build
+	$(BIN)/pytest; code=$$?; \
+	if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; exit $$code
+
+test: lint test-rust test-py
+
+bench:
+	$(CARGO) bench -p flagellum-core --bench step
+
+clean:
+	rm -rf $(VENV) target
