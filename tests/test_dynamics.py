@@ -107,3 +107,41 @@ def test_passive_spring_relaxes_to_straight_at_medium_re():
     s = robot.step(s, np.zeros(robot.n_joints), n_steps=20000, dt=1e-3)
     alpha = np.diff(s[: robot.n_links])
     assert np.max(np.abs(alpha)) < 1e-3
+
+
+def _mechanical_energy(robot: Robot, s: np.ndarray) -> float:
+    """Kinetic energy of links and added mass plus spring energy, from the independent model."""
+    n = robot.n_links
+    z, zdot = s[: n + 2], s[n + 2 :]
+    jac = ref.jacobians(z, np.asarray(robot.links["length"]))
+    lk = robot.links
+    e = 0.0
+    for i in range(n):
+        t = np.array([np.cos(z[i]), np.sin(z[i])])
+        nr = np.array([-np.sin(z[i]), np.cos(z[i])])
+        m = (
+            lk["mass"][i] * np.eye(2)
+            + lk["ca_par"][i] * np.outer(t, t)
+            + lk["ca_perp"][i] * np.outer(nr, nr)
+        )
+        v = jac[i] @ zdot
+        e += 0.5 * v @ m @ v + 0.5 * (lk["inertia"][i] + lk["ca_rot"][i]) * zdot[i] ** 2
+    alpha = np.diff(z[:n])
+    return e + 0.5 * float(np.sum(np.asarray(robot.joints["stiffness"]) * alpha**2))
+
+
+def test_medium_re_energy_balance_with_added_mass():
+    # Free vibration of a sprung chain: the mechanical energy (inertia + added mass +
+    # springs) lost equals the energy dissipated by the fluid.
+    robot = Robot("six_link", {"model": "medium_re", "joints.stiffness": 0.02})
+    s0 = robot.initial_state(alpha=np.array([0.5, -0.4, 0.3, -0.2, 0.4, -0.3]))
+    k, dt = 3000, 1e-3
+    out = robot.rollout(s0, np.zeros((k, robot.n_joints)), substeps=1, dt=dt)
+    n = robot.n_links + 2
+    last = out["state"][-1]
+    p_end = robot.swimmer.power(k * dt, last[:n], last[n:], np.zeros(robot.n_joints))["dissipated"]
+    p = np.append(out["dissipated_power"], p_end)
+    dissipated = float(np.sum(0.5 * (p[1:] + p[:-1])) * dt)
+    e0, e1 = _mechanical_energy(robot, s0), _mechanical_energy(robot, last)
+    assert e1 < 0.5 * e0
+    assert e0 - e1 == pytest.approx(dissipated, rel=1e-4)

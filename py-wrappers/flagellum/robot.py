@@ -134,6 +134,21 @@ class Robot:
             t,
         )
 
+    def rollout(
+        self, state: np.ndarray, torques: np.ndarray, substeps: int = 1, dt: float | None = None
+    ) -> dict[str, np.ndarray]:
+        """Torque-driven rollout: row k of ``torques`` (K, N-1) held for ``substeps`` RK4 steps.
+
+        Returns ``time`` (K+1,), ``state`` (K+1, state_dim), ``joint_power`` (K, N-1) and
+        ``dissipated_power`` (K,) (W, at each interval's start).
+        """
+        return self.swimmer.rollout(
+            np.ascontiguousarray(state, dtype=np.float64),
+            np.ascontiguousarray(torques, dtype=np.float64),
+            substeps,
+            dt,
+        )
+
     def link_positions(self, state: np.ndarray) -> np.ndarray:
         """Centres of mass (N, 2) in m of every link for a state."""
         return self.swimmer.link_positions(np.ascontiguousarray(state, dtype=np.float64))

@@ -339,3 +339,75 @@ pub fn summarize(
         mean_dissipated_power,
     }
 }
+
+/// A torque-driven rollout, row-major: `state` is (K+1) x state_dim, the
+/// power arrays have one row per control interval, taken at its start.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct TorqueTrajectory {
+    /// Times of the states (s), K+1.
+    pub time: Vec<f64>,
+    /// States at the interval boundaries, (K+1) x state_dim.
+    pub state: Vec<f64>,
+    /// Joint power u_k alphadot_k at each interval's start (W), K x (N-1).
+    pub joint_power: Vec<f64>,
+    /// Fluid dissipation at each interval's start (W), K.
+    pub dissipated_power: Vec<f64>,
+}
+
+/// Runs the torque-driven dynamics from `state` under a torque schedule:
+/// `torques` holds K rows of N-1 torques (N m), row k held for `substeps`
+/// RK4 steps of `dt` (zero-order hold, as a controller would apply them).
+pub fn run_torque(
+    swimmer: &mut Swimmer,
+    state: &[f64],
+    torques: &[f64],
+    substeps: usize,
+    dt: f64,
+) -> Result<TorqueTrajectory> {
+    let dim = swimmer.state_dim();
+    let n = swimmer.n_links();
+    let nj = n - 1;
+    crate::swimmer::check_len("state", state, dim)?;
+    if torques.len() % nj != 0 {
+        return Err(Error::input(
+            "torques",
+            format!(
+                "length {} is not a multiple of the {nj} joints",
+                torques.len()
+            ),
+        ));
+    }
+    if let Some(i) = torques.iter().position(|v| !v.is_finite()) {
+        return Err(Error::input(
+            "torques",
+            format!("element {i} is not finite"),
+        ));
+    }
+    if !(dt.is_finite() && dt > 0.0) || substeps == 0 {
+        return Err(Error::input("dt/substeps", "need dt > 0 and substeps >= 1"));
+    }
+    let k = torques.len() / nj;
+    let mut out = TorqueTrajectory::default();
+    let mut y = state.to_vec();
+    let mut dy = vec![0.0; dim];
+    let mut rk = Rk4::new(dim);
+    out.time.push(0.0);
+    out.state.extend_from_slice(&y);
+    for row in 0..k {
+        let u = &torques[row * nj..(row + 1) * nj];
+        let t0 = row as f64 * substeps as f64 * dt;
+        swimmer.torque_rhs(t0, &y, u, &mut dy)?;
+        let zdot = match swimmer.model() {
+            Model::LowRe => &dy[..n + 2],
+            Model::MediumRe => &y[n + 2..],
+        };
+        let p = swimmer.power(t0, &y[..n + 2], &zdot.to_vec(), u)?;
+        out.joint_power.extend_from_slice(&p.joint);
+        out.dissipated_power.push(p.dissipated);
+        let mut sys = TorqueSystem { swimmer, torque: u };
+        let t1 = rk.integrate(&mut sys, t0, &mut y, dt, substeps)?;
+        out.time.push(t1);
+        out.state.extend_from_slice(&y);
+    }
+    Ok(out)
+}

@@ -3,10 +3,13 @@
 
 use flagellum_core::config::{Model, RobotConfig};
 use flagellum_core::integrate::Rk4;
-use flagellum_core::sim::{Integrator, RunOptions, TorqueSystem, run_prescribed};
+use flagellum_core::sim::{Integrator, RunOptions, TorqueSystem, run_prescribed, run_torque};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -189,6 +192,41 @@ impl PySwimmer {
         })
         .py()?;
         Ok(y.into_pyarray(py))
+    }
+
+    /// Torque-driven rollout under a schedule `torques` (K, N-1) in N m, each
+    /// row held for `substeps` RK4 steps of `dt` (default: the config's).
+    /// Returns a dict: `time` (K+1,), `state` (K+1, state_dim), `joint_power`
+    /// (K, N-1) and `dissipated_power` (K,) at each interval's start. Releases the GIL.
+    #[pyo3(signature = (state, torques, substeps=1, dt=None))]
+    fn rollout<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: PyReadonlyArray1<'_, f64>,
+        torques: PyReadonlyArray2<'_, f64>,
+        substeps: usize,
+        dt: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let y0 = finite_slice("state", &state)?.to_vec();
+        let nj = self.inner.n_joints();
+        if torques.shape()[1] != nj {
+            return Err(PyValueError::new_err(format!(
+                "invalid input `torques`: expected shape (K, {nj}), got {:?}",
+                torques.shape()
+            )));
+        }
+        let u: Vec<f64> = torques.as_array().iter().copied().collect();
+        let h = dt.unwrap_or(self.dt);
+        let inner = &mut self.inner;
+        let tr = py.detach(|| run_torque(inner, &y0, &u, substeps, h)).py()?;
+        let k = tr.dissipated_power.len();
+        let dim = self.inner.state_dim();
+        let d = PyDict::new(py);
+        d.set_item("time", tr.time.into_pyarray(py))?;
+        d.set_item("state", array2(py, tr.state, k + 1, dim)?)?;
+        d.set_item("joint_power", array2(py, tr.joint_power, k, nj)?)?;
+        d.set_item("dissipated_power", tr.dissipated_power.into_pyarray(py))?;
+        Ok(d)
     }
 
     /// Generalized coordinates z of a torque-driven state (the first N+2 entries).

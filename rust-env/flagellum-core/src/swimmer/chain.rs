@@ -340,7 +340,10 @@ mod tests {
         let mut k = DMatrix::from_element(n + 2, n + 2, f64::NAN);
         g.assemble(&a, &d, &nrm, &mut k);
         mirror_lower(&mut k);
-        assert!(k.iter().all(|v| v.is_finite()), "lower triangle not fully written");
+        assert!(
+            k.iter().all(|v| v.is_finite()),
+            "lower triangle not fully written"
+        );
         let mut dense = DMatrix::<f64>::zeros(n + 2, n + 2);
         for i in 0..n {
             let j = g.jacobian(i, &nrm);

@@ -53,22 +53,16 @@ impl Swimmer {
         }
     }
 
-    /// Cholesky solve of the assembled `ws.k` against `ws.rhs` (in place).
+    /// Solves `ws.k x = ws.rhs` in place (x into `ws.rhs`) by Cholesky; reads
+    /// the lower triangle of `ws.k` and leaves its factor L there.
     fn solve_chain(&mut self) -> Result<()> {
-        let k = std::mem::replace(&mut self.ws.k, nalgebra::DMatrix::zeros(0, 0));
-        match k.cholesky() {
-            Some(ch) => {
-                ch.solve_mut(&mut self.ws.rhs);
-                self.ws.k = ch.unpack();
-                Ok(())
-            }
-            None => {
-                let n = self.n_links() + 2;
-                self.ws.k = nalgebra::DMatrix::zeros(n, n);
-                Err(Error::Numerical(
-                    "chain matrix is not positive definite (non-finite state?)".into(),
-                ))
-            }
+        let n = self.ws.rhs.len();
+        if cholesky_solve(self.ws.k.as_mut_slice(), n, self.ws.rhs.as_mut_slice()) {
+            Ok(())
+        } else {
+            Err(Error::Numerical(
+                "chain matrix is not positive definite (non-finite state?)".into(),
+            ))
         }
     }
 
@@ -76,13 +70,13 @@ impl Swimmer {
     /// into `ws.joint`; passive joints take no actuator torque.
     fn joint_torque(&mut self, u: &[f64], with_damping: bool) {
         let ws = &mut self.ws;
-        for k in 0..ws.alpha.len() {
-            let act = if self.joints.actuated[k] { u[k] } else { 0.0 };
-            let mut tau = act - self.joints.stiffness[k] * ws.alpha[k];
+        let j = &self.joints;
+        for (k, tau) in ws.joint.iter_mut().enumerate() {
+            let act = if j.actuated[k] { u[k] } else { 0.0 };
+            *tau = act - j.stiffness[k] * ws.alpha[k];
             if with_damping {
-                tau -= self.joints.damping[k] * ws.alphadot[k];
+                *tau -= j.damping[k] * ws.alphadot[k];
             }
-            ws.joint[k] = tau;
         }
     }
 
@@ -110,16 +104,22 @@ impl Swimmer {
                 let s = &ws.flow[i];
                 ws.force[i] = ws.mats[i] * s.velocity;
                 ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
-            } else {
-                ws.force[i] = Vector2::zeros();
-                ws.torque[i] = 0.0;
             }
         }
         self.geometry
             .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
         super::add_joint_damping(&self.joints.damping, &mut ws.k);
-        self.geometry
-            .generalized_force(&ws.force, &ws.torque, &ws.normal, ws.rhs.as_mut_slice());
+        if moving {
+            self.geometry.generalized_force(
+                &ws.force,
+                &ws.torque,
+                &ws.normal,
+                ws.rhs.as_mut_slice(),
+            );
+        } else {
+            // Fluid at rest: no fluid term, only the joints drive the chain.
+            ws.rhs.fill(0.0);
+        }
         super::joint_angles(&z[..n], &mut ws.alpha);
         self.joint_torque(u, false);
         super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
@@ -311,6 +311,7 @@ impl Swimmer {
                 }
                 self.geometry
                     .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+                super::mirror_lower(&mut ws.k);
                 self.geometry
                     .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
                 Self::shape_vector(alphadot, &mut shape);
@@ -322,11 +323,12 @@ impl Swimmer {
             }
             Model::MediumRe => {
                 Self::shape_vector(alphadot, &mut shape);
-                for i in 0..n {
-                    self.ws.thetadot[i] = body[3] + shape[i];
+                for (thd, s) in self.ws.thetadot.iter_mut().zip(&shape) {
+                    *thd = body[3] + s;
                 }
                 self.medium_re_forces(Vector2::new(body[4], body[5]));
                 let ws = &mut self.ws;
+                super::mirror_lower(&mut ws.k);
                 self.geometry
                     .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
                 Self::shape_vector(alphaddot, &mut shape);
@@ -411,17 +413,15 @@ impl Swimmer {
             }
         };
         let ws = &mut self.ws;
+        super::mirror_lower(&mut ws.k);
         self.geometry
             .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
         // g = K x - Q = D^T tau, tau the net joint torque.
-        let mut g = vec![0.0; n + 2];
-        for r in 0..n + 2 {
-            let mut s = -ws.gforce[r];
-            for c in 0..n + 2 {
-                s += ws.k[(r, c)] * acc_or_vel[c];
-            }
-            g[r] = s;
-        }
+        let g: Vec<f64> =
+            ws.k.row_iter()
+                .zip(&ws.gforce)
+                .map(|(row, q)| row.iter().zip(&acc_or_vel).fold(-q, |s, (k, x)| s + k * x))
+                .collect();
         // (D^T tau)_j = tau_{j-1} - tau_j  =>  tau_j = tau_{j-1} - g_j.
         let mut u = vec![0.0; n - 1];
         let mut prev = 0.0;
@@ -453,14 +453,14 @@ impl Swimmer {
         );
         let l = &self.links;
         let mut dissipated = 0.0;
-        for i in 0..n {
+        for (i, thd) in zdot[..n].iter().enumerate() {
             let s = &ws.flow[i];
             let w = ws.vel[i] - s.velocity;
             let (t, nr) = (ws.tangent[i], ws.normal[i]);
             let omega_f = nr.dot(&(s.gradient * t));
             dissipated += l.c_par[i] * w.dot(&t).powi(2)
                 + l.c_perp[i] * w.dot(&nr).powi(2)
-                + l.c_rot[i] * (zdot[i] - omega_f).powi(2);
+                + l.c_rot[i] * (thd - omega_f).powi(2);
         }
         let mut joint = vec![0.0; n - 1];
         let mut damper = 0.0;
@@ -475,6 +475,63 @@ impl Swimmer {
             damper,
         })
     }
+}
+
+/// Cholesky factorization and solve in place: `k` is an `m` x `m` symmetric
+/// positive definite matrix in column-major order of which only the lower
+/// triangle is read; it is overwritten by its factor L (K = L L^T, lower
+/// triangle), and `b` (m) by the solution x of K x = b. Returns false, with
+/// `k` and `b` partly overwritten, if a pivot is not positive (K not positive
+/// definite, or not finite).
+///
+/// Left-looking column form: column j of L is column j of K minus
+/// `L[j][c] * (column c of L)` for every finished column c < j, scaled by
+/// the square root of its diagonal entry; then L y = b forward by columns
+/// and L^T x = y backward by dot products. Every inner loop runs over
+/// contiguous column slices.
+fn cholesky_solve(k: &mut [f64], m: usize, b: &mut [f64]) -> bool {
+    debug_assert_eq!(k.len(), m * m);
+    debug_assert_eq!(b.len(), m);
+    for j in 0..m {
+        let (done, rest) = k.split_at_mut(j * m);
+        let col = &mut rest[j..m];
+        for prev in done.chunks_exact(m) {
+            let f = -prev[j];
+            for (x, l) in col.iter_mut().zip(&prev[j..]) {
+                *x += f * l;
+            }
+        }
+        let (diag, below) = col.split_at_mut(1);
+        // Not `> 0` (including NaN): not positive definite.
+        if diag[0].is_nan() || diag[0] <= 0.0 {
+            return false;
+        }
+        let ljj = diag[0].sqrt();
+        diag[0] = ljj;
+        for x in below {
+            *x /= ljj;
+        }
+    }
+    // L y = b.
+    for (j, col) in k.chunks_exact(m).enumerate() {
+        let (done, rest) = b.split_at_mut(j + 1);
+        let yj = done[j] / col[j];
+        done[j] = yj;
+        for (bi, l) in rest.iter_mut().zip(&col[j + 1..]) {
+            *bi -= l * yj;
+        }
+    }
+    // L^T x = y.
+    for (j, col) in k.chunks_exact(m).enumerate().rev() {
+        let (head, tail) = b.split_at_mut(j + 1);
+        let s: f64 = col[j + 1..]
+            .iter()
+            .zip(tail.iter())
+            .map(|(l, x)| l * x)
+            .sum();
+        head[j] = (head[j] - s) / col[j];
+    }
+    true
 }
 
 /// `g -= K x` for the dense chain matrix.

@@ -14,7 +14,7 @@
 mod chain;
 mod dynamics;
 
-pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles};
+pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
 pub use dynamics::PowerReport;
 
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
