@@ -251,6 +251,9 @@ fn long_filament_matches_the_infinite_travelling_wave_result() {
     let v = (w / kk) * bessel_j0(psi0);
     let expect = v * (ratio - 1.0) * s_avg / (1.0 + (ratio - 1.0) * s_avg);
     let rel = (speed - expect).abs() / expect;
+    eprintln!(
+        "long filament: chain {speed:.6} m/s, infinite-filament RFT {expect:.6} m/s, rel {rel:.4}"
+    );
     assert!(
         rel < 0.05,
         "chain {speed:.5} m/s vs RFT {expect:.5} m/s (rel {rel:.3})"
@@ -290,6 +293,10 @@ fn small_amplitude_harmonic_tail_tends_to_the_rft_speed() {
         "swims head first, against the wave"
     );
     let rel = (sum.forward_speed - expect).abs() / expect;
+    eprintln!(
+        "small amplitude: chain {:.6} m/s, RFT {expect:.6} m/s, rel {rel:.4}",
+        sum.forward_speed
+    );
     assert!(
         rel < 0.08,
         "{} vs {expect} (rel {rel:.3})",
@@ -464,6 +471,10 @@ fn purcell_small_loop_law_and_reciprocal_stroke() {
     let area = PI * eps * eps;
     let expect = (ratio - 1.0) * 5.0 / 243.0 * area;
     let got = g[1].hypot(g[2]) / length;
+    eprintln!(
+        "purcell small loop: |dx|/L = {got:.6e}, law {expect:.6e}, ratio {:.4}",
+        got / expect
+    );
     assert!(
         (got - expect).abs() / expect < 0.03,
         "|dx|/L = {got:.4e}, small-loop law {expect:.4e}"

@@ -17,9 +17,19 @@
 //! is O(N) and the chain matrix `sum_i J_i^T A_i J_i` is O(N^2) with a few
 //! flops per entry.
 //!
-//! The chain matrix lives in an (N+2) x (N+2) column-major `DMatrix`; the hot
-//! path ([`ChainGeometry::assemble`]) writes only its lower triangle, which is
-//! all a Cholesky factorization reads. Nothing here allocates.
+//! The same prefix sums show that the chain matrix K is *semiseparable*: with
+//! r_j = P_j n_j (see [`ChainGeometry::assemble`]) and u_k = chat_k n_k, every
+//! entry below the diagonal is a dot product of two 2-vectors,
+//!
+//! ```text
+//! K[k][j] = u_k . r_j   (k > j),   u_{q_x} = (-1, 0),  u_{q_y} = (0, -1),
+//! ```
+//!
+//! and its Cholesky factor inherits the form, L[k][j] = u_k . w_j. So the hot
+//! path solves `K x = b` in O(N) without forming K ([`ChainSolver`]); the dense
+//! matrix (an (N+2) x (N+2) column-major `DMatrix`, lower triangle written by
+//! [`ChainGeometry::assemble`]) is kept for the prescribed-shape projections and
+//! for joint damping, which breaks the structure. Nothing here allocates.
 
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
@@ -199,6 +209,133 @@ impl ChainGeometry {
     }
 }
 
+/// O(N) Cholesky solve of the chain system `K x = b`, K = sum_i J_i^T A_i J_i +
+/// diag(d) as in [`ChainGeometry::assemble`], using its semiseparable form
+/// (module docs): K's lower triangle is `K[k][j] = u_k . r_j`, diagonal d_j.
+///
+/// Then L (K = L L^T) has `L[k][j] = u_k . w_j` below the diagonal and l_j on
+/// it, with, for W_j = sum_{i<j} w_i w_i^T,
+///
+/// ```text
+/// l_j = sqrt(d_j - u_j . W_j u_j),   w_j = (r_j - W_j u_j) / l_j,
+/// ```
+///
+/// (the entries of `K = L L^T` written out), the forward substitution
+/// `y_j = (b_j - u_j . sum_{i<j} w_i y_i) / l_j` runs in the same pass, and the
+/// backward one is `x_j = (y_j - w_j . sum_{k>j} u_k x_k) / l_j`. The
+/// arithmetic is that of the dense Cholesky factorization, only regrouped, so
+/// results agree with it to round-off. Holds the generators (no allocation
+/// per solve).
+#[derive(Debug, Clone)]
+pub(crate) struct ChainSolver {
+    /// u_k (rows' generators), one per coordinate of z.
+    u: Vec<Vector2<f64>>,
+    /// w_j (the factor's column generators).
+    w: Vec<Vector2<f64>>,
+    /// l_j, the factor's diagonal.
+    l: Vec<f64>,
+}
+
+/// Running sums of the forward pass of [`ChainSolver::solve`].
+struct Forward {
+    /// W_j = sum_{i<j} w_i w_i^T.
+    ww: Matrix2<f64>,
+    /// sum_{i<j} w_i y_i.
+    wy: Vector2<f64>,
+}
+
+impl ChainSolver {
+    /// Workspace for a chain of `n` links (N+2 coordinates).
+    pub(crate) fn new(n: usize) -> ChainSolver {
+        ChainSolver {
+            u: vec![Vector2::zeros(); n + 2],
+            w: vec![Vector2::zeros(); n + 2],
+            l: vec![0.0; n + 2],
+        }
+    }
+
+    /// Solves `K x = b` for the chain matrix of `geometry` with per-link 2x2
+    /// matrices `a`, rotational terms `d` and normals `nrm`; `b` (N+2) is
+    /// overwritten by x. Returns false if K is not positive definite (or not
+    /// finite).
+    pub(crate) fn solve(
+        &mut self,
+        geometry: &ChainGeometry,
+        a: &[Matrix2<f64>],
+        d: &[f64],
+        nrm: &[Vector2<f64>],
+        b: &mut [f64],
+    ) -> bool {
+        let n = geometry.n();
+        let mut fw = Forward {
+            ww: Matrix2::zeros(),
+            wy: Vector2::zeros(),
+        };
+        // Angle columns: the same prefix sums as `assemble`, S_j = sum_{i<j} A_i.
+        let mut prefix = Matrix2::zeros();
+        for j in 0..n {
+            let (chat, cdiag) = (geometry.chat[j], geometry.cdiag[j]);
+            let pj = prefix * chat + a[j] * cdiag;
+            let wj = prefix * chat.powi(2) + a[j] * cdiag.powi(2);
+            let r = pj.transpose() * nrm[j];
+            let diag = nrm[j].dot(&(wj * nrm[j])) + d[j];
+            if !self.pivot(j, nrm[j] * chat, r, diag, &mut fw, b) {
+                return false;
+            }
+            prefix += a[j];
+        }
+        // The q columns: K[q][q] = S_N, so r_{q_x} = (0, -S_N[1][0]).
+        let (ux, uy) = (Vector2::new(-1.0, 0.0), Vector2::new(0.0, -1.0));
+        if !self.pivot(
+            n,
+            ux,
+            Vector2::new(0.0, -prefix[(1, 0)]),
+            prefix[(0, 0)],
+            &mut fw,
+            b,
+        ) || !self.pivot(n + 1, uy, Vector2::zeros(), prefix[(1, 1)], &mut fw, b)
+        {
+            return false;
+        }
+        // Backward substitution, h = sum_{k>j} u_k x_k.
+        let mut h = Vector2::zeros();
+        for (((x, u), w), l) in b.iter_mut().zip(&self.u).zip(&self.w).zip(&self.l).rev() {
+            *x = (*x - w.dot(&h)) / l;
+            h += u * *x;
+        }
+        true
+    }
+
+    /// Column j of the factor from its generators u_j, r_j and diagonal d_j,
+    /// and the forward substitution for b_j.
+    fn pivot(
+        &mut self,
+        j: usize,
+        u: Vector2<f64>,
+        r: Vector2<f64>,
+        diag: f64,
+        fw: &mut Forward,
+        b: &mut [f64],
+    ) -> bool {
+        let wu = fw.ww * u;
+        let pivot = diag - u.dot(&wu);
+        // Not `> 0` (including NaN): not positive definite.
+        if pivot.is_nan() || pivot <= 0.0 {
+            return false;
+        }
+        let l = pivot.sqrt();
+        let w = (r - wu) / l;
+        let y = (b[j] - u.dot(&fw.wy)) / l;
+        b[j] = y;
+        fw.ww += w * w.transpose();
+        fw.wy += w * y;
+        self.u[j] = u;
+        self.w[j] = w;
+        self.l[j] = l;
+        true
+    }
+}
+
 /// Adds the joint-difference term `D^T v` to a generalized force: with
 /// alpha_k = theta_{k+1} - theta_k, `(D^T v)_j = v_{j-1} - v_j`.
 pub fn add_joint_torques(v: &[f64], out: &mut [f64]) {
@@ -237,6 +374,7 @@ pub fn add_joint_damping(b: &[f64], k: &mut DMatrix<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DVector;
 
     fn setup() -> (ChainGeometry, Vec<f64>, Vector2<f64>) {
         let g = ChainGeometry::new(&[0.1, 0.08, 0.12, 0.09, 0.15]);
@@ -321,6 +459,60 @@ mod tests {
         for (i, ai) in a.iter().enumerate() {
             let fd = (g.jacobian(i, &np) * &zd - g.jacobian(i, &nm) * &zd) / (2.0 * h);
             assert!((fd - ai).norm() < 1e-8, "bias {i}");
+        }
+    }
+
+    #[test]
+    fn structured_solve_matches_dense_cholesky() {
+        for (lengths, theta) in [
+            (
+                vec![0.1, 0.08, 0.12, 0.09, 0.15],
+                vec![0.3, -0.4, 1.1, 0.2, -0.7],
+            ),
+            (vec![0.1, 0.1], vec![3.0, -3.0]),
+            // A long, tightly coiled chain.
+            (
+                vec![0.05; 16],
+                (0..16)
+                    .map(|i| 2.5 * i as f64 - 0.1 * (i * i) as f64)
+                    .collect(),
+            ),
+        ] {
+            let g = ChainGeometry::new(&lengths);
+            let n = g.n();
+            let (t, nrm) = frames(&g, &theta);
+            let a: Vec<Matrix2<f64>> = (0..n)
+                .map(|i| {
+                    let (cp, cn) = (0.02 + 0.003 * i as f64, 0.05 - 0.001 * i as f64);
+                    t[i] * t[i].transpose() * cp + nrm[i] * nrm[i].transpose() * cn
+                })
+                .collect();
+            let d: Vec<f64> = (0..n).map(|i| 1e-4 * (i + 1) as f64).collect();
+            let b: Vec<f64> = (0..n + 2).map(|i| (0.7 * i as f64).sin()).collect();
+            let mut k = DMatrix::zeros(n + 2, n + 2);
+            g.assemble(&a, &d, &nrm, &mut k);
+            mirror_lower(&mut k);
+            let dense = k
+                .clone()
+                .cholesky()
+                .unwrap()
+                .solve(&DVector::from_column_slice(&b));
+            let mut x = b.clone();
+            assert!(ChainSolver::new(n).solve(&g, &a, &d, &nrm, &mut x));
+            let scale = dense.amax();
+            for (xi, di) in x.iter().zip(dense.iter()) {
+                assert!((xi - di).abs() <= 1e-12 * scale, "{x:?} vs {dense}");
+            }
+            // K x = b.
+            let kx = &k * DVector::from_column_slice(&x);
+            for (r, bi) in kx.iter().zip(&b) {
+                assert!((r - bi).abs() < 1e-12, "residual {r} vs {bi}");
+            }
+            // Not positive definite: reported, not solved.
+            let bad: Vec<f64> = d.iter().map(|v| -1.0 - v).collect();
+            assert!(!ChainSolver::new(n).solve(&g, &a, &bad, &nrm, &mut x));
+            let nan = vec![f64::NAN; n];
+            assert!(!ChainSolver::new(n).solve(&g, &a, &nan, &nrm, &mut x));
         }
     }
 

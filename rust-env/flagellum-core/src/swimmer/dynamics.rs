@@ -53,11 +53,29 @@ impl Swimmer {
         }
     }
 
-    /// Solves `ws.k x = ws.rhs` in place (x into `ws.rhs`) by Cholesky; reads
-    /// the lower triangle of `ws.k` and leaves its factor L there.
-    fn solve_chain(&mut self) -> Result<()> {
-        let n = self.ws.rhs.len();
-        if cholesky_solve(self.ws.k.as_mut_slice(), n, self.ws.rhs.as_mut_slice()) {
+    /// Solves `(K + D^T B D) x = ws.rhs` in place (x into `ws.rhs`) by
+    /// Cholesky, K the chain matrix of `ws.mats` and the rotational terms
+    /// `ws.rot`, B the joint damping if `damped`. Undamped, K's chain structure
+    /// gives an O(N) solve; with damping, K is assembled (lower triangle of
+    /// `ws.k`, left holding its factor) and factored densely.
+    fn solve_chain(&mut self, damped: bool) -> Result<()> {
+        let ws = &mut self.ws;
+        let rot = &ws.rot;
+        let ok = if damped {
+            self.geometry.assemble(&ws.mats, rot, &ws.normal, &mut ws.k);
+            super::add_joint_damping(&self.joints.damping, &mut ws.k);
+            let m = ws.rhs.len();
+            cholesky_solve(ws.k.as_mut_slice(), m, ws.rhs.as_mut_slice())
+        } else {
+            ws.solver.solve(
+                &self.geometry,
+                &ws.mats,
+                rot,
+                &ws.normal,
+                ws.rhs.as_mut_slice(),
+            )
+        };
+        if ok {
             Ok(())
         } else {
             Err(Error::Numerical(
@@ -106,9 +124,6 @@ impl Swimmer {
                 ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
             }
         }
-        self.geometry
-            .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
-        super::add_joint_damping(&self.joints.damping, &mut ws.k);
         if moving {
             self.geometry.generalized_force(
                 &ws.force,
@@ -123,14 +138,17 @@ impl Swimmer {
         super::joint_angles(&z[..n], &mut ws.alpha);
         self.joint_torque(u, false);
         super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
-        self.solve_chain()?;
+        self.ws.rot.copy_from_slice(&self.links.c_rot);
+        let damped = self.joints.damping.iter().any(|&b| b != 0.0);
+        self.solve_chain(damped)?;
         zdot.copy_from_slice(self.ws.rhs.as_slice());
         Ok(())
     }
 
     /// Medium-Re per-link forces and torques, except the joint terms, into
-    /// `ws.force` / `ws.torque`, and the mass matrix into `ws.k`. Needs
-    /// `ws.thetadot` set and `prepare` called.
+    /// `ws.force` / `ws.torque`, and the per-link inertias (mass matrix
+    /// terms) into `ws.mats` / `ws.rot`. Needs `ws.thetadot` set and `prepare`
+    /// called.
     fn medium_re_forces(&mut self, qdot: Vector2<f64>) {
         let n = self.n_links();
         let l = &self.links;
@@ -156,8 +174,15 @@ impl Swimmer {
             ws.mats[i] = inertia;
             ws.rot[i] = l.inertia[i] + l.ca_rot[i];
         }
+    }
+
+    /// The mass matrix M(z) of the medium-Re terms in `ws.mats` / `ws.rot`
+    /// into `ws.k` (both triangles).
+    fn assemble_mass_matrix(&mut self) {
+        let ws = &mut self.ws;
         self.geometry
             .assemble(&ws.mats, &ws.rot, &ws.normal, &mut ws.k);
+        super::mirror_lower(&mut ws.k);
     }
 
     /// Medium-Re generalized acceleration: solves `M(z) zddot = Q(z, zdot, t) +
@@ -185,7 +210,8 @@ impl Swimmer {
         super::joint_angles(&zdot[..n], &mut ws.alphadot);
         self.joint_torque(u, true);
         super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
-        self.solve_chain()?;
+        // Damping acts through the right-hand side here: M keeps its structure.
+        self.solve_chain(false)?;
         zddot.copy_from_slice(self.ws.rhs.as_slice());
         Ok(())
     }
@@ -327,8 +353,8 @@ impl Swimmer {
                     *thd = body[3] + s;
                 }
                 self.medium_re_forces(Vector2::new(body[4], body[5]));
+                self.assemble_mass_matrix();
                 let ws = &mut self.ws;
-                super::mirror_lower(&mut ws.k);
                 self.geometry
                     .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
                 Self::shape_vector(alphaddot, &mut shape);
@@ -409,6 +435,7 @@ impl Swimmer {
                 check_len("zddot", zddot, n + 2)?;
                 self.ws.thetadot.copy_from_slice(&zdot[..n]);
                 self.medium_re_forces(Vector2::new(zdot[n], zdot[n + 1]));
+                self.assemble_mass_matrix();
                 zddot.to_vec()
             }
         };

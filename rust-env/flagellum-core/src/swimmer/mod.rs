@@ -45,6 +45,7 @@ struct Workspace {
     shape: Vec<f64>,
     k: DMatrix<f64>,
     rhs: DVector<f64>,
+    solver: chain::ChainSolver,
 }
 
 impl Workspace {
@@ -70,6 +71,7 @@ impl Workspace {
             shape: vec![0.0; n + 2],
             k: DMatrix::zeros(n + 2, n + 2),
             rhs: DVector::zeros(n + 2),
+            solver: chain::ChainSolver::new(n),
         }
     }
 }
