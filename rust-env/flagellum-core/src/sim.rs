@@ -368,7 +368,7 @@ pub fn run_torque(
     let n = swimmer.n_links();
     let nj = n - 1;
     crate::swimmer::check_len("state", state, dim)?;
-    if torques.len() % nj != 0 {
+    if !torques.len().is_multiple_of(nj) {
         return Err(Error::input(
             "torques",
             format!(
@@ -401,7 +401,7 @@ pub fn run_torque(
             Model::LowRe => &dy[..n + 2],
             Model::MediumRe => &y[n + 2..],
         };
-        let p = swimmer.power(t0, &y[..n + 2], &zdot.to_vec(), u)?;
+        let p = swimmer.power(t0, &y[..n + 2], zdot, u)?;
         out.joint_power.extend_from_slice(&p.joint);
         out.dissipated_power.push(p.dissipated);
         let mut sys = TorqueSystem { swimmer, torque: u };

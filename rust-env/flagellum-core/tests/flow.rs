@@ -68,16 +68,15 @@ fn straight_chain_in_shear_tumbles_like_jefferys_slender_rod() {
         Model::LowRe,
         Flow::Shear(gamma),
     );
-    for theta in [0.0, 0.4, 1.0, 1.5707963267948966, 2.3] {
+    for theta in [0.0, 0.4, 1.0, std::f64::consts::FRAC_PI_2, 2.3] {
         let z = sw.pose_to_z(theta, [0.05, 0.2], &[0.0; 3]).unwrap();
         let mut zdot = vec![0.0; 6];
         sw.low_re_velocity(0.0, &z, &[0.0; 3], &mut zdot).unwrap();
         let expect = -gamma * theta.sin().powi(2);
-        for i in 0..4 {
+        for (i, w) in zdot[..4].iter().enumerate() {
             assert!(
-                (zdot[i] - expect).abs() < 1e-12,
-                "theta {theta}: link {i} turns at {} vs {expect}",
-                zdot[i]
+                (w - expect).abs() < 1e-12,
+                "theta {theta}: link {i} turns at {w} vs {expect}"
             );
         }
         // The rod's centre moves with the fluid there; the head turns with the rod about it.

@@ -7,16 +7,15 @@ use pyo3::prelude::*;
 
 use crate::ToPyResult;
 
+/// Joint angles, rates and accelerations as three numpy arrays.
+type Triple<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
 /// Evaluates a reference at `t`: (alpha, alphadot, alphaddot).
-fn eval_ref<'py>(
-    py: Python<'py>,
-    r: &dyn JointReference,
-    t: f64,
-) -> (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-) {
+fn eval_ref<'py>(py: Python<'py>, r: &dyn JointReference, t: f64) -> Triple<'py> {
     let n = r.n_joints();
     let (mut a, mut ad, mut add) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     r.eval(t, &mut a, &mut ad, &mut add);
@@ -92,15 +91,7 @@ impl PyWaveform {
     }
 
     /// Joint angles, rates and accelerations at time `t` (s).
-    fn eval<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> (
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    ) {
+    fn eval<'py>(&self, py: Python<'py>, t: f64) -> Triple<'py> {
         eval_ref(py, &self.inner, t)
     }
 
@@ -163,15 +154,7 @@ impl PyGait {
     }
 
     /// Joint angles, rates and accelerations at time `t` (s).
-    fn eval<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> (
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    ) {
+    fn eval<'py>(&self, py: Python<'py>, t: f64) -> Triple<'py> {
         eval_ref(py, &self.inner, t)
     }
 }

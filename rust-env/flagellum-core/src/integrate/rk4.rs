@@ -83,8 +83,19 @@ impl Rk4 {
         sys.rhs(t + h, &self.ytmp, &mut self.k4)?;
 
         let sixth = h / 6.0;
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi += sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+        let mut finite = true;
+        for ((((yi, k1), k2), k3), k4) in y
+            .iter_mut()
+            .zip(&self.k1)
+            .zip(&self.k2)
+            .zip(&self.k3)
+            .zip(&self.k4)
+        {
+            *yi += sixth * (k1 + 2.0 * (k2 + k3) + k4);
+            finite &= yi.is_finite();
+        }
+        if finite {
+            return Ok(());
         }
         if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(Error::Numerical(format!(

@@ -8,11 +8,14 @@ use flagellum_core::sim::PrescribedSystem;
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
 
+/// A closure writing joint angles, rates and accelerations at time t.
+pub type RefFn = Box<dyn Fn(f64, &mut [f64], &mut [f64], &mut [f64]) + Send + Sync>;
+
 /// A joint reference given by closures (value, first and second derivative).
 pub struct FnRef {
     pub nj: usize,
     pub period: f64,
-    pub f: Box<dyn Fn(f64, &mut [f64], &mut [f64], &mut [f64]) + Send + Sync>,
+    pub f: RefFn,
 }
 
 impl JointReference for FnRef {
