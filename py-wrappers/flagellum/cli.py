@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from .config import builtin_names
@@ -51,6 +51,12 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
     )
 
 
+# Subcommands defined in their own modules: each ``register(sub)`` adds its parser and
+# sets ``handler`` (a callable taking the parsed args and returning the exit code) with
+# ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
+_PLUGINS: list[Callable[[Any], None]] = []
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="flagellum", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -74,6 +80,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "--alphas", default="0.2,0.5,0.8", help="fractional orders (comma separated)"
     )
     speeds.add_argument("--json", action="store_true", help="print JSON rows")
+
+    for register in _PLUGINS:
+        register(sub)
 
     cfgs = sub.add_parser("configs", help="list the built-in configs or print one")
     cfgs.add_argument("name", nargs="?", help="print this config's TOML")
@@ -157,6 +166,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flagellum`` console script."""
     args = _build_parser().parse_args(argv)
     try:
+        handler = getattr(args, "handler", None)
+        if handler is not None:
+            return int(handler(args))
         if args.command == "configs":
             if args.name:
                 from . import _core
