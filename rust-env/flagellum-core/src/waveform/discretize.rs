@@ -15,7 +15,8 @@ const FIT_SCAN_PER_WAVELENGTH: f64 = 64.0;
 const FIT_SCAN_MAX: usize = 4096;
 /// Maximum safeguarded-Newton iterations per link (bisection alone needs ~60).
 const FIT_MAX_ITER: usize = 100;
-/// Time step of the finite differences as a fraction of the period.
+/// Time step of the finite-difference oracle (tests) as a fraction of the period.
+#[cfg(test)]
 const FD_STEP_FRACTION: f64 = 1e-4;
 
 /// Joint-angle reference from a [`Wave`] discretized onto the robot's tail links.
@@ -38,8 +39,9 @@ const FD_STEP_FRACTION: f64 = 1e-4;
 /// * The wave travels toward the tail, so the robot swims head first; the head
 ///   stays on the wave axis (only relative angles are produced).
 ///
-/// Time derivatives are analytic for the projection method and 5-point
-/// central finite differences of the discretized angles for the fitting method.
+/// Time derivatives are analytic for both methods; for the fitting method they
+/// follow from the chord constraints by implicit differentiation (one root
+/// solve per link and evaluation, see `fitting_derivatives`).
 #[derive(Debug, Clone)]
 pub struct WaveformReference {
     wave: Wave,
@@ -240,8 +242,62 @@ impl WaveformReference {
         }
     }
 
+    /// Analytic relative angles and their first two time derivatives for the
+    /// fitting method (each slice length N-1, robot order).
+    ///
+    /// Knot j (x_j, y_j = y_w(x_j, t)) is fixed by the chord constraint
+    /// g_j = d^2 + e^2 - l_j^2 = 0 with d = x_j - x_{j-1}, e = y_j - y_{j-1};
+    /// x_0 = 0 is fixed. Along the knot, y_j' = y_x x_j' + y_t and
+    /// y_j'' = y_x x_j'' + c_j with c_j = y_xx x_j'^2 + 2 y_xt x_j' + y_tt
+    /// (partials at (x_j, t)). Differentiating g_j once and twice in t:
+    ///
+    /// * d d' + e e' = 0  =>  x_j' (d + e y_x) = d x_{j-1}' - e (y_t - y_{j-1}'),
+    /// * d'^2 + e'^2 + d d'' + e e'' = 0  =>
+    ///   x_j'' (d + e y_x) = d x_{j-1}'' - e (c_j - y_{j-1}'') - d'^2 - e'^2,
+    ///
+    /// solved from the head outward. d + e y_x = g_j'(x_j) / 2 is the Newton
+    /// derivative, > 0 at the simple root the fit selects (it vanishes only at
+    /// a tangential crossing, where the fitted shape jumps). Then with
+    /// r^2 = d^2 + e^2, phi_j = atan2(e, d), phi_j' = (d e' - e d') / r^2 and
+    /// phi_j'' = (d e'' - e d'') / r^2 - 2 (d e' - e d') (d d' + e e') / r^4.
+    /// The wave's partials are only needed at x_j > 0, so the fractional
+    /// shape's singular slope at the head (x = 0) never enters: there only
+    /// y_t and y_tt are used, and x_0' = x_0'' = 0.
+    fn fitting_derivatives(&self, t: f64, rel: &mut [f64], rel_d: &mut [f64], rel_dd: &mut [f64]) {
+        let w = &self.wave;
+        let nm1 = self.tail.len();
+        let (mut x0, mut xd0, mut xdd0) = (0.0, 0.0, 0.0);
+        let mut y0 = w.y(0.0, t);
+        let mut yd0 = w.dy_dt(0.0, t);
+        let mut ydd0 = w.d2y_dt2(0.0, t);
+        for (jm1, (&l, &n_scan)) in self.tail.iter().zip(&self.scan).enumerate() {
+            let x1 = fit_chord(w, t, x0, y0, l, n_scan);
+            let jet = w.jet(x1, t);
+            let y1 = jet.y;
+            let d = x1 - x0;
+            let e = y1 - y0;
+            let den = d + e * jet.y_x;
+            let xd1 = (d * xd0 - e * (jet.y_t - yd0)) / den;
+            let yd1 = jet.y_x * xd1 + jet.y_t;
+            let (dd, ed) = (xd1 - xd0, yd1 - yd0);
+            let c = jet.y_xx * xd1 * xd1 + 2.0 * jet.y_xt * xd1 + jet.y_tt;
+            let xdd1 = (d * xdd0 - e * (c - ydd0) - dd * dd - ed * ed) / den;
+            let ydd1 = jet.y_x * xdd1 + c;
+            let (ddd, edd) = (xdd1 - xdd0, ydd1 - ydd0);
+            let r2 = d * d + e * e;
+            let cross = d * ed - e * dd;
+            let i = nm1 - (jm1 + 1);
+            rel[i] = e.atan2(d);
+            rel_d[i] = cross / r2;
+            rel_dd[i] = (d * edd - e * ddd) / r2 - 2.0 * cross * (d * dd + e * ed) / (r2 * r2);
+            (x0, xd0, xdd0) = (x1, xd1, xdd1);
+            (y0, yd0, ydd0) = (y1, yd1, ydd1);
+        }
+    }
+
     /// Relative angles and their time derivatives by 5-point central finite
-    /// differences with step h = FD_STEP_FRACTION * period.
+    /// differences with step h = FD_STEP_FRACTION * period: the engine's former
+    /// fitting path, kept as the test oracle of `fitting_derivatives`.
     ///
     /// Trade-off: the truncation error of both stencils is O((omega h)^4 / 30)
     /// per harmonic omega; with h = 1e-4 period it is ~5e-15 relative on the
@@ -252,6 +308,7 @@ impl WaveformReference {
     /// ~1e-12 rad/s and ~1e-7 rad/s^2 for T = 2 s. A larger step (1e-3 period)
     /// lowers the round-off but its truncation error reaches ~1e-5 relative at
     /// large amplitudes; a smaller one (1e-5) makes alpha_ddot noisy (~1e-5).
+    #[cfg(test)]
     fn fd_derivatives(&self, t: f64, rel: &mut [f64], rel_d: &mut [f64], rel_dd: &mut [f64]) {
         let h = FD_STEP_FRACTION * self.wave.period();
         let wd = 1.0 / (12.0 * h);
@@ -367,7 +424,7 @@ impl JointReference for WaveformReference {
             Discretization::Projection => {
                 self.projection_derivatives(t, alpha, alpha_dot, alpha_ddot)
             }
-            Discretization::Fitting => self.fd_derivatives(t, alpha, alpha_dot, alpha_ddot),
+            Discretization::Fitting => self.fitting_derivatives(t, alpha, alpha_dot, alpha_ddot),
         }
         rel_to_joints(alpha, self.phi_t);
         rel_to_joints(alpha_dot, 0.0);
@@ -663,6 +720,113 @@ mod tests {
                 check_derivatives(&r, 1e-7, 1e-6);
             }
         }
+    }
+
+    /// Times for the oracle tests: edges of the period (0, just after 0, just
+    /// before T, T itself, negative and large t) plus pseudo-random ones.
+    fn oracle_times(period: f64) -> Vec<f64> {
+        let mut ts = vec![
+            0.0,
+            1e-12,
+            period * (1.0 - 1e-12),
+            period,
+            -0.3 * period,
+            1e4 * period + 0.123,
+        ];
+        let mut u: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..40 {
+            u = u
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ts.push(period * (u >> 11) as f64 / (1u64 << 53) as f64);
+        }
+        ts
+    }
+
+    #[test]
+    fn fitting_analytic_derivatives_match_the_finite_difference_oracle() {
+        // Every shape (fractional at alpha_w = 0, 0.3, 0.5, 1), Table 4.1 and large
+        // amplitudes, a tilted wave, a short-wavelength wave.
+        let mut cases = Vec::new();
+        for shape in [WaveShape::Harmonic, WaveShape::Linear, WaveShape::Quadratic] {
+            cases.push((shape, 0.5, 0.094, 0.0, 0.6));
+        }
+        for a in [0.0, 0.3, 0.5, 1.0] {
+            cases.push((WaveShape::Fractional, a, 0.094, 0.0, 0.6));
+        }
+        cases.push((WaveShape::Harmonic, 0.5, 0.2, 0.0, 0.6));
+        cases.push((WaveShape::Quadratic, 0.5, 0.2, 0.1, 0.6));
+        cases.push((WaveShape::Fractional, 0.3, 0.2, -0.1, 0.6));
+        cases.push((WaveShape::Linear, 0.5, 0.05, 0.0, 0.25));
+        let (mut worst_d, mut worst_dd) = (0.0f64, 0.0f64);
+        for (shape, alpha_w, amplitude, c_t, wavelength) in cases {
+            let tol_d = if wavelength < 0.5 { 2e-8 } else { 1e-9 };
+            let p = WaveParams {
+                shape,
+                amplitude,
+                alpha_w,
+                c_t,
+                wavelength,
+                discretization: Discretization::Fitting,
+                ..Default::default()
+            };
+            let r = WaveformReference::new(&p, &lengths()).unwrap();
+            let n = r.n_joints();
+            let (mut a, mut ad, mut add) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut b, mut bd, mut bdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            for t in oracle_times(r.period()) {
+                let tr = r.reduce(t);
+                r.fitting_derivatives(tr, &mut a, &mut ad, &mut add);
+                r.fd_derivatives(tr, &mut b, &mut bd, &mut bdd);
+                for k in 0..n {
+                    // The angle is the same root solve: identical bits.
+                    assert_eq!(a[k].to_bits(), b[k].to_bits(), "{shape:?} t={t}");
+                    let ed = (ad[k] - bd[k]).abs() / (1.0 + ad[k].abs());
+                    let edd = (add[k] - bdd[k]).abs() / (1.0 + add[k].abs());
+                    worst_d = worst_d.max(ed);
+                    worst_dd = worst_dd.max(edd);
+                    // The oracle's own error: ~1e-12 (rates), ~1e-7 (accelerations).
+                    // The oracle's own error: ~1e-12 (rates), ~1e-7 (accelerations)
+                    // from round-off, plus its truncation on steep short waves.
+                    assert!(
+                        ed < tol_d,
+                        "{shape:?} a={alpha_w} t={t} k={k} {} {}",
+                        ad[k],
+                        bd[k]
+                    );
+                    assert!(
+                        edd < 1e-6,
+                        "{shape:?} a={alpha_w} t={t} k={k} {} {}",
+                        add[k],
+                        bdd[k]
+                    );
+                }
+            }
+        }
+        // Where the oracle and the analytic rates differ most (the steep short
+        // wave), the gap is the oracle's O(h^4) truncation: it shrinks ~16x per
+        // halving of the step toward the analytic value.
+        let p = WaveParams {
+            shape: WaveShape::Linear,
+            amplitude: 0.05,
+            wavelength: 0.25,
+            ..Default::default()
+        };
+        let r = WaveformReference::new(&p, &lengths()).unwrap();
+        let n = r.n_joints();
+        let t = 0.8168978314327933;
+        let (mut a, mut ad, mut add) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        r.fitting_derivatives(t, &mut a, &mut ad, &mut add);
+        let gap = |h: f64| {
+            let mut f = vec![vec![0.0; n]; 5];
+            for (m, s) in [-2.0, -1.0, 0.0, 1.0, 2.0].iter().enumerate() {
+                r.relative_angles_reduced(t + s * h, &mut f[m]);
+            }
+            ((f[0][0] - 8.0 * f[1][0] + 8.0 * f[3][0] - f[4][0]) / (12.0 * h) - ad[0]).abs()
+        };
+        let (g1, g2) = (gap(2e-4), gap(1e-4));
+        assert!(g1 > 1e-9 && g2 < g1 / 10.0, "{g1:e} {g2:e}");
+        println!("analytic vs FD oracle: rates {worst_d:.2e}, accelerations {worst_dd:.2e}");
     }
 
     #[test]

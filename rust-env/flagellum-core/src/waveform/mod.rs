@@ -18,7 +18,7 @@ mod shape;
 
 pub use discretize::WaveformReference;
 pub use gait::GaitTable;
-pub use shape::Wave;
+pub use shape::{Wave, WaveJet};
 
 use crate::error::{Error, Result, require_in_range, require_positive};
 use serde::{Deserialize, Serialize};

@@ -4,6 +4,23 @@ use super::{WaveParams, WaveShape};
 use crate::error::Result;
 use std::f64::consts::PI;
 
+/// y_w and its partial derivatives at one point (x, t) (see [`Wave::jet`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveJet {
+    /// y_w in m.
+    pub y: f64,
+    /// dy_w/dx (dimensionless).
+    pub y_x: f64,
+    /// dy_w/dt in m/s.
+    pub y_t: f64,
+    /// d^2 y_w/dx^2 in 1/m.
+    pub y_xx: f64,
+    /// d^2 y_w/(dx dt) in 1/s.
+    pub y_xt: f64,
+    /// d^2 y_w/dt^2 in m/s^2.
+    pub y_tt: f64,
+}
+
 /// The continuous wave y_w(x, t) in the head frame (MODEL.md section 5).
 ///
 /// Head frame: origin at the joint between the head and the first tail link,
@@ -141,6 +158,52 @@ impl Wave {
                 }
             }
             _ => self.c1 + 2.0 * self.c2 * x,
+        }
+    }
+
+    /// d^2(envelope)/dx^2 in 1/m at x > 0: 2 c2 (classical) or
+    /// c3 alpha_w (alpha_w - 1) x^(alpha_w - 2) (fractional; zero for
+    /// alpha_w in {0, 1}, -infinity at x <= 0 for 0 < alpha_w < 1).
+    #[inline]
+    fn envelope_curvature(&self, x: f64) -> f64 {
+        match self.shape {
+            WaveShape::Fractional => {
+                let a = self.alpha_w;
+                if a == 0.0 || a == 1.0 {
+                    0.0
+                } else if x > 0.0 {
+                    self.c3 * a * (a - 1.0) * x.powf(a - 2.0)
+                } else {
+                    f64::NEG_INFINITY
+                }
+            }
+            _ => 2.0 * self.c2,
+        }
+    }
+
+    /// y_w and all its partial derivatives up to second order at (x, t), with
+    /// one sine/cosine evaluation: for y = c_t x + E(x) sin p, p = k x - omega t,
+    ///
+    /// * y_x = c_t + E' sin p + k E cos p,  y_t = -omega E cos p,
+    /// * y_xx = (E'' - k^2 E) sin p + 2 k E' cos p,
+    /// * y_xt = omega (k E sin p - E' cos p),  y_tt = -omega^2 E sin p.
+    ///
+    /// `y` equals [`Wave::y`] bit for bit. Meant for x > 0 (the fractional
+    /// shape's slope and curvature are singular at x = 0).
+    #[inline]
+    pub fn jet(&self, x: f64, t: f64) -> WaveJet {
+        let (s, c) = self.phase(x, t).sin_cos();
+        let e = self.amplitude_envelope(x);
+        let e1 = self.envelope_slope(x);
+        let e2 = self.envelope_curvature(x);
+        let (k, w) = (self.k, self.omega);
+        WaveJet {
+            y: self.c_t * x + e * s,
+            y_x: self.c_t + e1 * s + e * k * c,
+            y_t: -w * e * c,
+            y_xx: (e2 - k * k * e) * s + 2.0 * k * e1 * c,
+            y_xt: w * (k * e * s - e1 * c),
+            y_tt: -w * w * e * s,
         }
     }
 
@@ -298,6 +361,50 @@ mod tests {
                     let h2 = 1e-4;
                     let fdtt = (w.y(x, t + h2) - 2.0 * w.y(x, t) + w.y(x, t - h2)) / (h2 * h2);
                     assert!((w.d2y_dt2(x, t) - fdtt).abs() < 1e-5);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jet_matches_the_scalar_functions_and_finite_differences() {
+        for shape in [
+            WaveShape::Harmonic,
+            WaveShape::Linear,
+            WaveShape::Quadratic,
+            WaveShape::Fractional,
+        ] {
+            for alpha_w in [0.0, 0.3, 1.0] {
+                let p = WaveParams {
+                    c_t: -0.05,
+                    alpha_w,
+                    ..params(shape)
+                };
+                let w = Wave::new(&p).unwrap();
+                let h = 1e-4;
+                for &x in &[0.03, 0.2, 0.45, 0.6] {
+                    for &t in &[0.0, 0.4, 1.3] {
+                        let j = w.jet(x, t);
+                        assert_eq!(j.y.to_bits(), w.y(x, t).to_bits());
+                        assert!((j.y_x - w.dy_dx(x, t)).abs() < 1e-14);
+                        assert!((j.y_t - w.dy_dt(x, t)).abs() < 1e-15);
+                        assert!((j.y_tt - w.d2y_dt2(x, t)).abs() < 1e-15);
+                        // 5-point central differences of the analytic first derivatives.
+                        let d5 = |f: &dyn Fn(f64) -> f64| {
+                            (f(-2.0 * h) - 8.0 * f(-h) + 8.0 * f(h) - f(2.0 * h)) / (12.0 * h)
+                        };
+                        let fxx = d5(&|s| w.dy_dx(x + s, t));
+                        let fxt = d5(&|s| w.dy_dt(x + s, t));
+                        let ftx = d5(&|s| w.dy_dx(x, t + s));
+                        let tol = 1e-6 * (1.0 + j.y_xx.abs());
+                        assert!(
+                            (j.y_xx - fxx).abs() < tol,
+                            "{shape:?} x={x} {} {fxx}",
+                            j.y_xx
+                        );
+                        assert!((j.y_xt - fxt).abs() < 1e-6, "{shape:?} x={x}");
+                        assert!((j.y_xt - ftx).abs() < 1e-6, "{shape:?} x={x}");
+                    }
                 }
             }
         }
