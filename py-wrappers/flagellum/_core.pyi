@@ -88,3 +88,34 @@ class Swimmer:
         atol: float = 1e-10,
         theta0: float = 0.0,
     ) -> tuple[dict[str, Array], dict[str, Any]]: ...
+
+# --- fractional-order tools (flagellum-core `fractional`) ---
+
+def mittag_leffler(alpha: float, beta: float, z: float) -> float:
+    """E_{alpha,beta}(z) for real z; ValueError for alpha outside (0, 10]."""
+
+def mittag_leffler_complex(alpha: float, beta: float, z: complex) -> complex:
+    """E_{alpha,beta}(z) for complex z (NaN where it cannot be evaluated)."""
+
+def gl_derivative(mu: float, h: float, samples: Array, window: int | None = None) -> Array:
+    """Grunwald-Letnikov derivative of order mu of uniform samples, memory `window` samples."""
+
+def oustaloup(gamma: float, w_b: float, w_h: float, n: int) -> dict[str, Any]:
+    """Oustaloup approximation of s^gamma: zeros, poles (rad/s), gain, num, den."""
+
+class GlDerivative:
+    """Streaming Grunwald-Letnikov derivative with a fixed memory window."""
+
+    def __init__(self, mu: float, h: float, window: int) -> None: ...
+    def step(self, x: float) -> float: ...
+    def reset(self) -> None: ...
+
+class OustaloupFilter:
+    """Oustaloup s^gamma on [w_b, w_h], Tustin-discretized (second-order sections)."""
+
+    def __init__(self, gamma: float, w_b: float, w_h: float, n: int, ts: float) -> None: ...
+    def step(self, u: float) -> float: ...
+    def filter(self, u: Array) -> Array: ...
+    def freq_response(self, w: float) -> complex: ...
+    def freq_response_discrete(self, w: float) -> complex: ...
+    def reset(self) -> None: ...
