@@ -12,6 +12,7 @@
 pub mod config;
 pub mod error;
 pub mod fluid;
+pub mod guidance;
 pub mod integrate;
 pub mod sim;
 pub mod swimmer;

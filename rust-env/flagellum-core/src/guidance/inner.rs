@@ -1,0 +1,246 @@
+//! The joint level under the guidance loops: something that takes the gait
+//! command (phi_t, alpha_w) and moves the robot. [`PrescribedLoop`] is the
+//! prescribed-shape mode (ideal joint servos); a torque-driven joint loop
+//! (actuators and joint controllers) plugs in through the same trait.
+
+use crate::config::{Model, RobotConfig};
+use crate::error::{Error, Result};
+use crate::integrate::{OdeSystem, Rk4};
+use crate::swimmer::Swimmer;
+use crate::waveform::{JointReference, WaveShape, WaveformReference};
+
+/// What the guidance loops ask of the joint level.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitCommand {
+    /// Turning offset phi_t (rad) on the joint next to the head (MODEL.md section 5).
+    pub phi_t: f64,
+    /// Fractional order alpha_w of the waveform, in [0, 1] (used by the
+    /// fractional shape only).
+    pub alpha_w: f64,
+}
+
+/// The joint level: holds the robot's state and advances it under a gait command.
+pub trait InnerLoop {
+    /// Current time (s).
+    fn time(&self) -> f64;
+    /// Head pose (theta_N rad, q_x m, q_y m) now; q is the head's centre of mass.
+    fn head_pose(&self) -> [f64; 3];
+    /// Beat period of the waveform (s).
+    fn period(&self) -> f64;
+    /// Number of tail links N_u (joints).
+    fn n_joints(&self) -> usize;
+    /// Total chain length (m).
+    fn body_length(&self) -> f64;
+    /// Advances by `h` s while the command moves linearly from the last one to
+    /// `cmd` (phi_t ramps; alpha_w is applied at the start of the interval).
+    fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()>;
+    /// (Total joint power sum_k u_k alphadot_k, fluid dissipation) now (W).
+    fn power(&mut self) -> Result<(f64, f64)>;
+}
+
+/// Prescribed-shape joint level: the joints follow the discretized waveform
+/// exactly [4.13/4.16] with phi_t added to the joint next to the head; the
+/// body coordinates obey the unactuated balances (RK4, step `sim.dt`).
+///
+/// Within a control interval phi_t ramps linearly from its previous to its new
+/// value, and the ramp's rate enters that joint's rate (and the acceleration
+/// stays that of the wave), so a command step moves the body consistently.
+/// alpha_w changes are applied stepwise at interval starts.
+pub struct PrescribedLoop {
+    swimmer: Swimmer,
+    reference: WaveformReference,
+    body: Vec<f64>,
+    rk4: Rk4,
+    dt: f64,
+    t: f64,
+    phi: f64,
+    alpha: Vec<f64>,
+    alphadot: Vec<f64>,
+    alphaddot: Vec<f64>,
+}
+
+/// The body ODE with phi_t ramping from `phi0` at `t0` at rate `rate`.
+struct RampedSystem<'a> {
+    swimmer: &'a mut Swimmer,
+    reference: &'a WaveformReference,
+    t0: f64,
+    phi0: f64,
+    rate: f64,
+    alpha: &'a mut [f64],
+    alphadot: &'a mut [f64],
+    alphaddot: &'a mut [f64],
+}
+
+impl RampedSystem<'_> {
+    fn shape(&mut self, t: f64) {
+        self.reference
+            .eval(t, self.alpha, self.alphadot, self.alphaddot);
+        let last = self.alpha.len() - 1;
+        self.alpha[last] += self.phi0 + self.rate * (t - self.t0);
+        self.alphadot[last] += self.rate;
+    }
+}
+
+impl OdeSystem for RampedSystem<'_> {
+    fn dim(&self) -> usize {
+        self.swimmer.body_state_dim()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+        self.shape(t);
+        self.swimmer
+            .prescribed_rhs(t, y, self.alpha, self.alphadot, self.alphaddot, dydt)
+    }
+}
+
+impl PrescribedLoop {
+    /// Builds the robot and its waveform from `cfg` (validated), starting at
+    /// rest in pose (theta_head, q) at t = 0 with phi_t = `cfg.waveform.phi_t`.
+    pub fn new(cfg: &RobotConfig, theta_head: f64, q: [f64; 2]) -> Result<PrescribedLoop> {
+        let swimmer = Swimmer::from_config(cfg)?;
+        if !(theta_head.is_finite() && q[0].is_finite() && q[1].is_finite()) {
+            return Err(Error::input("start", "initial pose must be finite"));
+        }
+        let mut wave = cfg.waveform.clone();
+        let phi = wave.phi_t;
+        wave.phi_t = 0.0;
+        let reference = WaveformReference::new(&wave, &swimmer.links().length)?;
+        let mut body = vec![0.0; swimmer.body_state_dim()];
+        body[0] = theta_head;
+        body[1] = q[0];
+        body[2] = q[1];
+        let nj = swimmer.n_joints();
+        Ok(PrescribedLoop {
+            rk4: Rk4::new(body.len()),
+            body,
+            swimmer,
+            reference,
+            dt: cfg.sim.dt,
+            t: 0.0,
+            phi,
+            alpha: vec![0.0; nj],
+            alphadot: vec![0.0; nj],
+            alphaddot: vec![0.0; nj],
+        })
+    }
+
+    /// The waveform's shape.
+    pub fn shape(&self) -> WaveShape {
+        self.reference.wave().shape()
+    }
+
+    /// Current phi_t (rad) and alpha_w.
+    pub fn command(&self) -> GaitCommand {
+        GaitCommand {
+            phi_t: self.phi,
+            alpha_w: self.reference.alpha_w(),
+        }
+    }
+
+    fn system(&mut self, rate: f64) -> RampedSystem<'_> {
+        RampedSystem {
+            swimmer: &mut self.swimmer,
+            reference: &self.reference,
+            t0: self.t,
+            phi0: self.phi,
+            rate,
+            alpha: &mut self.alpha,
+            alphadot: &mut self.alphadot,
+            alphaddot: &mut self.alphaddot,
+        }
+    }
+}
+
+impl InnerLoop for PrescribedLoop {
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn head_pose(&self) -> [f64; 3] {
+        [self.body[0], self.body[1], self.body[2]]
+    }
+
+    fn period(&self) -> f64 {
+        self.reference.period()
+    }
+
+    fn n_joints(&self) -> usize {
+        self.swimmer.n_joints()
+    }
+
+    fn body_length(&self) -> f64 {
+        self.swimmer.body_length()
+    }
+
+    fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::input("h", format!("must be > 0, got {h}")));
+        }
+        if !(cmd.phi_t.is_finite() && cmd.alpha_w.is_finite()) {
+            return Err(Error::Numerical(format!("non-finite gait command {cmd:?}")));
+        }
+        let phi1 = cmd
+            .phi_t
+            .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        self.reference.set_alpha_w(cmd.alpha_w);
+        let steps = (h / self.dt).ceil().max(1.0) as usize;
+        let step = h / steps as f64;
+        let rate = (phi1 - self.phi) / h;
+        let mut body = std::mem::take(&mut self.body);
+        let mut rk4 = std::mem::replace(&mut self.rk4, Rk4::new(0));
+        let t0 = self.t;
+        let res = {
+            let mut sys = self.system(rate);
+            rk4.integrate(&mut sys, t0, &mut body, step, steps)
+        };
+        self.body = body;
+        self.rk4 = rk4;
+        res?;
+        self.t = t0 + h;
+        self.phi = phi1;
+        if self.body.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "non-finite body state at t = {}",
+                self.t
+            )));
+        }
+        Ok(())
+    }
+
+    fn power(&mut self) -> Result<(f64, f64)> {
+        let t = self.t;
+        let body = self.body.clone();
+        let mut sys = self.system(0.0);
+        sys.shape(t);
+        let (a, ad, add) = (
+            self.alpha.clone(),
+            self.alphadot.clone(),
+            self.alphaddot.clone(),
+        );
+        let sw = &mut self.swimmer;
+        let (z, zdot) = sw.prescribed_full_state(t, &body, &a, &ad, &add)?;
+        let zddot = if sw.model() == Model::MediumRe {
+            // Body accelerations from the dynamics, joint accelerations from the shape
+            // (the same reconstruction as sim::run_prescribed).
+            let n = sw.n_links();
+            let mut dbody = vec![0.0; body.len()];
+            sw.prescribed_rhs(t, &body, &a, &ad, &add, &mut dbody)?;
+            let mut zdd = vec![0.0; n + 2];
+            let mut acc = 0.0;
+            for i in (0..n).rev() {
+                zdd[i] = dbody[3] + acc;
+                if i > 0 {
+                    acc -= add[i - 1];
+                }
+            }
+            zdd[n] = dbody[4];
+            zdd[n + 1] = dbody[5];
+            Some(zdd)
+        } else {
+            None
+        };
+        let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+        let p = sw.power(t, &z, &zdot, &u)?;
+        Ok((p.joint.iter().sum(), p.dissipated))
+    }
+}

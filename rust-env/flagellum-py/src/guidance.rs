@@ -1,0 +1,204 @@
+//! The nested path-following controller: closed-loop runs (path following,
+//! turning and heading trials) and the controller itself as a stepping object.
+
+use flagellum_core::config::RobotConfig;
+use flagellum_core::guidance::{
+    ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, TrialConfig,
+    from_json, run_follow, run_trial,
+};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::ToPyResult;
+
+fn rows<'py, const C: usize>(
+    py: Python<'py>,
+    v: &[[f64; C]],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    flat.into_pyarray(py).reshape([v.len(), C])
+}
+
+fn record_dict<'py>(py: Python<'py>, r: GuidedRecord) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("head_pose", rows(py, &r.head_pose)?)?;
+    d.set_item("mean_position", rows(py, &r.mean_position)?)?;
+    d.set_item("time", r.time.into_pyarray(py))?;
+    d.set_item("mean_theta", r.mean_theta.into_pyarray(py))?;
+    d.set_item("forward_speed", r.forward_speed.into_pyarray(py))?;
+    d.set_item("phi_t", r.phi_t.into_pyarray(py))?;
+    d.set_item("alpha_w", r.alpha_w.into_pyarray(py))?;
+    d.set_item("theta_ref", r.theta_ref.into_pyarray(py))?;
+    d.set_item("cross_track", r.cross_track.into_pyarray(py))?;
+    let target: Vec<i64> = r.target.iter().map(|&k| k as i64).collect();
+    d.set_item("target", target.into_pyarray(py))?;
+    d.set_item("joint_power", r.joint_power.into_pyarray(py))?;
+    d.set_item("dissipated_power", r.dissipated_power.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Path following (prescribed shape) of the robot `robot_json` with the follow
+/// config `follow_json` (JSON). Returns a dict: `metrics` (dict), `waypoints`
+/// (K, 2), `k_ph` and `record` (time series). Releases the GIL.
+#[pyfunction]
+fn follow<'py>(
+    py: Python<'py>,
+    robot_json: &str,
+    follow_json: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let robot = RobotConfig::from_json(robot_json).py()?;
+    let cfg: FollowConfig = from_json(follow_json).py()?;
+    let res = py.detach(|| run_follow(&robot, &cfg)).py()?;
+    let d = PyDict::new(py);
+    let m = &res.metrics;
+    let md = PyDict::new(py);
+    md.set_item("reached", m.reached)?;
+    md.set_item("total", m.total)?;
+    md.set_item("completed", m.completed)?;
+    md.set_item("time", m.time)?;
+    md.set_item("mean_abs_cross_track", m.mean_abs_cross_track)?;
+    md.set_item("max_abs_cross_track", m.max_abs_cross_track)?;
+    md.set_item("energy", m.energy)?;
+    md.set_item("dissipated_energy", m.dissipated_energy)?;
+    md.set_item("path_length_swum", m.path_length_swum)?;
+    md.set_item("path_length", m.path_length)?;
+    md.set_item("mean_speed", m.mean_speed)?;
+    d.set_item("metrics", md)?;
+    d.set_item("waypoints", rows(py, &res.waypoints)?)?;
+    d.set_item("k_ph", res.k_ph)?;
+    d.set_item("record", record_dict(py, res.record)?)?;
+    Ok(d)
+}
+
+/// A turning (`kind = "phi_t"`) or heading (`kind = "theta_ref"`) trial of the
+/// robot `robot_json` with the trial config `trial_json`; returns the time
+/// series dict. Releases the GIL.
+#[pyfunction]
+fn trial<'py>(py: Python<'py>, robot_json: &str, trial_json: &str) -> PyResult<Bound<'py, PyDict>> {
+    let robot = RobotConfig::from_json(robot_json).py()?;
+    let cfg: TrialConfig = from_json(trial_json).py()?;
+    let rec = py.detach(|| run_trial(&robot, &cfg)).py()?;
+    record_dict(py, rec)
+}
+
+/// The waypoints of a path spec (JSON, e.g. `{"builtin": "thesis"}` or
+/// `{"random": {"seed": 3}}`) as a (K, 2) array (m).
+#[pyfunction]
+fn path_waypoints<'py>(py: Python<'py>, spec_json: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let spec: PathSpec = from_json(spec_json).py()?;
+    let p = spec.build().py()?;
+    rows(py, p.points())
+}
+
+/// The nested controller as a policy: call `step(theta, x, y)` every
+/// `control_dt` seconds with the head pose; it returns the gait command.
+#[pyclass(name = "NestedController", module = "flagellum._core")]
+pub struct PyNestedController {
+    inner: NestedController,
+}
+
+#[pymethods]
+impl PyNestedController {
+    /// `config_json`: a ControllerConfig (JSON); `waypoints`: (K, 2) m or
+    /// None (heading-only); `period` (s) of the beat; `body_length` (m);
+    /// `alpha_w_hold`: alpha_w commanded when the speed loop is off.
+    #[new]
+    #[pyo3(signature = (config_json, waypoints, period, body_length, alpha_w_hold=0.5))]
+    fn new(
+        config_json: &str,
+        waypoints: Option<PyReadonlyArray2<'_, f64>>,
+        period: f64,
+        body_length: f64,
+        alpha_w_hold: f64,
+    ) -> PyResult<Self> {
+        let cfg: ControllerConfig = from_json(config_json).py()?;
+        let path = match waypoints {
+            None => None,
+            Some(w) => {
+                if w.shape()[1] != 2 {
+                    return Err(PyValueError::new_err(format!(
+                        "invalid input `waypoints`: expected shape (K, 2), got {:?}",
+                        w.shape()
+                    )));
+                }
+                let a = w.as_array();
+                let pts: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+                Some(Path::new(pts, "waypoints").py()?)
+            }
+        };
+        let inner = NestedController::new(&cfg, path, period, body_length, alpha_w_hold).py()?;
+        Ok(PyNestedController { inner })
+    }
+
+    /// One control step on the head pose; returns a dict with `phi_t`,
+    /// `alpha_w`, `theta_ref`, `mean_theta`, `forward_speed`, `cross_track`,
+    /// `target`, `switched`, `active`. With `theta_ref` given, steers to it
+    /// instead of following the path.
+    #[pyo3(signature = (theta, x, y, theta_ref=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        theta: f64,
+        x: f64,
+        y: f64,
+        theta_ref: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let pose = [theta, x, y];
+        let o = match theta_ref {
+            Some(r) => self.inner.step_heading(pose, r),
+            None => self.inner.step(pose),
+        }
+        .py()?;
+        let d = PyDict::new(py);
+        d.set_item("phi_t", o.command.phi_t)?;
+        d.set_item("alpha_w", o.command.alpha_w)?;
+        d.set_item("theta_ref", o.theta_ref)?;
+        d.set_item("mean_theta", o.mean_theta)?;
+        d.set_item("forward_speed", o.forward_speed)?;
+        d.set_item("cross_track", o.cross_track)?;
+        d.set_item("target", o.target)?;
+        d.set_item("switched", o.switched)?;
+        d.set_item("active", o.active)?;
+        Ok(d)
+    }
+
+    /// Control sample time (s).
+    #[getter]
+    fn control_dt(&self) -> f64 {
+        self.inner.control_dt()
+    }
+
+    /// Heading gain K_ph in use.
+    #[getter]
+    fn k_ph(&self) -> f64 {
+        self.inner.k_ph()
+    }
+
+    /// True once every waypoint has been reached.
+    #[getter]
+    fn done(&self) -> bool {
+        self.inner.done()
+    }
+
+    /// Waypoints reached so far (0 without a path).
+    #[getter]
+    fn reached(&self) -> usize {
+        self.inner.waypoints().map_or(0, |w| w.reached())
+    }
+
+    /// Waypoints to reach (0 without a path).
+    #[getter]
+    fn total(&self) -> usize {
+        self.inner.waypoints().map_or(0, |w| w.total())
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(follow, m)?)?;
+    m.add_function(wrap_pyfunction!(trial, m)?)?;
+    m.add_function(wrap_pyfunction!(path_waypoints, m)?)?;
+    m.add_class::<PyNestedController>()?;
+    Ok(())
+}
