@@ -9,6 +9,7 @@
 //! brackets). Units are SI (m, s, kg, N, rad).
 #![deny(missing_docs)]
 
+pub mod cardio;
 pub mod config;
 pub mod error;
 pub mod fluid;
