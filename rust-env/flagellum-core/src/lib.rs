@@ -13,6 +13,7 @@ pub mod cardio;
 pub mod config;
 pub mod error;
 pub mod fluid;
+pub mod fractional;
 pub mod integrate;
 pub mod sim;
 pub mod swimmer;
