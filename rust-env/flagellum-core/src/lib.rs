@@ -10,6 +10,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod env;
 pub mod error;
 pub mod fluid;
 pub mod integrate;

@@ -1,0 +1,299 @@
+//! M environments stepped in one call, in parallel on a local rayon pool,
+//! with autoreset in Rust and no allocation per step.
+//!
+//! Autoreset follows Gymnasium 1.x (`gymnasium.vector.AutoresetMode`):
+//!
+//! * **next step** (default): the step that ends an episode returns its final
+//!   observation; the *next* step of that environment ignores its action,
+//!   resets it, and returns the first observation with reward 0 and both flags
+//!   false.
+//! * **same step**: the step that ends an episode resets at once; it returns
+//!   the reward and flags of the final step, the first observation of the new
+//!   episode, and the final observation and info in `final_obs`/`final_info`
+//!   (marked in `final_mask`).
+//!
+//! An autoreset continues the environment's own random stream, exactly like a
+//! single environment reset without a seed, so a batch reproduces M single
+//! environments step for step.
+
+use rayon::prelude::*;
+
+use super::swim::{N_INFO, SwimConfig, SwimEnv};
+use crate::error::{Error, Result};
+
+/// When a finished environment of a batch is reset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AutoresetMode {
+    /// On the step after the one that ended the episode (Gymnasium's default).
+    #[default]
+    NextStep,
+    /// In the step that ended the episode.
+    SameStep,
+}
+
+/// Caller-owned output buffers of [`BatchEnv::step`] and [`BatchEnv::reset`],
+/// row-major with one row per environment.
+pub struct BatchBuffers<'a> {
+    /// Observations, M x obs_dim.
+    pub obs: &'a mut [f32],
+    /// Rewards, M.
+    pub reward: &'a mut [f64],
+    /// Terminated flags, M.
+    pub terminated: &'a mut [bool],
+    /// Truncated flags, M.
+    pub truncated: &'a mut [bool],
+    /// Info values, M x [`N_INFO`] (named by [`super::INFO_KEYS`]).
+    pub info: &'a mut [f64],
+    /// Same-step mode: final observations of the episodes that ended, M x obs_dim.
+    pub final_obs: &'a mut [f32],
+    /// Same-step mode: their final info values, M x [`N_INFO`].
+    pub final_info: &'a mut [f64],
+    /// Same-step mode: which rows of `final_obs`/`final_info` are set, M.
+    pub final_mask: &'a mut [bool],
+}
+
+/// One environment of the batch with its autoreset bookkeeping and the
+/// scalar results of its last step.
+#[derive(Debug, Clone)]
+struct Slot {
+    env: SwimEnv,
+    pending_reset: bool,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    final_set: bool,
+    final_info: [f64; N_INFO],
+    error: Option<Error>,
+}
+
+impl Slot {
+    fn step(&mut self, mode: AutoresetMode, action: &[f32], obs: &mut [f32], fin: &mut [f32]) {
+        self.final_set = false;
+        self.error = None;
+        if self.pending_reset {
+            self.pending_reset = false;
+            self.reward = 0.0;
+            self.terminated = false;
+            self.truncated = false;
+            self.error = self.env.reset(None, obs).err();
+            return;
+        }
+        match self.env.step(action, obs) {
+            Ok(out) => {
+                self.reward = out.reward;
+                self.terminated = out.terminated;
+                self.truncated = out.truncated;
+                if out.terminated || out.truncated {
+                    match mode {
+                        AutoresetMode::NextStep => self.pending_reset = true,
+                        AutoresetMode::SameStep => {
+                            fin.copy_from_slice(obs);
+                            self.final_info = *self.env.info();
+                            self.final_set = true;
+                            self.error = self.env.reset(None, obs).err();
+                        }
+                    }
+                }
+            }
+            Err(e) => self.error = Some(e),
+        }
+    }
+}
+
+/// A batch of M [`SwimEnv`]s with per-robot seeds.
+pub struct BatchEnv {
+    slots: Vec<Slot>,
+    pool: Option<rayon::ThreadPool>,
+    mode: AutoresetMode,
+    obs_dim: usize,
+    act_dim: usize,
+}
+
+impl BatchEnv {
+    /// `num_envs` copies of the environment of `cfg`, stepped on `threads`
+    /// worker threads (1: in the caller's thread, no pool).
+    pub fn new(
+        cfg: &SwimConfig,
+        num_envs: usize,
+        threads: usize,
+        mode: AutoresetMode,
+    ) -> Result<BatchEnv> {
+        if num_envs == 0 || num_envs > 1 << 20 {
+            return Err(Error::config(
+                "num_envs",
+                format!("must be in [1, 1048576], got {num_envs}"),
+            ));
+        }
+        if threads == 0 || threads > 1024 {
+            return Err(Error::config(
+                "threads",
+                format!("must be in [1, 1024], got {threads}"),
+            ));
+        }
+        let env = SwimEnv::new(cfg.clone())?;
+        let (obs_dim, act_dim) = (env.obs_dim(), env.action_dim());
+        let slot = Slot {
+            env,
+            pending_reset: false,
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            final_set: false,
+            final_info: [0.0; N_INFO],
+            error: None,
+        };
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| Error::config("threads", format!("cannot start the pool: {e}")))?,
+            )
+        } else {
+            None
+        };
+        Ok(BatchEnv {
+            slots: vec![slot; num_envs],
+            pool,
+            mode,
+            obs_dim,
+            act_dim,
+        })
+    }
+
+    /// Number of environments M.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Observation values per environment.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action values per environment.
+    pub fn action_dim(&self) -> usize {
+        self.act_dim
+    }
+
+    /// The autoreset mode.
+    pub fn autoreset_mode(&self) -> AutoresetMode {
+        self.mode
+    }
+
+    /// Environment `i` (for rendering and inspection).
+    pub fn env(&self, i: usize) -> Option<&SwimEnv> {
+        self.slots.get(i).map(|s| &s.env)
+    }
+
+    fn check(&self, name: &str, len: usize, per_env: usize) -> Result<()> {
+        let want = self.slots.len() * per_env;
+        if len == want {
+            Ok(())
+        } else {
+            Err(Error::input(
+                name,
+                format!(
+                    "expected {want} values ({} envs x {per_env}), got {len}",
+                    self.slots.len()
+                ),
+            ))
+        }
+    }
+
+    fn check_buffers(&self, b: &BatchBuffers<'_>) -> Result<()> {
+        self.check("obs", b.obs.len(), self.obs_dim)?;
+        self.check("reward", b.reward.len(), 1)?;
+        self.check("terminated", b.terminated.len(), 1)?;
+        self.check("truncated", b.truncated.len(), 1)?;
+        self.check("info", b.info.len(), N_INFO)?;
+        self.check("final_obs", b.final_obs.len(), self.obs_dim)?;
+        self.check("final_info", b.final_info.len(), N_INFO)?;
+        self.check("final_mask", b.final_mask.len(), 1)
+    }
+
+    /// Resets every environment: `seeds` gives one seed per environment, or
+    /// `None` continues every environment's random stream. Writes the first
+    /// observations and infos; rewards and flags are zeroed.
+    pub fn reset(&mut self, seeds: Option<&[u64]>, b: &mut BatchBuffers<'_>) -> Result<()> {
+        self.check_buffers(b)?;
+        if let Some(s) = seeds {
+            self.check("seeds", s.len(), 1)?;
+        }
+        let d = self.obs_dim;
+        for (i, (slot, obs)) in self.slots.iter_mut().zip(b.obs.chunks_mut(d)).enumerate() {
+            slot.env.reset(seeds.map(|s| s[i]), obs)?;
+            slot.pending_reset = false;
+            b.info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(slot.env.info());
+        }
+        b.reward.fill(0.0);
+        b.terminated.fill(false);
+        b.truncated.fill(false);
+        b.final_mask.fill(false);
+        Ok(())
+    }
+
+    /// Steps every environment with its row of `actions` (M x action_dim), in
+    /// parallel, with autoreset. Errors (a bad action) leave the buffers of the
+    /// other environments written and name the first failing environment.
+    pub fn step(&mut self, actions: &[f32], b: &mut BatchBuffers<'_>) -> Result<()> {
+        self.check_buffers(b)?;
+        self.check("actions", actions.len(), self.act_dim)?;
+        if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(Error::input(
+                "actions",
+                format!(
+                    "env {}, element {} is not finite ({})",
+                    i / self.act_dim,
+                    i % self.act_dim,
+                    actions[i]
+                ),
+            ));
+        }
+        let (d, a, mode) = (self.obs_dim, self.act_dim, self.mode);
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                self.slots
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(a))
+                    .zip(b.obs.par_chunks_mut(d))
+                    .zip(b.final_obs.par_chunks_mut(d))
+                    .for_each(|(((slot, act), obs), fin)| slot.step(mode, act, obs, fin));
+            }),
+            None => {
+                for (((slot, act), obs), fin) in self
+                    .slots
+                    .iter_mut()
+                    .zip(actions.chunks(a))
+                    .zip(b.obs.chunks_mut(d))
+                    .zip(b.final_obs.chunks_mut(d))
+                {
+                    slot.step(mode, act, obs, fin);
+                }
+            }
+        }
+        let mut first_error = None;
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            b.reward[i] = slot.reward;
+            b.terminated[i] = slot.terminated;
+            b.truncated[i] = slot.truncated;
+            b.final_mask[i] = slot.final_set;
+            b.info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(slot.env.info());
+            if slot.final_set {
+                b.final_info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(&slot.final_info);
+            }
+            if first_error.is_none()
+                && let Some(e) = slot.error.take()
+            {
+                first_error = Some((i, e));
+            }
+        }
+        match first_error {
+            None => Ok(()),
+            Some((i, Error::InvalidInput { field, reason })) => {
+                Err(Error::input(field, format!("env {i}: {reason}")))
+            }
+            Some((i, e)) => Err(Error::Numerical(format!("env {i}: {e}"))),
+        }
+    }
+}
