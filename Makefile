@@ -18,7 +18,7 @@ $(BIN)/python:
 	$(BIN)/pip install --quiet --upgrade pip
 
 build: $(BIN)/python
-	$(BIN)/pip install --quiet -e ".[test,plot]"
+	$(BIN)/pip install --quiet -e ".[test,plot,rl]"
 
 demo: build
 	@for robot in six_link purcell ipmc_3link; do \

@@ -54,7 +54,9 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 # Subcommands defined in their own modules: each ``register(sub)`` adds its parser and
 # sets ``handler`` (a callable taking the parsed args and returning the exit code) with
 # ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
-_PLUGINS: list[Callable[[Any], None]] = []
+_PLUGINS: list[Callable[[Any], None]] = [
+    __import__("flagellum.commands.bench", fromlist=["register"]).register,
+]
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -5,6 +5,7 @@
 //! `ValueError`, `Numerical` becomes `RuntimeError`.
 
 mod config;
+mod env;
 mod swimmer;
 mod waveform;
 
@@ -40,5 +41,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     config::register(m)?;
     waveform::register(m)?;
     swimmer::register(m)?;
+    env::register(m)?;
     Ok(())
 }

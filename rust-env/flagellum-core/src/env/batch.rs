@@ -19,6 +19,11 @@
 use rayon::prelude::*;
 
 use super::swim::{N_INFO, SwimConfig, SwimEnv};
+
+/// Fewest environments a parallel task steps (tens of microseconds of work):
+/// smaller batches step in the caller's thread, larger ones are split into
+/// tasks of at least this many, so a worker's wake-up never costs more than its work.
+const MIN_CHUNK: usize = 8;
 use crate::error::{Error, Result};
 
 /// When a finished environment of a batch is reset.
@@ -252,15 +257,16 @@ impl BatchEnv {
         }
         let (d, a, mode) = (self.obs_dim, self.act_dim, self.mode);
         match &self.pool {
-            Some(pool) => pool.install(|| {
+            Some(pool) if self.slots.len() > MIN_CHUNK => pool.install(|| {
                 self.slots
                     .par_iter_mut()
                     .zip(actions.par_chunks(a))
                     .zip(b.obs.par_chunks_mut(d))
                     .zip(b.final_obs.par_chunks_mut(d))
+                    .with_min_len(MIN_CHUNK)
                     .for_each(|(((slot, act), obs), fin)| slot.step(mode, act, obs, fin));
             }),
-            None => {
+            _ => {
                 for (((slot, act), obs), fin) in self
                     .slots
                     .iter_mut()

@@ -1,0 +1,33 @@
+"""Gymnasium environments of flagellum, registered under the ``flagellum/`` namespace.
+
+``import flagellum.envs`` registers them; then ``gymnasium.make("flagellum/Swim-v0")``
+gives one robot (:class:`SwimEnv`) and ``gymnasium.make_vec("flagellum/Swim-v0",
+num_envs=M)`` the native batch (:class:`SwimVectorEnv`: M robots stepped in Rust in
+parallel). :class:`flagellum.envs.sb3.SwimSB3VecEnv` is the same batch for
+Stable-Baselines3 (import it from ``flagellum.envs.sb3``; it needs stable-baselines3).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from .swim import SwimEnv
+from .vector import SwimVectorEnv
+
+SWIM_ID = "flagellum/Swim-v0"
+
+
+def register_envs() -> None:
+    """Registers every flagellum environment with Gymnasium (idempotent)."""
+    if SWIM_ID not in gym.registry:
+        gym.register(
+            id=SWIM_ID,
+            entry_point="flagellum.envs.swim:SwimEnv",
+            vector_entry_point="flagellum.envs.vector:SwimVectorEnv",
+            max_episode_steps=1000,
+        )
+
+
+register_envs()
+
+__all__ = ["SWIM_ID", "SwimEnv", "SwimVectorEnv", "register_envs"]

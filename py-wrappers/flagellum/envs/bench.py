@@ -1,0 +1,133 @@
+"""Throughput of the ``Swim`` task: env-steps per second, single and batched, side by side
+with Gymnasium's MuJoCo ``Swimmer-v5`` when ``gymnasium[mujoco]`` is installed.
+
+Every case steps with actions drawn in advance (uniform in [-1, 1]) and resets finished
+episodes as its API does (``TimeLimit`` at 1000 steps for the single envs, autoreset for
+the vector envs); each runs for about ``seconds`` of wall time after a short warm-up.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from . import SWIM_ID
+from .vector import NativeBatch
+
+
+@dataclass
+class BenchRow:
+    """One measured case."""
+
+    case: str
+    batch: int
+    threads: int | None
+    steps_per_s: float
+
+
+def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> float:
+    """Env-steps per second of ``step(k)`` (``n_per_call`` env-steps each), run >= ``seconds``."""
+    for k in range(3):
+        step(k)
+    calls, t0 = 0, time.perf_counter()
+    elapsed = 0.0
+    while elapsed < seconds:
+        for _ in range(8):
+            step(calls)
+            calls += 1
+        elapsed = time.perf_counter() - t0
+    return calls * n_per_call / elapsed
+
+
+def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> float:
+    """One environment through ``gymnasium.make`` (with its default wrappers)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    shape = env.action_space.shape
+    acts = rng.uniform(-1, 1, size=(4096, *shape)).astype(env.action_space.dtype)
+
+    def step(k: int) -> None:
+        _, _, term, trunc, _ = env.step(acts[k % 4096])
+        if term or trunc:
+            env.reset()
+
+    rate = _timed(step, 1, seconds)
+    env.close()
+    return rate
+
+
+def bench_vector(venv: gym.vector.VectorEnv, seconds: float, seed: int = 0) -> float:
+    """A vector environment (autoreset) with pre-drawn actions."""
+    venv.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    shape = venv.action_space.shape
+    acts = rng.uniform(-1, 1, size=(64, *shape)).astype(venv.action_space.dtype)
+    rate = _timed(lambda k: venv.step(acts[k % 64]), venv.num_envs, seconds)
+    venv.close()
+    return rate
+
+
+def bench_native(config_json: str, m: int, threads: int, seconds: float, seed: int = 0) -> float:
+    """The Rust batch alone (no Gymnasium layer): the env-step cost in Rust."""
+    b = NativeBatch(config_json, m, threads, "next_step")
+    b.reset(list(range(seed, seed + m)))
+    rng = np.random.default_rng(seed)
+    acts = rng.uniform(-1, 1, size=(16, m, b.action_dim)).astype(np.float32)
+    return _timed(lambda k: b.step(acts[k % 16]), m, seconds)
+
+
+def run(
+    batch_sizes: Sequence[int] = (1, 16, 64, 256, 1024),
+    threads: Sequence[int] = (1, 2),
+    seconds: float = 1.0,
+    mujoco: bool = True,
+) -> list[BenchRow]:
+    """Measures every case; Swimmer-v5 rows only if ``mujoco`` and it is installed."""
+    from ._config import swim_config
+
+    rows = [BenchRow("Swim, gym.make (single env)", 1, None, bench_single(SWIM_ID, seconds))]
+    for t in threads:
+        for m in batch_sizes:
+            venv = gym.make_vec(SWIM_ID, num_envs=m, threads=t)
+            rows.append(
+                BenchRow("Swim, gym.make_vec (native batch)", m, t, bench_vector(venv, seconds))
+            )
+    config_json, _ = swim_config()
+    for t in threads:
+        m = max(batch_sizes)
+        rows.append(
+            BenchRow("Swim, Rust batch alone", m, t, bench_native(config_json, m, t, seconds))
+        )
+    if mujoco and importlib.util.find_spec("mujoco") is not None:
+        rows.append(
+            BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, bench_single("Swimmer-v5", seconds))
+        )
+        venv = gym.make_vec("Swimmer-v5", num_envs=16, vectorization_mode="sync")
+        rows.append(
+            BenchRow("Swimmer-v5, SyncVectorEnv (MuJoCo)", 16, 1, bench_vector(venv, seconds))
+        )
+    return rows
+
+
+def table(rows: Sequence[BenchRow]) -> str:
+    """A markdown table with each row's ratio to Swimmer-v5 through SyncVectorEnv (if measured)."""
+    ref = next((r.steps_per_s for r in rows if r.case.startswith("Swimmer-v5, Sync")), None)
+    head = "| case | batch | threads | env-steps/s | us per env-step |"
+    sep = "| --- | ---: | ---: | ---: | ---: |"
+    if ref:
+        head += " vs Swimmer-v5 SyncVectorEnv(16) |"
+        sep += " ---: |"
+    lines = [head, sep]
+    for r in rows:
+        t = "-" if r.threads is None else str(r.threads)
+        line = f"| {r.case} | {r.batch} | {t} | {r.steps_per_s:,.0f} | {1e6 / r.steps_per_s:.2f} |"
+        if ref:
+            line += f" {r.steps_per_s / ref:.2f}x |"
+        lines.append(line)
+    return "\n".join(lines)

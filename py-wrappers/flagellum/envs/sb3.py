@@ -1,0 +1,124 @@
+"""The native batch as a Stable-Baselines3 ``VecEnv`` (PPO, SAC, ... train on it directly).
+
+SB3's conventions: ``reset()`` returns only the observations; a finished environment
+is reset in the same step, its last observation is in ``infos[i]["terminal_observation"]``
+and ``infos[i]["TimeLimit.truncated"]`` says the time limit (not a termination) ended
+it; rewards are float32, ``dones`` bool.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from ..config import ConfigLike
+from ._config import swim_config
+from .swim import info_dict, observation_space
+from .vector import NativeBatch, default_threads
+
+
+class SwimSB3VecEnv(VecEnv):
+    """M ``Swim`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
+
+    Takes the keyword arguments of :class:`flagellum.envs.SwimEnv` plus ``num_envs``,
+    ``max_episode_steps`` (default 1000, enforced in Rust) and ``threads``.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        robot: ConfigLike = "purcell",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        max_episode_steps: int | None = 1000,
+        threads: int | None = None,
+        **task: Any,
+    ) -> None:
+        task["max_episode_steps"] = int(max_episode_steps or 0)
+        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
+        self.render_mode = None
+        self.config = robot_cfg
+        self._batch = NativeBatch(
+            config_json, num_envs, default_threads() if threads is None else threads, "same_step"
+        )
+        obs_space = observation_space(robot_cfg["body"]["n_links"])
+        act_space = spaces.Box(-1.0, 1.0, shape=(self._batch.action_dim,), dtype=np.float32)
+        super().__init__(self._batch.num_envs, obs_space, act_space)
+        self._actions: np.ndarray | None = None
+        self._started = False
+
+    def reset(self) -> VecEnvObs:
+        """Resets every environment with the seeds given to :meth:`seed` (then forgets them)."""
+        seeds = None
+        if any(s is not None for s in self._seeds):
+            seeds = [int(s) if s is not None else i for i, s in enumerate(self._seeds)]
+        elif not self._started:
+            seeds = [int(s) for s in np.random.default_rng().integers(0, 2**63, self.num_envs)]
+        self._batch.reset(seeds)
+        self._started = True
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [info_dict(row) for row in self._batch.info]
+        return self._batch.obs.copy()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Stores the actions (M, J) for :meth:`step_wait`."""
+        self._actions = np.asarray(actions, dtype=np.float32)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Steps every environment in Rust, resetting finished ones in the same step."""
+        if self._actions is None:
+            raise RuntimeError("step_async must be called before step_wait")
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        b = self._batch
+        b.step(self._actions)
+        self._actions = None
+        dones = b.terminated | b.truncated
+        infos: list[dict[str, Any]] = []
+        for i in range(self.num_envs):
+            if b.final_mask[i]:
+                info = info_dict(b.final_info[i])
+                info["terminal_observation"] = b.final_obs[i].copy()
+                info["TimeLimit.truncated"] = bool(b.truncated[i] and not b.terminated[i])
+                self.reset_infos[i] = info_dict(b.info[i])
+            else:
+                info = info_dict(b.info[i])
+            infos.append(info)
+        return b.obs.copy(), b.reward.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        """Nothing to release: the native batch is freed with the object."""
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The adapter's attribute, once per selected environment (they share it)."""
+        value = getattr(self, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Sets an attribute of the adapter (shared by every environment)."""
+        setattr(self, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
+    ) -> list[Any]:
+        """Calls a method of the adapter once per selected environment."""
+        method = getattr(self, method_name)
+        return [method(*method_args, **kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        """No environment is wrapped by a gymnasium wrapper."""
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        """No rendering through the SB3 adapter (use the Gymnasium envs)."""
+        return [None for _ in range(self.num_envs)]

@@ -1,0 +1,207 @@
+"""The ``flagellum/Swim-v0`` Gymnasium environment (one robot, stepped in Rust)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .. import _core
+from ..config import ConfigLike
+from ._config import link_radii, swim_config
+from .render import HumanViewer, draw_swimmer
+
+INFO_KEYS: tuple[str, ...] = tuple(_core.swim_info_keys())
+_INT_KEYS = {"elapsed_steps"}
+_BOOL_KEYS = {"obs_clipped"}
+FAILURES = ("", "numerical")
+
+
+def info_dict(values: np.ndarray, message: str | None = None) -> dict[str, Any]:
+    """The ``info`` dict of one environment from the native info values."""
+    out: dict[str, Any] = {}
+    for key, v in zip(INFO_KEYS, values.tolist(), strict=True):
+        if key in _INT_KEYS:
+            out[key] = int(v)
+        elif key in _BOOL_KEYS:
+            out[key] = bool(v)
+        elif key == "failure":
+            out[key] = FAILURES[int(v)]
+        else:
+            out[key] = float(v)
+    if message:
+        out["failure_message"] = message
+    return out
+
+
+def observation_space(n_links: int) -> spaces.Box:
+    """The observation space of an ``n_links`` robot (float32, see :class:`SwimEnv`)."""
+    lo, hi = _core.swim_obs_bounds(n_links)
+    return spaces.Box(lo, hi, dtype=np.float32)
+
+
+class SwimEnv(gym.Env):
+    """Swim as fast as possible along +x by joint torques, like MuJoCo's ``Swimmer-v5``.
+
+    ## Description
+
+    A planar chain of N rigid links (default: Purcell's 3-link swimmer, three 0.1 m
+    links, drag ratio 2) in a viscous fluid at rest (mu = 0.1 Pa s), simulated in Rust
+    with resistive force theory (low Reynolds number) or with inertia and added mass
+    (``model="medium_re"``). The agent sets the joint torques; the goal is to swim along
+    +x as fast as possible. As in Swimmer-v5, one decision is held for 0.04 s, integrated
+    as 4 RK4 steps of 0.01 s, and every joint has a stop at +-100 deg (a one-sided spring
+    of stiffness 10 ``max_torque`` per rad).
+
+    ## Action Space
+
+    ``Box(-1, 1, (N-1,), float32)``: the torque at joint k (k = 0 joins the tail tip link
+    and the next one; k = N-2 the head) as a fraction of ``max_torque`` (N m). Values
+    outside [-1, 1] are clipped.
+
+    ## Observation Space
+
+    ``Box(low, high, (2N+3,), float32)``, for N links and J = N-1 joints:
+
+    | index | observation | unit | bound |
+    | --- | --- | --- | --- |
+    | 0 | cos of the head angle | - | 1 |
+    | 1 | sin of the head angle | - | 1 |
+    | 2 .. 1+J | joint angles alpha_k = theta_{k+1} - theta_k, tail joint first | rad | pi |
+    | 2+J | head velocity along the head's axis (head first) | body lengths/s | 20 |
+    | 3+J | head velocity across the head's axis (to its left) | body lengths/s | 20 |
+    | 4+J | head angular rate | rad/s | 200 |
+    | 5+J .. 4+2J | joint rates alphadot_k | rad/s | 200 |
+
+    Velocities are instantaneous at the end of the decision (at low Re: under the torque
+    that was acting). Values are clipped to the bounds (``info["obs_clipped"]``; the tests
+    show it does not happen with the default robots).
+
+    ## Rewards
+
+    ``reward = forward_reward_weight * x_velocity - ctrl_cost_weight * sum(a^2)`` with
+    ``x_velocity`` the head's mean velocity along x over the decision in body lengths per
+    second, ``(x_head(t + dt) - x_head(t)) / (L dt)`` (Swimmer-v5 uses its front body, the
+    same choice) and ``a`` the clipped action. Defaults 1 and 1e-4 (Swimmer-v5).
+
+    ## Starting State
+
+    Head at the origin heading along +x, the chain straight behind it, then uniform noise
+    in [-c, c] on the head angle and every joint angle (rad), on the head position (body
+    lengths) and, at medium Re, on the velocities (rad/s, body lengths/s), with
+    c = ``reset_noise_scale`` = 0.1. ``reset(seed=...)`` makes it reproducible.
+
+    ## Episode End
+
+    * Termination: a numerical failure (non-finite or diverged state). The observation is
+      that of the last good state, the reward 0, and ``info["failure"] = "numerical"`` with
+      ``info["failure_message"]`` saying what failed. A NaN never reaches the agent.
+    * Truncation: 1000 decisions (40 s) by default (``max_episode_steps``).
+
+    ## Arguments
+
+    ``gymnasium.make("flagellum/Swim-v0", robot="purcell", robot_overrides=(), model=None,
+    control_dt=0.04, frame_skip=4, max_torque=1e-3, joint_limit=1.745, joint_limit_stiffness=None,
+    forward_reward_weight=1.0, ctrl_cost_weight=1e-4, reset_noise_scale=0.1, render_mode=None,
+    width=480, height=480)``: ``robot`` is a built-in config name (``purcell``, ``six_link``,
+    ``ipmc_3link``), a ``.toml``/``.json`` file or a dict, ``robot_overrides`` dotted
+    ``key=value`` strings or a mapping (``{"body.n_links": 5}``), ``model`` ``"low_re"`` or
+    ``"medium_re"``. Every value is validated; a bad one raises ``ValueError`` naming it.
+    ``render_mode`` is ``"rgb_array"`` (a top view, ``width`` x ``height``) or ``"human"``
+    (a matplotlib window).
+
+    ``info`` holds ``x_position``, ``y_position`` (head, m), ``distance_from_origin`` (m),
+    ``x_velocity``, ``y_velocity`` (body lengths/s), ``reward_forward``, ``reward_ctrl``
+    (the two reward terms), ``elapsed_steps``, ``obs_clipped`` and ``failure``.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
+
+    def __init__(
+        self,
+        robot: ConfigLike = "purcell",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        max_episode_steps: int | None = None,
+        **task: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"invalid input `render_mode`: must be None or one of "
+                f"{self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        # The registry's TimeLimit wrapper truncates; the native limit is for direct use.
+        task["max_episode_steps"] = int(max_episode_steps or 0)
+        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
+        self._env = _core.SwimEnv(config_json)
+        self.config = robot_cfg
+        n = self._env.n_links
+        self.observation_space = observation_space(n)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
+        control_dt = float(task.get("control_dt") or 0.04)
+        self.metadata = dict(self.metadata, render_fps=round(1.0 / control_dt))
+        self.render_mode = render_mode
+        self._lengths = np.asarray(self._env.link_lengths)
+        self._radii = np.asarray(link_radii(robot_cfg))
+        self._size = (int(width), int(height))
+        self._viewer: HumanViewer | None = None
+        self._seeded = False
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode; ``seed`` makes the start pose reproducible."""
+        super().reset(seed=seed)
+        if seed is not None:
+            native_seed: int | None = int(seed) % 2**64
+        elif not self._seeded:
+            native_seed = int(self.np_random.integers(0, 2**63))
+        else:
+            native_seed = None
+        self._seeded = True
+        obs, info = self._env.reset(native_seed)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info_dict(info)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Applies one decision; see the class docstring for what comes back."""
+        a = np.ascontiguousarray(action, dtype=np.float32).reshape(-1)
+        obs, reward, terminated, truncated, info, msg = self._env.step(a)
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), bool(terminated), bool(truncated), info_dict(info, msg)
+
+    def link_poses(self) -> np.ndarray:
+        """Every link's (theta rad, x m, y m), shape (N, 3), index 0 the tail tip."""
+        return self._env.link_poses()
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: the top view as an (H, W, 3) uint8 array; ``human``: shows it."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        w, h = self._size
+        frame = draw_swimmer(self._env.link_poses(), self._lengths, self._radii, w, h)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            self._viewer = HumanViewer("flagellum/Swim-v0")
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Closes the human-mode window, if any."""
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

@@ -1,0 +1,302 @@
+//! The `Swim` environment and its native batch (`flagellum.envs` builds the
+//! Gymnasium and Stable-Baselines3 layers on these).
+
+use flagellum_core::env::{
+    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, SwimConfig, SwimEnv, obs_bounds,
+    obs_names,
+};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
+    PyReadwriteArray2,
+};
+use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::ToPyResult;
+
+/// An observation and its info values.
+type ObsInfo<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
+/// Lower and upper bounds.
+type Bounds<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
+
+fn parse(config_json: &str) -> PyResult<SwimConfig> {
+    SwimConfig::from_json(config_json).py()
+}
+
+fn poses<'py>(py: Python<'py>, env: &SwimEnv) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = env.link_poses().py()?;
+    let rows: Vec<Vec<f64>> = p.iter().map(|r| r.to_vec()).collect();
+    Ok(PyArray2::from_vec2(py, &rows)?)
+}
+
+/// One `Swim` environment (JSON text of a `SwimConfig`).
+#[pyclass(name = "SwimEnv", module = "flagellum._core")]
+pub struct PySwimEnv {
+    inner: SwimEnv,
+}
+
+#[pymethods]
+impl PySwimEnv {
+    /// Builds the environment; raises ValueError naming the bad field.
+    #[new]
+    fn new(config_json: &str) -> PyResult<Self> {
+        Ok(PySwimEnv {
+            inner: SwimEnv::new(parse(config_json)?).py()?,
+        })
+    }
+
+    /// Observation values, 2 N + 3.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// Action values (one per joint).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.action_dim()
+    }
+
+    /// Number of links N.
+    #[getter]
+    fn n_links(&self) -> usize {
+        self.inner.swimmer().n_links()
+    }
+
+    /// Link lengths (m), index 0 the tail tip.
+    #[getter]
+    fn link_lengths(&self) -> Vec<f64> {
+        self.inner.swimmer().links().length.clone()
+    }
+
+    /// Decisions taken in the current episode.
+    #[getter]
+    fn elapsed_steps(&self) -> u64 {
+        self.inner.elapsed_steps()
+    }
+
+    /// Simulated time of the episode (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// The torque-driven state (see `Swimmer.state_dim`).
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.state())
+    }
+
+    /// Every link's (theta, x, y) (rad, m), shape (N, 3).
+    fn link_poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        poses(py, &self.inner)
+    }
+
+    /// Starts an episode (`seed=None` continues the random stream); returns
+    /// `(obs, info_values)`.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
+        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
+        {
+            let mut w = obs.readwrite();
+            self.inner.reset(seed, w.as_slice_mut()?).py()?;
+        }
+        Ok((obs, PyArray1::from_slice(py, self.inner.info())))
+    }
+
+    /// One decision: returns `(obs, reward, terminated, truncated,
+    /// info_values, failure_message)`, a fresh observation array each call.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'_, f32>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyArray1<f64>>,
+        Option<String>,
+    )> {
+        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
+        let out = {
+            let mut w = obs.readwrite();
+            self.inner
+                .step(action.as_slice()?, w.as_slice_mut()?)
+                .py()?
+        };
+        let msg = self.inner.failure_message().map(str::to_string);
+        Ok((
+            obs,
+            out.reward,
+            out.terminated,
+            out.truncated,
+            PyArray1::from_slice(py, self.inner.info()),
+            msg,
+        ))
+    }
+}
+
+/// M `Swim` environments stepped in parallel in Rust, writing into numpy
+/// buffers in place with the GIL released.
+#[pyclass(name = "SwimBatch", module = "flagellum._core")]
+pub struct PySwimBatch {
+    inner: BatchEnv,
+}
+
+/// The caller's numpy buffers, a tuple `(obs, reward, terminated, truncated,
+/// info, final_obs, final_info, final_mask)` borrowed for one call; every one
+/// must be C-contiguous.
+#[derive(FromPyObject)]
+struct Buffers<'py>(
+    PyReadwriteArray2<'py, f32>,
+    PyReadwriteArray1<'py, f64>,
+    PyReadwriteArray1<'py, bool>,
+    PyReadwriteArray1<'py, bool>,
+    PyReadwriteArray2<'py, f64>,
+    PyReadwriteArray2<'py, f32>,
+    PyReadwriteArray2<'py, f64>,
+    PyReadwriteArray1<'py, bool>,
+);
+
+/// Binds `$b` to a [`BatchBuffers`] over the numpy buffers `$bufs` for `$body`.
+macro_rules! with_buffers {
+    ($bufs:ident, $b:ident, $body:expr) => {{
+        let mut bb = $bufs;
+        let mut $b = BatchBuffers {
+            obs: bb.0.as_slice_mut()?,
+            reward: bb.1.as_slice_mut()?,
+            terminated: bb.2.as_slice_mut()?,
+            truncated: bb.3.as_slice_mut()?,
+            info: bb.4.as_slice_mut()?,
+            final_obs: bb.5.as_slice_mut()?,
+            final_info: bb.6.as_slice_mut()?,
+            final_mask: bb.7.as_slice_mut()?,
+        };
+        $body
+    }};
+}
+
+#[pymethods]
+impl PySwimBatch {
+    /// `num_envs` environments of one config on `threads` threads;
+    /// `autoreset` is "next_step" or "same_step".
+    #[new]
+    #[pyo3(signature = (config_json, num_envs, threads=1, autoreset="next_step"))]
+    fn new(config_json: &str, num_envs: usize, threads: usize, autoreset: &str) -> PyResult<Self> {
+        let mode = match autoreset {
+            "next_step" => AutoresetMode::NextStep,
+            "same_step" => AutoresetMode::SameStep,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "invalid input `autoreset`: must be \"next_step\" or \"same_step\", got {other:?}"
+                )));
+            }
+        };
+        let cfg = parse(config_json)?;
+        Ok(PySwimBatch {
+            inner: BatchEnv::new(&cfg, num_envs, threads, mode).py()?,
+        })
+    }
+
+    /// Number of environments M.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Observation values per environment.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// Action values per environment.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.action_dim()
+    }
+
+    /// Link poses (N, 3) of environment `i`.
+    fn link_poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let env = self
+            .inner
+            .env(i)
+            .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))?;
+        poses(py, env)
+    }
+
+    /// Resets every environment (`seeds`: one uint64 per env, or None to
+    /// continue each stream), writing into the buffers
+    /// `(obs, reward, terminated, truncated, info, final_obs, final_info, final_mask)`.
+    #[pyo3(signature = (buffers, seeds=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        buffers: Buffers<'_>,
+        seeds: Option<PyReadonlyArray1<'_, u64>>,
+    ) -> PyResult<()> {
+        let seeds = seeds.as_ref().map(|s| s.as_slice()).transpose()?;
+        let inner = &mut self.inner;
+        with_buffers!(buffers, b, py.detach(|| inner.reset(seeds, &mut b)).py())
+    }
+
+    /// Steps every environment with `actions` (M, action_dim) float32, with
+    /// autoreset, writing into the buffers; releases the GIL.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        buffers: Buffers<'_>,
+    ) -> PyResult<()> {
+        let a = actions.as_slice()?;
+        let inner = &mut self.inner;
+        with_buffers!(buffers, b, py.detach(|| inner.step(a, &mut b)).py())
+    }
+}
+
+/// Names of the info values returned by the environments, in order.
+#[pyfunction]
+fn swim_info_keys() -> Vec<&'static str> {
+    INFO_KEYS.to_vec()
+}
+
+/// Names of the observation values of an `n_links` robot.
+#[pyfunction]
+fn swim_obs_names(n_links: usize) -> PyResult<Vec<String>> {
+    if n_links < 2 {
+        return Err(PyValueError::new_err(
+            "invalid input `n_links`: must be >= 2",
+        ));
+    }
+    Ok(obs_names(n_links))
+}
+
+/// Lower and upper observation bounds of an `n_links` robot (float32 arrays).
+#[pyfunction]
+fn swim_obs_bounds(py: Python<'_>, n_links: usize) -> PyResult<Bounds<'_>> {
+    if n_links < 2 {
+        return Err(PyValueError::new_err(
+            "invalid input `n_links`: must be >= 2",
+        ));
+    }
+    let (lo, hi) = obs_bounds(n_links);
+    Ok((PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi)))
+}
+
+/// The default `SwimConfig` as JSON text (every field filled in).
+#[pyfunction]
+fn swim_default_config() -> String {
+    serde_json::to_string(&SwimConfig::default()).expect("config serializes")
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySwimEnv>()?;
+    m.add_class::<PySwimBatch>()?;
+    m.add_function(wrap_pyfunction!(swim_info_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(swim_obs_names, m)?)?;
+    m.add_function(wrap_pyfunction!(swim_obs_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(swim_default_config, m)?)?;
+    m.add("SWIM_N_INFO", N_INFO)?;
+    Ok(())
+}

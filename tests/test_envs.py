@@ -1,0 +1,281 @@
+"""Gymnasium / SB3 layers of the Swim task: checkers, vector conformance, parity, PPO."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+
+from flagellum.envs import SWIM_ID, SwimEnv, SwimVectorEnv
+from flagellum.envs.swim import INFO_KEYS
+
+
+def _rollout_single(env: gym.Env, seed: int, actions: np.ndarray):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for a in actions:
+        obs, r, term, trunc, _ = env.step(a)
+        out.append(obs)
+        rewards.append(r)
+        assert not term and not trunc
+    return np.array(out), np.array(rewards)
+
+
+def test_registered_ids_make_and_make_vec():
+    env = gym.make(SWIM_ID)
+    assert isinstance(env.unwrapped, SwimEnv)
+    assert env.spec.max_episode_steps == 1000
+    venv = gym.make_vec(SWIM_ID, num_envs=3)
+    assert isinstance(venv.unwrapped, SwimVectorEnv)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert venv.num_envs == 3
+    env.close()
+    venv.close()
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"model": "medium_re"}, {"robot": "six_link"}, {"robot_overrides": {"body.n_links": 5}}],
+)
+def test_gymnasium_check_env_passes_without_warnings(kwargs):
+    env = gym.make(SWIM_ID, render_mode="rgb_array", **kwargs).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env)
+    env.close()
+
+
+def test_sb3_check_env_passes_without_warnings():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = SwimEnv()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(env, warn=True)
+
+
+def test_step_types_spaces_and_info():
+    env = SwimEnv()
+    obs, info = env.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == (9,)
+    assert env.observation_space.contains(obs)
+    assert set(INFO_KEYS) <= set(info)
+    obs2, r, term, trunc, info = env.step(env.action_space.sample())
+    assert type(r) is float and type(term) is bool and type(trunc) is bool
+    assert obs2 is not obs and not np.shares_memory(obs, obs2)
+    assert info["reward_forward"] + info["reward_ctrl"] == pytest.approx(r, rel=1e-12)
+    assert info["reward_ctrl"] <= 0.0
+    assert info["failure"] == ""
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="control_dt"):
+        SwimEnv(control_dt=-0.1)
+    with pytest.raises(ValueError, match=r"body\.n_links"):
+        SwimEnv(robot_overrides={"body.n_links": 1})
+    with pytest.raises(ValueError, match="contrl_dt"):
+        SwimEnv(contrl_dt=0.1)
+    with pytest.raises(ValueError, match="render_mode"):
+        SwimEnv(render_mode="ascii")
+    env = SwimEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([np.nan, 0.0], dtype=np.float32))
+
+
+def test_seeding_reproduces_and_differs():
+    env = SwimEnv()
+    rng = np.random.default_rng(0)
+    acts = rng.uniform(-1, 1, size=(30, 2)).astype(np.float32)
+    o1, r1 = _rollout_single(env, 5, acts)
+    o2, r2 = _rollout_single(env, 5, acts)
+    o3, _ = _rollout_single(env, 6, acts)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(r1, r2)
+    assert not np.array_equal(o1, o3)
+
+
+def test_single_vs_batch_parity_through_python():
+    m, steps = 4, 40
+    rng = np.random.default_rng(1)
+    acts = rng.uniform(-1, 1, size=(steps, m, 2)).astype(np.float32)
+    venv = gym.make_vec(SWIM_ID, num_envs=m, threads=2)
+    vobs, _ = venv.reset(seed=10)
+    traj = [vobs]
+    rews = []
+    for t in range(steps):
+        vobs, r, _term, _trunc, _ = venv.step(acts[t])
+        traj.append(vobs)
+        rews.append(r)
+    traj, rews = np.array(traj), np.array(rews)
+    for i in range(m):
+        o, r = _rollout_single(SwimEnv(), 10 + i, acts[:, i])
+        np.testing.assert_array_equal(traj[:, i], o)
+        np.testing.assert_array_equal(rews[:, i], r)
+
+
+def test_vector_spaces_and_infos():
+    venv = gym.make_vec(SWIM_ID, num_envs=5)
+    obs, infos = venv.reset(seed=0)
+    assert venv.observation_space.shape == (5, 9)
+    assert venv.action_space.shape == (5, 2)
+    assert venv.single_observation_space.shape == (9,)
+    assert obs.dtype == np.float32 and venv.observation_space.contains(obs)
+    obs, rew, term, trunc, infos = venv.step(venv.action_space.sample())
+    assert rew.shape == (5,) and rew.dtype == np.float64
+    assert term.dtype == np.bool_ and trunc.dtype == np.bool_
+    for key in INFO_KEYS:
+        assert infos[key].shape == (5,)
+        assert infos[f"_{key}"].all()
+    np.testing.assert_allclose(infos["reward_forward"] + infos["reward_ctrl"], rew, rtol=1e-12)
+
+
+def test_vector_next_step_autoreset_and_time_limit():
+    venv = gym.make_vec(SWIM_ID, num_envs=3, max_episode_steps=6)
+    obs, _ = venv.reset(seed=3)
+    acts = np.full((3, 2), 0.5, dtype=np.float32)
+    for t in range(1, 7):
+        obs, rew, term, trunc, infos = venv.step(acts)
+        assert trunc.all() == (t == 6) and not term.any()
+        np.testing.assert_array_equal(infos["elapsed_steps"], t)
+    final = obs.copy()
+    # The next step resets: action ignored, reward 0, flags false, a new start.
+    obs, rew, term, trunc, infos = venv.step(acts)
+    assert not term.any() and not trunc.any()
+    np.testing.assert_array_equal(rew, 0.0)
+    np.testing.assert_array_equal(infos["elapsed_steps"], 0)
+    assert not np.array_equal(obs, final)
+    # A reset episode starts like a single env continuing its random stream.
+    single = SwimEnv()
+    single.reset(seed=3)
+    for _ in range(6):
+        single.step(acts[0])
+    o, _ = single.reset()
+    np.testing.assert_array_equal(obs[0], o)
+
+
+def test_vector_same_step_autoreset():
+    venv = gym.make_vec(
+        SWIM_ID, num_envs=2, max_episode_steps=4, autoreset_mode=AutoresetMode.SAME_STEP
+    )
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    venv.reset(seed=0)
+    acts = np.zeros((2, 2), dtype=np.float32)
+    acts[:, 0] = 1.0
+    for _ in range(3):
+        _, _, _, trunc, infos = venv.step(acts)
+        assert "final_obs" not in infos and not trunc.any()
+    obs, rew, _term, trunc, infos = venv.step(acts)
+    assert trunc.all()
+    assert infos["_final_obs"].all()
+    assert infos["final_info"]["elapsed_steps"].tolist() == [4, 4]
+    np.testing.assert_array_equal(infos["elapsed_steps"], 0)
+    # The reward is the final step's; the returned obs the new episode's.
+    np.testing.assert_allclose(
+        rew, infos["final_info"]["reward_forward"] + infos["final_info"]["reward_ctrl"]
+    )
+    for i in range(2):
+        assert not np.array_equal(infos["final_obs"][i], obs[i])
+        assert abs(float(obs[i][2])) <= 0.1 + 1e-6  # a fresh start: joint angle within the noise
+
+
+def test_observations_stay_in_bounds_over_long_random_rollouts():
+    venv = gym.make_vec(SWIM_ID, num_envs=64, max_episode_steps=500)
+    space = venv.single_observation_space
+    venv.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(600):
+        acts = np.sign(rng.uniform(-1, 1, size=(64, 2))).astype(np.float32)
+        obs, rew, term, _trunc, infos = venv.step(acts)
+        assert np.isfinite(obs).all() and np.isfinite(rew).all()
+        assert (obs >= space.low).all() and (obs <= space.high).all()
+        assert not infos["obs_clipped"].any() and not term.any()
+
+
+def test_rgb_array_render_and_record_video(tmp_path):
+    env = gym.make(SWIM_ID, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    # The head is drawn red, the tail blue.
+    assert ((frame[..., 0] > 180) & (frame[..., 2] < 80)).any()
+    assert ((frame[..., 2] > 180) & (frame[..., 0] < 80)).any()
+    pytest.importorskip("moviepy")
+    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    env.close()
+    assert list((tmp_path / "videos").glob("*.mp4"))
+
+
+def test_rgb_array_frames_follow_the_motion():
+    env = SwimEnv(render_mode="rgb_array", width=100, height=100)
+    env.reset(seed=0)
+    f0 = env.render()
+    for _ in range(5):
+        env.step(np.array([1.0, -1.0], dtype=np.float32))
+    assert not np.array_equal(f0, env.render())
+
+
+def test_human_render_runs_headless(monkeypatch):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    env = SwimEnv(render_mode="human", width=64, height=64)
+    env.reset(seed=0)
+    env.step(np.zeros(2, dtype=np.float32))
+    env.close()
+
+
+def test_sb3_vecenv_adapter_terminal_observation():
+    pytest.importorskip("stable_baselines3")
+    from flagellum.envs.sb3 import SwimSB3VecEnv
+
+    venv = SwimSB3VecEnv(num_envs=3, max_episode_steps=5)
+    venv.seed(7)
+    obs = venv.reset()
+    assert obs.shape == (3, 9) and obs.dtype == np.float32
+    acts = np.full((3, 2), -0.7, dtype=np.float32)
+    for t in range(1, 6):
+        obs, rew, dones, infos = venv.step(acts)
+        assert rew.dtype == np.float32 and dones.dtype == np.bool_
+        assert dones.all() == (t == 5)
+    for i, info in enumerate(infos):
+        assert info["TimeLimit.truncated"] is True
+        term = info["terminal_observation"]
+        assert term.shape == (9,) and not np.array_equal(term, obs[i])
+    # Same seeds -> same first observations as single envs seeded 7 + i.
+    venv.seed(7)
+    obs = venv.reset()
+    for i in range(3):
+        o, _ = SwimEnv().reset(seed=7 + i)
+        np.testing.assert_array_equal(obs[i], o)
+
+
+@pytest.mark.torch
+def test_short_ppo_run_through_sb3_adapter():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from flagellum.envs.sb3 import SwimSB3VecEnv
+
+    venv = VecMonitor(SwimSB3VecEnv(num_envs=4, max_episode_steps=50, threads=1))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=512)
+    eps = list(model.ep_info_buffer)
+    # 4 envs x 512/4 = 128 steps each -> 2 full 50-step episodes per env.
+    assert len(eps) == 8
+    assert all(e["l"] == 50 for e in eps)
+    assert all(np.isfinite(e["r"]) for e in eps)
+    obs = venv.reset()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (4, 2)
