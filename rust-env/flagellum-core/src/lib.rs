@@ -11,6 +11,7 @@
 
 pub mod cardio;
 pub mod config;
+pub mod env;
 pub mod error;
 pub mod fluid;
 pub mod fractional;

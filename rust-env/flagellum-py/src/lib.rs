@@ -7,6 +7,7 @@
 mod config;
 mod fractional;
 mod guidance;
+mod env;
 mod swimmer;
 mod waveform;
 
@@ -44,5 +45,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     swimmer::register(m)?;
     fractional::register(m)?;
     guidance::register(m)?;
+    env::register(m)?;
     Ok(())
 }
