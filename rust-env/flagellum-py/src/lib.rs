@@ -5,9 +5,9 @@
 //! `ValueError`, `Numerical` becomes `RuntimeError`.
 
 mod config;
+mod env;
 mod fractional;
 mod guidance;
-mod env;
 mod swimmer;
 mod waveform;
 
