@@ -239,30 +239,46 @@ fn check_robot(robot: &RobotConfig, cfg: &ControllerConfig) -> Result<()> {
 /// Simulates path following of `robot` (prescribed shape, its waveform and
 /// `sim.dt`) with the nested controller: at every control sample the
 /// controller sees the head pose and sets (phi_t, alpha_w) for the next
-/// interval. Stops when the last waypoint is reached or at `t_max`.
+/// interval. Stops when the last waypoint is reached or at `t_max`. The robot
+/// starts at rest at `cfg.start` (default the first waypoint) with head angle
+/// `cfg.start_heading` (default along the first segment).
 pub fn run_follow(robot: &RobotConfig, cfg: &FollowConfig) -> Result<FollowResult> {
-    require_in_range("t_max", cfg.t_max, 1e-9, MAX_DURATION)?;
     check_robot(robot, &cfg.guidance)?;
     let path = cfg.path.build()?;
-    let pts = path.points().to_vec();
+    let pts = path.points();
     let start = cfg.start.unwrap_or(pts[0]);
     let theta0 = cfg
         .start_heading
         .unwrap_or_else(|| (pts[1][1] - pts[0][1]).atan2(pts[1][0] - pts[0][0]));
     let mut inner = PrescribedLoop::new(robot, theta0, start)?;
+    follow_with(&mut inner, cfg, robot.waveform.alpha_w)
+}
+
+/// Path following with any joint level `inner` (already in its start pose):
+/// the loop of [`run_follow`]. `alpha_w_hold` is the alpha_w commanded when
+/// the speed loop is off. `cfg.start`/`start_heading` are not used here.
+pub fn follow_with(
+    inner: &mut dyn InnerLoop,
+    cfg: &FollowConfig,
+    alpha_w_hold: f64,
+) -> Result<FollowResult> {
+    require_in_range("t_max", cfg.t_max, 1e-9, MAX_DURATION)?;
+    let path = cfg.path.build()?;
+    let pts = path.points().to_vec();
     let mut ctrl = NestedController::new(
         &cfg.guidance,
         Some(path.clone()),
         inner.period(),
         inner.body_length(),
-        robot.waveform.alpha_w,
+        alpha_w_hold,
     )?;
     let h = ctrl.control_dt();
+    let t_start = inner.time();
     let n_max = (cfg.t_max / h).ceil() as usize;
     let mut rec = GuidedRecord::default();
     let mut unwrap = Unwrapper::default();
     for k in 0..=n_max {
-        let t = k as f64 * h;
+        let t = t_start + k as f64 * h;
         let pose = inner.head_pose();
         let out = ctrl.step(pose)?;
         let power = inner.power()?;
@@ -274,7 +290,7 @@ pub fn run_follow(robot: &RobotConfig, cfg: &FollowConfig) -> Result<FollowResul
     }
     let wp = ctrl.waypoints().expect("path controller");
     let abs_e: Vec<f64> = rec.cross_track.iter().map(|e| e.abs()).collect();
-    let time = *rec.time.last().unwrap_or(&0.0);
+    let time = rec.time.last().map_or(0.0, |t| t - t_start);
     let swum = rec.averaged_path_length();
     let metrics = FollowMetrics {
         reached: wp.reached(),

@@ -20,6 +20,12 @@ pub struct GaitCommand {
 }
 
 /// The joint level: holds the robot's state and advances it under a gait command.
+///
+/// A torque-driven joint loop implements it by holding the full state
+/// (z or (z, zdot)), building alpha_ref(t) from the waveform with the
+/// commanded phi_t and alpha_w, and running its joint controllers and
+/// actuators inside [`InnerLoop::advance`]; [`super::follow_with`] then drives it
+/// unchanged.
 pub trait InnerLoop {
     /// Current time (s).
     fn time(&self) -> f64;
@@ -242,5 +248,67 @@ impl InnerLoop for PrescribedLoop {
         let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
         let p = sw.power(t, &z, &zdot, &u)?;
         Ok((p.joint.iter().sum(), p.dissipated))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::builtin;
+    use crate::sim::{RunOptions, run_prescribed};
+    use crate::waveform::Discretization;
+
+    fn robot() -> RobotConfig {
+        let mut r = builtin("six_link").unwrap();
+        r.waveform.discretization = Discretization::Projection;
+        r.waveform.phi_t = 0.1;
+        r
+    }
+
+    #[test]
+    fn constant_command_matches_the_engines_prescribed_run() {
+        // Same RK4 step (1 ms), same reference: the same head pose after 2 periods.
+        let cfg = robot();
+        let mut lp = PrescribedLoop::new(&cfg, 0.3, [0.1, -0.2]).unwrap();
+        assert_eq!(lp.command().phi_t, 0.1);
+        for _ in 0..80 {
+            lp.advance(lp.command(), 0.05).unwrap();
+        }
+        assert!((lp.time() - 4.0).abs() < 1e-12);
+        let mut sw = Swimmer::from_config(&cfg).unwrap();
+        let reference = WaveformReference::new(&cfg.waveform, &sw.links().length).unwrap();
+        let opts = RunOptions {
+            periods: 2.0,
+            transient_periods: 0.0,
+            theta0: 0.3,
+            ..Default::default()
+        };
+        let (traj, _) = run_prescribed(&mut sw, &reference, &opts).unwrap();
+        let end = traj.head_pose.last().unwrap();
+        let p = lp.head_pose();
+        assert!((p[0] - end[0]).abs() < 1e-10, "{p:?} {end:?}");
+        // run_prescribed starts the head at the origin.
+        assert!((p[1] - 0.1 - end[1]).abs() < 1e-10 && (p[2] + 0.2 - end[2]).abs() < 1e-10);
+        // Low Re: joint power equals fluid dissipation at any instant.
+        let (pj, pd) = lp.power().unwrap();
+        assert!(pj > 0.0 && (pj - pd).abs() < 1e-10 * pd);
+    }
+
+    #[test]
+    fn ramps_phi_t_and_rejects_bad_steps() {
+        let mut lp = PrescribedLoop::new(&robot(), 0.0, [0.0, 0.0]).unwrap();
+        let cmd = GaitCommand {
+            phi_t: -0.2,
+            alpha_w: 0.5,
+        };
+        lp.advance(cmd, 0.05).unwrap();
+        assert_eq!(lp.command().phi_t, -0.2);
+        assert!(lp.advance(cmd, 0.0).is_err());
+        let bad = GaitCommand {
+            phi_t: f64::NAN,
+            alpha_w: 0.5,
+        };
+        assert!(matches!(lp.advance(bad, 0.05), Err(Error::Numerical(_))));
+        assert!(PrescribedLoop::new(&robot(), f64::INFINITY, [0.0, 0.0]).is_err());
     }
 }

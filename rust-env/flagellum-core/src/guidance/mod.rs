@@ -28,7 +28,7 @@ mod speed;
 pub use averager::BeatAverager;
 pub use follow::{
     FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
-    from_json, run_follow, run_trial,
+    follow_with, from_json, run_follow, run_trial,
 };
 pub use inner::{GaitCommand, InnerLoop, PrescribedLoop};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};

@@ -161,8 +161,9 @@ impl RandomPathConfig {
     }
 }
 
-/// Where a path comes from in a config: `path = "thesis"` (a built-in name),
-/// `[path] waypoints = [[x, y], ...]` or `[path.random] seed = ...`.
+/// Where a path comes from in a config (TOML): `[path] builtin = "thesis"`,
+/// `[path] waypoints = [[x, y], ...]` or `[path.random] seed = ...`
+/// (JSON: `{"builtin": "thesis"}`, `{"waypoints": [...]}`, `{"random": {...}}`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PathSpec {
