@@ -75,7 +75,8 @@ def turning_trial() -> dict:
                 alpha=0.5,
                 label="theta_7 (fitting)",
             )
-        ax.plot(rec["time"], rec["mean_theta"] / DEG, label=f"mean theta_7 ({label})")
+        mean = np.where(rec["active"], rec["mean_theta"], np.nan)  # partial first beat hidden
+        ax.plot(rec["time"], mean / DEG, label=f"mean theta_7 ({label})")
     axes[0].set_ylabel("head angle (deg)")
     axes[0].legend(fontsize=8)
     axes[1].plot(rec["time"], rec["phi_t"] / DEG, "k")
@@ -119,7 +120,7 @@ def heading_trial(turn: dict) -> dict:
             "max_phi_deg": float(np.max(np.abs(rec["phi_t"])) / DEG),
         }
         print(f"heading trial ({label}): {json.dumps(out[label])}")
-        axes[0].plot(t, th, label=f"mean theta_7 ({label})")
+        axes[0].plot(t, np.where(rec["active"], th, np.nan), label=f"mean theta_7 ({label})")
         axes[1].plot(t, rec["phi_t"] / DEG, lw=0.8, label=f"phi_t ({label})")
     axes[0].plot(t, np.degrees(rec["theta_ref"]), "k--", lw=1, label="theta_7,ref")
     axes[0].set_ylabel("head angle (deg)")
@@ -140,7 +141,7 @@ def path_following() -> dict:
         "harmonic_projection": (Robot("six_link", [PROJ]), {}),
         "fractional_speed_projection": (
             Robot("six_link", [PROJ, 'waveform.shape="fractional"']),
-            {"guidance": {"speed": {"enabled": True, "v_ref": 0.025}}},
+            {"guidance": {"speed": {"enabled": True, "v_ref": 0.02}}, "t_max": 900.0},
         ),
     }
     for label, (robot, cfg) in runs.items():

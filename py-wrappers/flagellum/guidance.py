@@ -137,7 +137,8 @@ def plot_follow(result: Mapping[str, Any], filename: str | Path, title: str = ""
     ah = fig.add_subplot(gs[0, 1])
     ah.plot(t, np.degrees(rec["head_pose"][:, 0]), lw=0.5, alpha=0.5, label="theta_N")
     ah.plot(t, np.degrees(np.unwrap(rec["theta_ref"])), label="theta_ref (LOS)")
-    ah.plot(t, np.degrees(rec["mean_theta"]), label="mean theta_N (beat)")
+    mean = np.where(rec["active"], rec["mean_theta"], np.nan)  # partial first beat hidden
+    ah.plot(t, np.degrees(mean), label="mean theta_N (beat)")
     ah.set_ylabel("heading (deg)")
     ah.legend(fontsize=8)
     ap = fig.add_subplot(gs[1, 1], sharex=ah)

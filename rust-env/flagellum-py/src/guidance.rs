@@ -34,6 +34,7 @@ fn record_dict<'py>(py: Python<'py>, r: GuidedRecord) -> PyResult<Bound<'py, PyD
     d.set_item("cross_track", r.cross_track.into_pyarray(py))?;
     let target: Vec<i64> = r.target.iter().map(|&k| k as i64).collect();
     d.set_item("target", target.into_pyarray(py))?;
+    d.set_item("active", r.active.into_pyarray(py))?;
     d.set_item("joint_power", r.joint_power.into_pyarray(py))?;
     d.set_item("dissipated_power", r.dissipated_power.into_pyarray(py))?;
     Ok(d)

@@ -135,6 +135,9 @@ pub struct GuidedRecord {
     pub cross_track: Vec<f64>,
     /// Index of the target waypoint (0 in trials).
     pub target: Vec<usize>,
+    /// False during the first beat, while the averages are partial and the
+    /// loops wait (Algorithm 1's "waiting for speed").
+    pub active: Vec<bool>,
     /// Total joint power sum_k u_k alphadot_k (W).
     pub joint_power: Vec<f64>,
     /// Power dissipated in the fluid (W).
@@ -160,6 +163,7 @@ impl GuidedRecord {
         self.theta_ref.push(out.theta_ref);
         self.cross_track.push(out.cross_track);
         self.target.push(out.target);
+        self.active.push(out.active);
         self.joint_power.push(power.0);
         self.dissipated_power.push(power.1);
     }

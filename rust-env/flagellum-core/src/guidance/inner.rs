@@ -38,7 +38,7 @@ pub trait InnerLoop {
     /// Total chain length (m).
     fn body_length(&self) -> f64;
     /// Advances by `h` s while the command moves linearly from the last one to
-    /// `cmd` (phi_t ramps; alpha_w is applied at the start of the interval).
+    /// `cmd` (both move linearly over the interval, with consistent joint rates).
     fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()>;
     /// (Total joint power sum_k u_k alphadot_k, fluid dissipation) now (W).
     fn power(&mut self) -> Result<(f64, f64)>;
@@ -48,13 +48,18 @@ pub trait InnerLoop {
 /// exactly [4.13/4.16] with phi_t added to the joint next to the head; the
 /// body coordinates obey the unactuated balances (RK4, step `sim.dt`).
 ///
-/// Within a control interval phi_t ramps linearly from its previous to its new
-/// value, and the ramp's rate enters that joint's rate (and the acceleration
-/// stays that of the wave), so a command step moves the body consistently.
-/// alpha_w changes are applied stepwise at interval starts.
+/// Within a control interval the command moves linearly from its previous to
+/// its new value, with consistent joint rates: phi_t ramps (its rate enters
+/// the head joint's rate), and a change of alpha_w blends the joint angles of
+/// the old and the new wave, alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1),
+/// s = (t - t0) / h, whose rate includes (A1 - A0) / h. A jump of the shape
+/// without its rate would move the tail without any reaction on the body and
+/// could propel the robot for free.
 pub struct PrescribedLoop {
     swimmer: Swimmer,
     reference: WaveformReference,
+    /// The reference at the previous alpha_w (for blending a change).
+    previous: WaveformReference,
     body: Vec<f64>,
     rk4: Rk4,
     dt: f64,
@@ -63,24 +68,42 @@ pub struct PrescribedLoop {
     alpha: Vec<f64>,
     alphadot: Vec<f64>,
     alphaddot: Vec<f64>,
+    blend: [Vec<f64>; 3],
 }
 
-/// The body ODE with phi_t ramping from `phi0` at `t0` at rate `rate`.
+/// The body ODE over one control interval starting at `t0` of length `h`:
+/// phi_t ramps from `phi0` at rate `rate`; with `previous` set the shape
+/// blends from it into `reference`.
 struct RampedSystem<'a> {
     swimmer: &'a mut Swimmer,
     reference: &'a WaveformReference,
+    previous: Option<&'a WaveformReference>,
     t0: f64,
+    h: f64,
     phi0: f64,
     rate: f64,
     alpha: &'a mut [f64],
     alphadot: &'a mut [f64],
     alphaddot: &'a mut [f64],
+    blend: &'a mut [Vec<f64>; 3],
 }
 
 impl RampedSystem<'_> {
     fn shape(&mut self, t: f64) {
         self.reference
             .eval(t, self.alpha, self.alphadot, self.alphaddot);
+        if let Some(prev) = self.previous {
+            let [b, bd, bdd] = self.blend;
+            prev.eval(t, b, bd, bdd);
+            let s = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+            for k in 0..self.alpha.len() {
+                let (a1, ad1) = (self.alpha[k], self.alphadot[k]);
+                self.alpha[k] = (1.0 - s) * b[k] + s * a1;
+                self.alphadot[k] = (1.0 - s) * bd[k] + s * ad1 + (a1 - b[k]) / self.h;
+                self.alphaddot[k] =
+                    (1.0 - s) * bdd[k] + s * self.alphaddot[k] + 2.0 * (ad1 - bd[k]) / self.h;
+            }
+        }
         let last = self.alpha.len() - 1;
         self.alpha[last] += self.phi0 + self.rate * (t - self.t0);
         self.alphadot[last] += self.rate;
@@ -111,6 +134,7 @@ impl PrescribedLoop {
         let phi = wave.phi_t;
         wave.phi_t = 0.0;
         let reference = WaveformReference::new(&wave, &swimmer.links().length)?;
+        let previous = reference.clone();
         let mut body = vec![0.0; swimmer.body_state_dim()];
         body[0] = theta_head;
         body[1] = q[0];
@@ -121,12 +145,14 @@ impl PrescribedLoop {
             body,
             swimmer,
             reference,
+            previous,
             dt: cfg.sim.dt,
             t: 0.0,
             phi,
             alpha: vec![0.0; nj],
             alphadot: vec![0.0; nj],
             alphaddot: vec![0.0; nj],
+            blend: [vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]],
         })
     }
 
@@ -143,16 +169,19 @@ impl PrescribedLoop {
         }
     }
 
-    fn system(&mut self, rate: f64) -> RampedSystem<'_> {
+    fn system(&mut self, rate: f64, h: f64, blend: bool) -> RampedSystem<'_> {
         RampedSystem {
             swimmer: &mut self.swimmer,
             reference: &self.reference,
+            previous: if blend { Some(&self.previous) } else { None },
             t0: self.t,
+            h,
             phi0: self.phi,
             rate,
             alpha: &mut self.alpha,
             alphadot: &mut self.alphadot,
             alphaddot: &mut self.alphaddot,
+            blend: &mut self.blend,
         }
     }
 }
@@ -188,7 +217,11 @@ impl InnerLoop for PrescribedLoop {
         let phi1 = cmd
             .phi_t
             .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        let alpha0 = self.reference.alpha_w();
+        self.previous.set_alpha_w(alpha0);
         self.reference.set_alpha_w(cmd.alpha_w);
+        let blend = self.reference.wave().shape() == WaveShape::Fractional
+            && self.reference.alpha_w() != alpha0;
         let steps = (h / self.dt).ceil().max(1.0) as usize;
         let step = h / steps as f64;
         let rate = (phi1 - self.phi) / h;
@@ -196,7 +229,7 @@ impl InnerLoop for PrescribedLoop {
         let mut rk4 = std::mem::replace(&mut self.rk4, Rk4::new(0));
         let t0 = self.t;
         let res = {
-            let mut sys = self.system(rate);
+            let mut sys = self.system(rate, h, blend);
             rk4.integrate(&mut sys, t0, &mut body, step, steps)
         };
         self.body = body;
@@ -216,7 +249,7 @@ impl InnerLoop for PrescribedLoop {
     fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.t;
         let body = self.body.clone();
-        let mut sys = self.system(0.0);
+        let mut sys = self.system(0.0, 1.0, false);
         sys.shape(t);
         let (a, ad, add) = (
             self.alpha.clone(),

@@ -14,14 +14,22 @@ pub struct SpeedConfig {
     pub enabled: bool,
     /// Forward-speed set-point x_n,ref' (m/s), > 0. Default 0.025.
     pub v_ref: f64,
-    /// Proportional gain K_p,alpha (per m/s), >= 0. Default 20.
+    /// Proportional gain K_p,alpha (per m/s), >= 0. Default 10.
     pub kp: f64,
-    /// Integral gain K_i,alpha (per m), >= 0. Default 8.
+    /// Integral gain K_i,alpha (per m), >= 0. Default 4.
     pub ki: f64,
     /// alpha_w with zero speed error and zero integral (the PI's bias) and the
     /// value held while the loop is off or waiting for the first beat, in [0, 1].
     /// Default 0.5.
     pub alpha_w0: f64,
+    /// Lower output bound, in [0, alpha_max). Default 0.01: alpha_w = 0 is the
+    /// harmonic wave, whose amplitude at the head is c0', while every
+    /// alpha_w > 0 has zero amplitude there (x^alpha_w at x = 0), so the speed
+    /// jumps at 0 (6-link robot, projection: 35.9 mm/s at 0, 29.2 at 0.001) and
+    /// a loop hovering there would chatter between two different gaits.
+    pub alpha_min: f64,
+    /// Upper output bound, in (alpha_min, 1]. Default 1.
+    pub alpha_max: f64,
 }
 
 impl Default for SpeedConfig {
@@ -29,9 +37,11 @@ impl Default for SpeedConfig {
         SpeedConfig {
             enabled: false,
             v_ref: 0.025,
-            kp: 20.0,
-            ki: 8.0,
+            kp: 10.0,
+            ki: 4.0,
             alpha_w0: 0.5,
+            alpha_min: 0.01,
+            alpha_max: 1.0,
         }
     }
 }
@@ -43,17 +53,34 @@ impl SpeedConfig {
         require_positive(&f("v_ref"), self.v_ref)?;
         require_non_negative(&f("kp"), self.kp)?;
         require_non_negative(&f("ki"), self.ki)?;
-        require_in_range(&f("alpha_w0"), self.alpha_w0, 0.0, 1.0)?;
+        require_in_range(&f("alpha_max"), self.alpha_max, 0.0, 1.0)?;
+        require_in_range(&f("alpha_min"), self.alpha_min, 0.0, self.alpha_max)?;
+        if self.alpha_min >= self.alpha_max {
+            return Err(Error::config(
+                f("alpha_min"),
+                format!(
+                    "must be < alpha_max = {}, got {}",
+                    self.alpha_max, self.alpha_min
+                ),
+            ));
+        }
+        require_in_range(
+            &f("alpha_w0"),
+            self.alpha_w0,
+            self.alpha_min,
+            self.alpha_max,
+        )?;
         Ok(())
     }
 }
 
-/// The PI speed controller [4.47] with output clamping to [0, 1] and
+/// The PI speed controller [4.47] with output clamping to [alpha_min,
+/// alpha_max] (within [0, 1]) and
 /// conditional-integration anti-windup.
 ///
 /// Sign: a larger alpha_w makes the wave more Carangiform and the robot slower
 /// (MODEL.md section 5), so with positive gains
-/// alpha_w = clamp(alpha_w0 - K_p e - K_i int e dt, 0, 1), e = v_ref - v. (The
+/// alpha_w = clamp(alpha_w0 - K_p e - K_i int e dt), e = v_ref - v. (The
 /// thesis prints [4.47] with a plus sign, which with its own statement that
 /// speed falls as alpha_w grows would be positive feedback.) Anti-windup: on a
 /// step where the unclamped output leaves [0, 1] and the error pushes it further
@@ -100,7 +127,7 @@ impl SpeedPi {
     }
 
     /// One control step: the measured beat-averaged forward speed `v` (m/s)
-    /// over a sample time `h` (s); returns alpha_w in [0, 1].
+    /// over a sample time `h` (s); returns alpha_w in [alpha_min, alpha_max].
     pub fn update(&mut self, v: f64, h: f64) -> Result<f64> {
         if !v.is_finite() {
             return Err(Error::Numerical(format!("speed controller got speed {v}")));
@@ -110,10 +137,11 @@ impl SpeedPi {
         let trial = self.integral + e * h;
         let unclamped = c.alpha_w0 - c.kp * e - c.ki * trial;
         // -K_i e h is the integral's push on the output.
-        let bound = if unclamped > 1.0 && e < 0.0 {
-            Some(1.0)
-        } else if unclamped < 0.0 && e > 0.0 {
-            Some(0.0)
+        let (lo, hi) = (c.alpha_min, c.alpha_max);
+        let bound = if unclamped > hi && e < 0.0 {
+            Some(hi)
+        } else if unclamped < lo && e > 0.0 {
+            Some(lo)
         } else {
             None
         };
@@ -136,7 +164,7 @@ impl SpeedPi {
             }
             Some(_) => self.integral,
         };
-        self.output = (c.alpha_w0 - c.kp * e - c.ki * self.integral).clamp(0.0, 1.0);
+        self.output = (c.alpha_w0 - c.kp * e - c.ki * self.integral).clamp(lo, hi);
         Ok(self.output)
     }
 }
@@ -154,6 +182,8 @@ mod tests {
             kp: 20.0,
             ki: 8.0,
             alpha_w0: 0.5,
+            alpha_min: 0.0,
+            alpha_max: 1.0,
         };
         let mut pi = SpeedPi::new(&cfg).unwrap();
         let (v0, g, tau, h) = (0.038, 0.023, 2.0, 0.05);
@@ -227,6 +257,14 @@ mod tests {
                     ..Default::default()
                 },
                 "speed.alpha_w0",
+            ),
+            (
+                SpeedConfig {
+                    alpha_min: 0.6,
+                    alpha_max: 0.4,
+                    ..Default::default()
+                },
+                "speed.alpha_min",
             ),
         ] {
             match SpeedPi::new(&cfg) {
