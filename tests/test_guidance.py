@@ -106,3 +106,18 @@ def test_thesis_path_constant_and_turning_sign():
     # phi_t > 0 turns the robot counter-clockwise (MODEL.md section 5).
     assert rec["mean_theta"][-1] - rec["mean_theta"][40] > 0
     assert np.all(rec["phi_t"] == phi)
+
+
+def test_builtin_and_random_paths(capsys):
+    from flagellum import _core
+
+    np.testing.assert_array_equal(_core.path_waypoints('{"builtin": "thesis"}'), THESIS_PATH)
+    a = _core.path_waypoints('{"random": {"seed": 3, "n_segments": 5}}')
+    b = _core.path_waypoints('{"random": {"seed": 3, "n_segments": 5}}')
+    np.testing.assert_array_equal(a, b)
+    assert a.shape == (6, 2)
+    seg = np.hypot(*np.diff(a, axis=0).T)
+    assert np.all((seg >= 0.5 - 1e-12) & (seg <= 1.0 + 1e-12))
+    assert main(["follow", "--path", "random:3", "--set", PROJ, "--json"]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["completed"] and m["total"] == 4
