@@ -262,6 +262,23 @@ impl Swimmer {
         out[n + 1] = 0.0;
     }
 
+    /// Low-Re drag of the prepared pose: per-link resistance matrices R_i
+    /// (MODEL.md section 2), the flow's drag force R_i v_f and rotational torque
+    /// c_rot n . (grad v_f) t at each link, and the chain matrix K (lower
+    /// triangle) assembled from them.
+    fn low_re_drag(&mut self) {
+        let l = &self.links;
+        let ws = &mut self.ws;
+        for i in 0..l.c_par.len() {
+            ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
+            let s = &ws.flow[i];
+            ws.force[i] = ws.mats[i] * s.velocity;
+            ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
+        }
+        self.geometry
+            .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+    }
+
     /// Projects the balance `E^T (K x - g) = 0` onto the three body
     /// coordinates y = (theta_head, q): `E^T K E y = E^T g`, with E mapping y
     /// to a rigid motion of z. Reads `ws.k`, `ws.gforce` (g); returns y.
@@ -327,16 +344,8 @@ impl Swimmer {
         let mut shape = std::mem::take(&mut self.ws.shape);
         match self.model {
             Model::LowRe => {
-                let l = &self.links;
+                self.low_re_drag();
                 let ws = &mut self.ws;
-                for i in 0..n {
-                    ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
-                    let s = &ws.flow[i];
-                    ws.force[i] = ws.mats[i] * s.velocity;
-                    ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
-                }
-                self.geometry
-                    .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
                 super::mirror_lower(&mut ws.k);
                 self.geometry
                     .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
@@ -418,16 +427,7 @@ impl Swimmer {
         self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
         let acc_or_vel: Vec<f64> = match self.model {
             Model::LowRe => {
-                let l = &self.links;
-                let ws = &mut self.ws;
-                for i in 0..n {
-                    ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
-                    let s = &ws.flow[i];
-                    ws.force[i] = ws.mats[i] * s.velocity;
-                    ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
-                }
-                self.geometry
-                    .assemble(&ws.mats, &l.c_rot, &ws.normal, &mut ws.k);
+                self.low_re_drag();
                 zdot.to_vec()
             }
             Model::MediumRe => {
