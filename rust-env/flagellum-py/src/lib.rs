@@ -4,6 +4,7 @@
 //! [`flagellum_core::Error::InvalidConfig`] and `InvalidInput` become
 //! `ValueError`, `Numerical` becomes `RuntimeError`.
 
+mod cardio;
 mod config;
 mod swimmer;
 mod waveform;
@@ -37,6 +38,7 @@ impl<T> ToPyResult<T> for flagellum_core::Result<T> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    cardio::register(m)?;
     config::register(m)?;
     waveform::register(m)?;
     swimmer::register(m)?;

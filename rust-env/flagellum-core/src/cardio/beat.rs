@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::elastance::Elastance;
+use super::elastance::{Elastance, ElastanceKind};
 use super::indices::{BeatSamples, HemoIndices};
 use super::model::CvsModel;
 use super::params::{CvsNumerics, CvsParams, Method};
@@ -88,7 +88,11 @@ pub fn settled_beat(p: &CvsParams, numerics: &CvsNumerics) -> Result<SettledBeat
     let t_c = p.period();
     let n = (t_c / numerics.dt_max.min(1e-4)).ceil() as usize;
     let dt = t_c / n as f64;
-    let elastance = Elastance::new(p.elastance, p.shapes, p.e_max, p.e_min, p.delta, p.hr)?;
+    let mut elastance = Elastance::new(p.elastance, p.shapes, p.e_max, p.e_min, p.delta, p.hr)?;
+    if p.elastance == ElastanceKind::MittagLeffler {
+        // once per heart rate, on the half-step grid: every RK4 stage time is a node
+        elastance = elastance.tabulate(0.5 * dt.min(1e-4))?;
+    }
     let mut model = CvsModel::new(p, elastance)?;
     let mut y = model.initial_state();
     let v0 = model.stressed_volume(&y);

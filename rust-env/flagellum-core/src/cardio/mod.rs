@@ -13,7 +13,7 @@ pub mod model;
 pub mod params;
 
 pub use beat::{FlowSite, SettledBeat, settled_beat};
-pub use elastance::{Elastance, ElastanceKind, ElastanceShapes};
+pub use elastance::{Elastance, ElastanceKind, ElastanceShapes, MittagLefflerShape};
 pub use indices::{BeatSamples, HemoIndices, espvr_fit};
 pub use model::CvsModel;
 pub use params::{CvsNumerics, CvsParams, InitialState, Method};

@@ -144,11 +144,7 @@ impl CvsParams {
     /// Parses parameters from JSON (missing fields take their defaults) and validates them.
     pub fn from_json(text: &str) -> Result<CvsParams> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let p: CvsParams = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let field = if path == "." { "cvs".to_string() } else { path };
-            Error::config(field, e.inner().to_string())
-        })?;
+        let p: CvsParams = serde_path_to_error::deserialize(de).map_err(|e| path_error(e, ""))?;
         p.validate()?;
         Ok(p)
     }
@@ -211,6 +207,19 @@ impl CvsParams {
     }
 }
 
+/// A deserialization error as [`Error::InvalidConfig`] naming the field path.
+fn path_error(e: serde_path_to_error::Error<serde_json::Error>, prefix: &str) -> Error {
+    let path = e.path().to_string();
+    let field = if path != "." {
+        format!("{prefix}{path}")
+    } else if prefix.is_empty() {
+        "cvs".to_string()
+    } else {
+        prefix.trim_end_matches('.').to_string()
+    };
+    Error::config(field, e.inner().to_string())
+}
+
 /// Time integration scheme of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -255,6 +264,15 @@ impl Default for CvsNumerics {
 }
 
 impl CvsNumerics {
+    /// Parses numerics from JSON (missing fields take their defaults) and validates them.
+    pub fn from_json(text: &str) -> Result<CvsNumerics> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let n: CvsNumerics =
+            serde_path_to_error::deserialize(de).map_err(|e| path_error(e, "numerics."))?;
+        n.validate()?;
+        Ok(n)
+    }
+
     /// Checks every value, naming the offending field and its allowed range.
     pub fn validate(&self) -> Result<()> {
         let cap = match self.method {

@@ -1,0 +1,1 @@
+"""Subcommands of the ``flagellum`` CLI, one module each with ``register(sub)``."""

@@ -1,0 +1,109 @@
+"""``flagellum cvs``: the settled beat of the electrical cardiovascular model and its indices."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from ..cardio import ELASTANCES, METHODS, plot_beat, settled_beat
+
+_ROWS = [
+    (
+        "systolic / diastolic / mean AP (descending aorta x3)",
+        ("ap_sys_mmHg", "ap_dia_mmHg", "ap_mean_mmHg"),
+        "mmHg",
+    ),
+    (
+        "systolic / diastolic / mean AoP (ascending aorta x4)",
+        ("aop_sys_mmHg", "aop_dia_mmHg", "aop_mean_mmHg"),
+        "mmHg",
+    ),
+    ("stroke volume / cardiac output / EF", ("sv_ml", "co_l_min", "ef_percent"), "ml, l/min, %"),
+    ("LVP max / min / end-diastolic", ("lvp_max_mmHg", "lvp_min_mmHg", "lvp_ed_mmHg"), "mmHg"),
+    ("LVV max / min", ("lvv_max_ml", "lvv_min_ml"), "ml"),
+    ("LAP max / min / mean", ("lap_max_mmHg", "lap_min_mmHg", "lap_mean_mmHg"), "mmHg"),
+    (
+        "carotid pressure max / min / mean",
+        ("lcp_max_mmHg", "lcp_min_mmHg", "lcp_mean_mmHg"),
+        "mmHg",
+    ),
+    ("carotid flow max / min / mean", ("lcf_max_ml_s", "lcf_min_ml_s", "lcf_mean_ml_s"), "ml/s"),
+    (
+        "end-systolic volume / pressure / elastance",
+        ("esv_ml", "esp_mmHg", "es_elastance_mmHg_ml"),
+        "ml, mmHg, mmHg/ml",
+    ),
+    ("total stressed volume", ("vtot_ml",), "ml"),
+]
+
+
+def register(sub: Any) -> None:
+    """Adds the ``cvs`` parser."""
+    p = sub.add_parser("cvs", help="cardiovascular model: settled beat and hemodynamic indices")
+    p.add_argument(
+        "--elastance", choices=ELASTANCES, help="normalized elastance (default stergiopulos)"
+    )
+    p.add_argument("--hr", type=float, help="heart rate (bpm, default 75)")
+    p.add_argument("--delta", type=float, help="disease factor in (0, 1] (default 1, healthy)")
+    p.add_argument(
+        "--beats", type=int, default=20, help="beats simulated; the last is reported (20)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any model parameter, e.g. R_S=1.3, r_m=0.02, carotid=false, shapes.atilio.a=1.3",
+    )
+    p.add_argument(
+        "--integrator", choices=METHODS, default="rk4", help="rk4 (default) or dormand_prince"
+    )
+    p.add_argument("--dt", type=float, default=1e-4, help="RK4 step / adaptive step cap (s, 1e-4)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (units in the keys)")
+    p.add_argument("--plot", metavar="FILE.png", help="save pressures, volume, flows and PV loop")
+    p.set_defaults(handler=run)
+
+
+def summary(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """Runs the model for the parsed ``args``; returns (JSON summary, the beat)."""
+    from ..cardio import build_params
+
+    params = build_params(args.overrides, elastance=args.elastance, hr=args.hr, delta=args.delta)
+    beat = settled_beat(params, beats=args.beats, method=args.integrator, dt_max=args.dt)
+    out: dict[str, Any] = {
+        "elastance": beat.params["elastance"],
+        "carotid": beat.params["carotid"],
+        "delta": beat.params["delta"],
+        "beats": args.beats,
+        "period_s": beat.period_s,
+    }
+    out.update(beat.indices)
+    out["vtot_initial_ml"] = beat.vtot_initial_ml
+    out["vtot_drift_ml"] = beat.vtot_drift_ml
+    out["beat_change_max_rel"] = max(
+        abs(v - beat.previous[k]) / max(abs(v), 1.0) for k, v in beat.indices.items()
+    )
+    return out, beat
+
+
+def run(args: argparse.Namespace) -> int:
+    """Prints the indices (table or JSON) and optionally saves the plot."""
+    out, beat = summary(args)
+    if args.plot:
+        plot_beat(beat, args.plot)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(
+        f"elastance {out['elastance']}, HR {out['hr_bpm']:g} bpm, delta {out['delta']:g}, "
+        f"carotid {'on' if out['carotid'] else 'off'}; beat {args.beats} of {args.beats}"
+    )
+    for label, keys, unit in _ROWS:
+        vals = " / ".join(f"{out[k]:.4g}" for k in keys)
+        print(f"{label:<55} {vals}  ({unit})")
+    print(f"{'V_tot drift over the run':<55} {out['vtot_drift_ml']:.2e}  (ml)")
+    if args.plot:
+        print(f"plot: {args.plot}")
+    return 0
