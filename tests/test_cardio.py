@@ -63,6 +63,16 @@ def test_cli_options_change_the_physiology(capsys: pytest.CaptureFixture[str]) -
         assert out["elastance"] == kind and 60 <= out["sv_ml"] <= 100, kind
 
 
+def test_cli_espvr_sweep_slope_is_emax(capsys: pytest.CaptureFixture[str]) -> None:
+    out = _cli_json(capsys, "--espvr", "r_s=0.8,1.0,1.3", "--set", "carotid=off")
+    assert out["carotid"] is False and len(out["espvr_points"]) == 3
+    # end-systolic points on a line of slope ~E_max = 2 through ~V_0 = 10 ml (Figure 6.18)
+    assert out["espvr_slope_mmHg_ml"] == pytest.approx(2.0, rel=0.05)
+    assert out["espvr_v_intercept_ml"] == pytest.approx(10.0, abs=5.0)
+    assert main(["cvs", "--espvr", "r_s=1"]) == 2
+    assert "`--espvr`" in capsys.readouterr().err
+
+
 def test_mean_pressures_obey_ohms_law_on_the_settled_beat() -> None:
     beat = cardio.settled_beat()
     w, i = beat.waveforms, beat.indices

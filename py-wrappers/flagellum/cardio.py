@@ -74,6 +74,8 @@ def build_params(
     items = overrides.items() if isinstance(overrides, Mapping) else parse_overrides(overrides)
     out: dict[str, Any] = {}
     for key, value in items:
+        if key == "carotid" and value in ("on", "off"):
+            value = value == "on"
         apply_override(out, key, value)
     for key, value in fields.items():
         if value is not None:

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from ..cardio import ELASTANCES, METHODS, plot_beat, settled_beat
+from ..cardio import ELASTANCES, METHODS, build_params, espvr_fit, plot_beat, settled_beat
 
 _ROWS = [
     (
@@ -63,13 +63,16 @@ def register(sub: Any) -> None:
     p.add_argument("--dt", type=float, default=1e-4, help="RK4 step / adaptive step cap (s, 1e-4)")
     p.add_argument("--json", action="store_true", help="print one JSON object (units in the keys)")
     p.add_argument("--plot", metavar="FILE.png", help="save pressures, volume, flows and PV loop")
+    p.add_argument(
+        "--espvr",
+        metavar="KEY=V1,V2,...",
+        help="also run a sweep of one parameter (e.g. r_s=0.8,1,1.3) and fit the ESPVR line",
+    )
     p.set_defaults(handler=run)
 
 
 def summary(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     """Runs the model for the parsed ``args``; returns (JSON summary, the beat)."""
-    from ..cardio import build_params
-
     params = build_params(args.overrides, elastance=args.elastance, hr=args.hr, delta=args.delta)
     beat = settled_beat(params, beats=args.beats, method=args.integrator, dt_max=args.dt)
     out: dict[str, Any] = {
@@ -85,6 +88,31 @@ def summary(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     out["beat_change_max_rel"] = max(
         abs(v - beat.previous[k]) / max(abs(v), 1.0) for k, v in beat.indices.items()
     )
+    if args.espvr:
+        key, sep, values = args.espvr.partition("=")
+        try:
+            sweep = [float(v) for v in values.split(",") if v.strip()]
+        except ValueError:
+            sweep = []
+        if not sep or len(sweep) < 2:
+            raise ValueError(
+                f"invalid input `--espvr`: expected KEY=V1,V2,... with two or more numbers, got {args.espvr!r}"
+            )
+        pts = []
+        for v in sweep:
+            b = settled_beat(
+                build_params(params, **{key.strip(): v}),
+                beats=args.beats,
+                method=args.integrator,
+                dt_max=args.dt,
+            )
+            pts.append([b.indices["esv_ml"], b.indices["esp_mmHg"]])
+        slope, v_int = espvr_fit(pts)
+        out["espvr_parameter"] = key.strip()
+        out["espvr_values"] = sweep
+        out["espvr_points"] = pts
+        out["espvr_slope_mmHg_ml"] = slope
+        out["espvr_v_intercept_ml"] = v_int
     return out, beat
 
 
@@ -104,6 +132,11 @@ def run(args: argparse.Namespace) -> int:
         vals = " / ".join(f"{out[k]:.4g}" for k in keys)
         print(f"{label:<55} {vals}  ({unit})")
     print(f"{'V_tot drift over the run':<55} {out['vtot_drift_ml']:.2e}  (ml)")
+    if "espvr_slope_mmHg_ml" in out:
+        print(
+            f"{'ESPVR over ' + out['espvr_parameter'] + ' sweep: slope / V intercept':<55} "
+            f"{out['espvr_slope_mmHg_ml']:.4g} / {out['espvr_v_intercept_ml']:.4g}  (mmHg/ml, ml)"
+        )
     if args.plot:
         print(f"plot: {args.plot}")
     return 0
