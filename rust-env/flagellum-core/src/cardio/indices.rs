@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::model::CvsModel;
+use super::model::{CvsModel, Flows};
 use super::params::CvsParams;
 
 /// One beat sampled on a uniform grid, 0 to t_c inclusive.
@@ -133,18 +133,35 @@ impl BeatSamples {
     /// Appends the sample of integrated state `y` at absolute time `t_abs`,
     /// stored at beat-relative time `t_rel`.
     pub fn push(&mut self, m: &CvsModel, t_rel: f64, t_abs: f64, y: &[f64]) {
+        let mut x = [0.0; 7];
+        x.copy_from_slice(&y[..7]);
+        x[0] = m.lvp(t_abs, y);
         let q = m.flows(t_abs, y);
+        let e = m.elastance().e(t_abs);
+        self.push_values(t_rel, &x, y[0], e, &q, m.stressed_volume(y));
+    }
+
+    /// Appends one sample given by value: states x1..x7, LVV (ml), elastance
+    /// (mmHg/ml), flows and total stressed volume (ml).
+    pub fn push_values(
+        &mut self,
+        t_rel: f64,
+        x: &[f64; 7],
+        lvv: f64,
+        e: f64,
+        q: &Flows,
+        vtot: f64,
+    ) {
         self.t.push(t_rel);
-        self.x[0].push(m.lvp(t_abs, y));
-        for (xi, &yi) in self.x.iter_mut().zip(y).skip(1) {
-            xi.push(yi);
+        for (xi, &v) in self.x.iter_mut().zip(x) {
+            xi.push(v);
         }
-        self.lvv.push(y[0]);
-        self.elastance.push(m.elastance().e(t_abs));
+        self.lvv.push(lvv);
+        self.elastance.push(e);
         self.q_aortic_valve.push(q.aortic_valve);
         self.q_mitral.push(q.mitral);
         self.q_return.push(q.systemic_return + q.carotid_return);
-        self.vtot.push(m.stressed_volume(y));
+        self.vtot.push(vtot);
     }
 
     /// Index of the end-systolic sample: the first one at the beat's minimum
