@@ -20,6 +20,8 @@ from .config import apply_override, parse_overrides
 
 ELASTANCES = ("stergiopulos", "atilio", "sheffer", "mittag-leffler")
 METHODS = ("rk4", "dormand_prince")
+CONTROLLERS = ("fbl", "fbl-fd", "pid", "fpd")
+REFERENCES = ("elastance", "electrical")
 
 #: Waveforms of a settled beat: name -> (label, unit).
 WAVEFORMS = {
@@ -107,6 +109,48 @@ def settled_beat(
         vtot_initial_ml=float(d["vtot_initial_ml"]),
         vtot_drift_ml=float(d["vtot_drift_ml"]),
         steps=int(d["steps"]),
+    )
+
+
+@dataclass
+class PlatformBeat:
+    """Settled beat of the hydraulic platform: ``indices`` as for the electrical model,
+    the LVP tracking ``mse_mmHg2`` and ``max_error_mmHg``, the resolved ``config`` and
+    ``gains`` (lambda, alpha, kp, ki, kd), and ``waveforms`` (with ``lvp_ref``, ``piston_speed``)."""
+
+    indices: dict[str, float]
+    mse_mmHg2: float
+    max_error_mmHg: float
+    vtot_drift_ml: float
+    gains: list[float]
+    config: dict[str, Any]
+    waveforms: dict[str, np.ndarray]
+
+
+def platform_beat(
+    params: Mapping[str, Any] | Iterable[str] = (),
+    platform: Mapping[str, Any] | None = None,
+    *,
+    beats: int = 20,
+    dt_max: float = 1e-4,
+) -> PlatformBeat:
+    """Runs the piston-pump platform (``platform``: ``controller`` in ``CONTROLLERS``,
+    ``reference`` in ``REFERENCES``, gains ``lambda``, ``alpha``, ``kp``, ``ki``, ``kd``,
+    ``piston_area`` cm^2, ``chamber_compliance`` ml/mmHg, ``filter_cutoff`` rad/s) and
+    returns its settled beat."""
+    p = build_params(params)
+    numerics = {"method": "rk4", "dt_max": dt_max, "beats": beats}
+    d = _core.cvs_platform_beat(
+        json.dumps(p), json.dumps(dict(platform or {})), json.dumps(numerics)
+    )
+    return PlatformBeat(
+        indices=dict(d["indices"]),
+        mse_mmHg2=float(d["mse_mmHg2"]),
+        max_error_mmHg=float(d["max_error_mmHg"]),
+        vtot_drift_ml=float(d["vtot_drift_ml"]),
+        gains=list(d["gains"]),
+        config=json.loads(d["config_json"]),
+        waveforms=dict(d["waveforms"]),
     )
 
 

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from .commands import cvs as _cvs
+from .commands import platform as _platform
 from .config import builtin_names
 from .gait import read_gait_csv
 from .robot import WAVE_SHAPES, Robot
@@ -55,7 +56,7 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 # Subcommands defined in their own modules: each ``register(sub)`` adds its parser and
 # sets ``handler`` (a callable taking the parsed args and returning the exit code) with
 # ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
-_PLUGINS: list[Callable[[Any], None]] = [_cvs.register]
+_PLUGINS: list[Callable[[Any], None]] = [_cvs.register, _platform.register]
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -2,7 +2,8 @@
 
 use flagellum_core::Error;
 use flagellum_core::cardio::{
-    CvsNumerics, CvsParams, ElastanceKind, ElastanceShapes, HemoIndices, settled_beat,
+    CvsNumerics, CvsParams, ElastanceKind, ElastanceShapes, HemoIndices, PlatformConfig,
+    platform_beat, settled_beat,
 };
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -100,8 +101,49 @@ fn cvs_normalized_elastance<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// Runs the hydraulic platform to its settled beat. `platform_json`: the
+/// controller, reference and gains (Table 6.9 defaults). Returns the indices,
+/// the tracking MSE (mmHg^2) and the sampled waveforms (with the reference
+/// `lvp_ref` and the piston speed `piston_speed`, cm/s).
+#[pyfunction]
+#[pyo3(signature = (params_json = "{}", platform_json = "{}", numerics_json = "{}"))]
+fn cvs_platform_beat<'py>(
+    py: Python<'py>,
+    params_json: &str,
+    platform_json: &str,
+    numerics_json: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = CvsParams::from_json(params_json).py()?;
+    let cfg = PlatformConfig::from_json(platform_json).py()?;
+    let n = CvsNumerics::from_json(numerics_json).py()?;
+    let b = py.detach(|| platform_beat(&p, &cfg, &n)).py()?;
+    let d = PyDict::new(py);
+    d.set_item("indices", indices_dict(py, &b.indices)?)?;
+    d.set_item("mse_mmHg2", b.mse_mmhg2)?;
+    d.set_item("max_error_mmHg", b.max_error_mmhg)?;
+    d.set_item("vtot_drift_ml", b.vtot_drift_ml)?;
+    d.set_item("gains", b.gains.to_vec())?;
+    d.set_item(
+        "config_json",
+        serde_json::to_string(&b.config).expect("config serializes"),
+    )?;
+    let s = b.samples;
+    let w = PyDict::new(py);
+    w.set_item("t", s.t.into_pyarray(py))?;
+    let names = ["lvp", "lap", "ap", "aop", "f", "lcp", "lcf"];
+    for (name, x) in names.iter().zip(s.x) {
+        w.set_item(*name, x.into_pyarray(py))?;
+    }
+    w.set_item("lvv", s.lvv.into_pyarray(py))?;
+    w.set_item("lvp_ref", b.reference.into_pyarray(py))?;
+    w.set_item("piston_speed", b.piston_speed.into_pyarray(py))?;
+    d.set_item("waveforms", w)?;
+    Ok(d)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cvs_settled_beat, m)?)?;
     m.add_function(wrap_pyfunction!(cvs_normalized_elastance, m)?)?;
+    m.add_function(wrap_pyfunction!(cvs_platform_beat, m)?)?;
     Ok(())
 }
