@@ -138,6 +138,56 @@ def elastances() -> None:
     plt.close(fig)
 
 
+# Table 6.10 (thesis, elastance reference): SAP, DAP, MAP, CO, SV, LVP sys/dia, LVV max/min, LAP sys/dia
+TABLE_610 = {
+    "fbl": (107.6, 71.2, 83.33, 5.47, 73, 116.2, 6.42, 138, 65, 13.12, 8.74),
+    "fbl-fd": (108.2, 71.56, 83.77, 5.50, 73.34, 117, 6.15, 138.2, 64.96, 13.05, 8.5),
+    "pid": (107.8, 71.28, 83.45, 5.48, 73.1, 116.2, 6.16, 138.3, 65.21, 13.03, 8.56),
+    "fpd": (107, 71.05, 83, 5.44, 72.57, 115.1, 6.58, 137.9, 65.33, 13.04, 8.79),
+}
+KEYS_610 = (
+    "ap_sys_mmHg",
+    "ap_dia_mmHg",
+    "ap_mean_mmHg",
+    "co_l_min",
+    "sv_ml",
+    "lvp_max_mmHg",
+    "lvp_ed_mmHg",
+    "lvv_max_ml",
+    "lvv_min_ml",
+    "lap_max_mmHg",
+    "lap_min_mmHg",
+)
+
+
+def platform() -> None:
+    print("\nTable 6.10 (ours / thesis)\n")
+    print(
+        "| reference | controller | SAP | DAP | MAP | CO | SV | LVP sys | LVP dia | LVV max | LVV min | LAP sys | LAP dia | MSE (mmHg^2) |"
+    )
+    print("| --- | --- |" + " --- |" * 12)
+    fig, ax = plt.subplots(1, 2, figsize=(13, 4.2))
+    for a, ref in zip(ax, ("elastance", "electrical"), strict=True):
+        for c in cardio.CONTROLLERS:
+            b = cardio.platform_beat(platform={"controller": c, "reference": ref})
+            i = b.indices
+            cells = " | ".join(
+                f"{i[k]:.4g} / {t:g}" if ref == "elastance" else f"{i[k]:.4g}"
+                for k, t in zip(KEYS_610, TABLE_610[c], strict=True)
+            )
+            print(f"| {ref} | {c} | {cells} | {b.mse_mmHg2:.3g} |")
+            w = b.waveforms
+            if c == cardio.CONTROLLERS[0]:
+                a.plot(w["t"], w["lvp_ref"], "k--", lw=1.2, label="reference (FBL run)")
+            a.plot(w["t"], w["lvp"], label=f"{c} (MSE {b.mse_mmHg2:.3g})")
+        a.set(xlabel="t (s)", ylabel="LVP (mmHg)", title=f"reference from the {ref}")
+        a.legend(fontsize=8)
+    fig.suptitle("Platform LVP tracking, settled beat (Figures 6.19-6.21)")
+    fig.tight_layout()
+    fig.savefig(IMG / "cardio_platform.png", dpi=110)
+    plt.close(fig)
+
+
 def main() -> None:
     IMG.mkdir(exist_ok=True)
     beats = {k: cardio.settled_beat({"elastance": k}) for k in cardio.ELASTANCES}
@@ -154,6 +204,7 @@ def main() -> None:
     print(
         f"carotid off: SV {off['sv_ml']:.2f} ml, AP {off['ap_sys_mmHg']:.1f}/{off['ap_dia_mmHg']:.1f}, V_tot {off['vtot_ml']:.3f}"
     )
+    platform()
 
 
 if __name__ == "__main__":
