@@ -110,6 +110,33 @@ fn raising_lambda_improves_fbl_tracking() {
 }
 
 #[test]
+fn electrical_reference_at_other_heart_rates() {
+    for hr in [60.0, 90.0] {
+        let p = CvsParams {
+            hr,
+            ..Default::default()
+        };
+        let cfg = PlatformConfig {
+            reference: Reference::Electrical,
+            controller: Controller::Fpd,
+            ..Default::default()
+        };
+        let b = platform_beat(&p, &cfg, &CvsNumerics::default()).unwrap();
+        let cvs = settled_beat(&p, &CvsNumerics::default()).unwrap();
+        // the reference is the electrical LVP, sample by sample
+        for (r, x) in b
+            .reference
+            .iter()
+            .zip(&cvs.samples.x[0])
+            .take(b.reference.len() - 1)
+        {
+            assert!((r - x).abs() < 1e-9);
+        }
+        assert!(b.mse_mmhg2 < 10.0, "HR {hr}: MSE {}", b.mse_mmhg2);
+    }
+}
+
+#[test]
 fn bad_platform_config_names_the_field() {
     for (json, field) in [
         (r#"{"controller": "lqr"}"#, "platform.controller"),

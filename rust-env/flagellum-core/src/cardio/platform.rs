@@ -281,12 +281,20 @@ pub fn platform_beat(
     // the electrical reference, sampled on the same grid (n + 1 points)
     let electrical = match cfg.reference {
         Reference::Electrical => {
+            // same dt_max, hence the same step count per beat
             let num = CvsNumerics {
                 method: super::params::Method::Rk4,
-                dt_max: dt,
                 ..*numerics
             };
-            Some(settled_beat(p, &num)?.samples.x[0].clone())
+            let x1 = settled_beat(p, &num)?.samples.x[0].clone();
+            if x1.len() != n + 1 {
+                return Err(Error::Numerical(format!(
+                    "electrical reference has {} samples, expected {}",
+                    x1.len(),
+                    n + 1
+                )));
+            }
+            Some(x1)
         }
         Reference::Elastance => None,
     };
