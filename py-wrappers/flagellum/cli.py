@@ -3,6 +3,9 @@
 ``flagellum swim``: prescribed-shape swimming of a robot under a waveform or gait table.
 ``flagellum speeds``: the mean-speed table of one robot over every waveform.
 ``flagellum configs``: the built-in configs.
+``flagellum follow``: nested LOS path following (``commands/follow.py``).
+``flagellum cvs`` / ``flagellum platform``: the cardiovascular model and the hydraulic platform.
+``flagellum bench``: environment throughput (``commands/bench.py``).
 """
 
 from __future__ import annotations
@@ -13,6 +16,10 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .commands import bench as _bench
+from .commands import cvs as _cvs
+from .commands import follow as _follow
+from .commands import platform as _platform
 from .config import builtin_names
 from .gait import read_gait_csv
 from .robot import WAVE_SHAPES, Robot
@@ -55,8 +62,10 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 # sets ``handler`` (a callable taking the parsed args and returning the exit code) with
 # ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
 _PLUGINS: list[Callable[[Any], None]] = [
-    __import__("flagellum.commands.follow", fromlist=["register"]).register,
-    __import__("flagellum.commands.bench", fromlist=["register"]).register,
+    _follow.register,
+    _bench.register,
+    _cvs.register,
+    _platform.register,
 ]
 
 
