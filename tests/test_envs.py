@@ -279,3 +279,30 @@ def test_short_ppo_run_through_sb3_adapter():
     obs = venv.reset()
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (4, 2)
+
+
+def test_bench_command_measures_every_case(capsys):
+    import json
+
+    from flagellum.cli import main
+
+    code = main(
+        [
+            "bench",
+            "--batch",
+            "1,4",
+            "--threads",
+            "1,2",
+            "--seconds",
+            "0.02",
+            "--no-mujoco",
+            "--json",
+        ]
+    )
+    assert code == 0
+    rows = json.loads(capsys.readouterr().out)
+    # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts
+    assert len(rows) == 1 + 4 + 2
+    assert all(r["steps_per_s"] > 0 for r in rows)
+    assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
+    assert main(["bench", "--seconds", "-1"]) == 2

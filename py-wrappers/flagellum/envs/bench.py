@@ -28,23 +28,27 @@ class BenchRow:
     batch: int
     threads: int | None
     steps_per_s: float
+    cpu_us_per_step: float
 
 
-def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> float:
-    """Env-steps per second of ``step(k)`` (``n_per_call`` env-steps each), run >= ``seconds``."""
+def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> tuple[float, float]:
+    """Runs ``step(k)`` (``n_per_call`` env-steps each) for >= ``seconds``; returns env-steps
+    per second of wall time and CPU microseconds (all threads of this process) per env-step."""
     for k in range(3):
         step(k)
-    calls, t0 = 0, time.perf_counter()
+    calls, t0, c0 = 0, time.perf_counter(), time.process_time()
     elapsed = 0.0
     while elapsed < seconds:
         for _ in range(8):
             step(calls)
             calls += 1
         elapsed = time.perf_counter() - t0
-    return calls * n_per_call / elapsed
+    cpu = time.process_time() - c0
+    n = calls * n_per_call
+    return n / elapsed, 1e6 * cpu / n
 
 
-def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> float:
+def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> tuple[float, float]:
     """One environment through ``gymnasium.make`` (with its default wrappers)."""
     env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
@@ -62,7 +66,7 @@ def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> float:
     return rate
 
 
-def bench_vector(venv: gym.vector.VectorEnv, seconds: float, seed: int = 0) -> float:
+def bench_vector(venv: gym.vector.VectorEnv, seconds: float, seed: int = 0) -> tuple[float, float]:
     """A vector environment (autoreset) with pre-drawn actions."""
     venv.reset(seed=seed)
     rng = np.random.default_rng(seed)
@@ -73,7 +77,9 @@ def bench_vector(venv: gym.vector.VectorEnv, seconds: float, seed: int = 0) -> f
     return rate
 
 
-def bench_native(config_json: str, m: int, threads: int, seconds: float, seed: int = 0) -> float:
+def bench_native(
+    config_json: str, m: int, threads: int, seconds: float, seed: int = 0
+) -> tuple[float, float]:
     """The Rust batch alone (no Gymnasium layer): the env-step cost in Rust."""
     b = NativeBatch(config_json, m, threads, "next_step")
     b.reset(list(range(seed, seed + m)))
@@ -91,43 +97,46 @@ def run(
     """Measures every case; Swimmer-v5 rows only if ``mujoco`` and it is installed."""
     from ._config import swim_config
 
-    rows = [BenchRow("Swim, gym.make (single env)", 1, None, bench_single(SWIM_ID, seconds))]
+    rows = [BenchRow("Swim, gym.make (single env)", 1, None, *bench_single(SWIM_ID, seconds))]
     for t in threads:
         for m in batch_sizes:
             venv = gym.make_vec(SWIM_ID, num_envs=m, threads=t)
             rows.append(
-                BenchRow("Swim, gym.make_vec (native batch)", m, t, bench_vector(venv, seconds))
+                BenchRow("Swim, gym.make_vec (native batch)", m, t, *bench_vector(venv, seconds))
             )
     config_json, _ = swim_config()
     for t in threads:
         m = max(batch_sizes)
         rows.append(
-            BenchRow("Swim, Rust batch alone", m, t, bench_native(config_json, m, t, seconds))
+            BenchRow("Swim, Rust batch alone", m, t, *bench_native(config_json, m, t, seconds))
         )
     if mujoco and importlib.util.find_spec("mujoco") is not None:
         rows.append(
-            BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, bench_single("Swimmer-v5", seconds))
+            BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, *bench_single("Swimmer-v5", seconds))
         )
         venv = gym.make_vec("Swimmer-v5", num_envs=16, vectorization_mode="sync")
         rows.append(
-            BenchRow("Swimmer-v5, SyncVectorEnv (MuJoCo)", 16, 1, bench_vector(venv, seconds))
+            BenchRow("Swimmer-v5, SyncVectorEnv (MuJoCo)", 16, 1, *bench_vector(venv, seconds))
         )
     return rows
 
 
 def table(rows: Sequence[BenchRow]) -> str:
-    """A markdown table with each row's ratio to Swimmer-v5 through SyncVectorEnv (if measured)."""
-    ref = next((r.steps_per_s for r in rows if r.case.startswith("Swimmer-v5, Sync")), None)
-    head = "| case | batch | threads | env-steps/s | us per env-step |"
+    """A markdown table with each row's ratios to Swimmer-v5 through SyncVectorEnv (if measured):
+    of env-steps per second of wall time, and of CPU time per env-step (the fair one on a
+    machine shared with other work)."""
+    ref = next((r for r in rows if r.case.startswith("Swimmer-v5, Sync")), None)
+    head = "| case | batch | threads | env-steps/s | CPU us per env-step |"
     sep = "| --- | ---: | ---: | ---: | ---: |"
     if ref:
-        head += " vs Swimmer-v5 SyncVectorEnv(16) |"
-        sep += " ---: |"
+        head += " env-steps/s vs Swimmer-v5 SyncVectorEnv(16) | CPU time vs it |"
+        sep += " ---: | ---: |"
     lines = [head, sep]
     for r in rows:
         t = "-" if r.threads is None else str(r.threads)
-        line = f"| {r.case} | {r.batch} | {t} | {r.steps_per_s:,.0f} | {1e6 / r.steps_per_s:.2f} |"
+        line = f"| {r.case} | {r.batch} | {t} | {r.steps_per_s:,.0f} | {r.cpu_us_per_step:.2f} |"
         if ref:
-            line += f" {r.steps_per_s / ref:.2f}x |"
+            line += f" {r.steps_per_s / ref.steps_per_s:.2f}x |"
+            line += f" {ref.cpu_us_per_step / r.cpu_us_per_step:.2f}x less |"
         lines.append(line)
     return "\n".join(lines)
