@@ -306,3 +306,23 @@ def test_bench_command_measures_every_case(capsys):
     assert all(r["steps_per_s"] > 0 for r in rows)
     assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
     assert main(["bench", "--seconds", "-1"]) == 2
+
+
+@pytest.mark.torch
+def test_short_sac_run_through_sb3_adapter():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import SAC
+
+    from flagellum.envs.sb3 import SwimSB3VecEnv
+
+    venv = SwimSB3VecEnv(num_envs=2, max_episode_steps=25, threads=1)
+    model = SAC("MlpPolicy", venv, learning_starts=80, batch_size=32, seed=0, device="cpu")
+    model.learn(total_timesteps=100)
+    buf = model.replay_buffer
+    assert model.num_timesteps == 100 and buf.size() == 50
+    # 2 envs x 50 steps: two 25-step episodes each, stored as time-outs (SB3 reads
+    # TimeLimit.truncated), so they do not cut the bootstrapped value.
+    dones = buf.dones[:50].astype(bool)
+    assert dones.sum() == 4
+    assert (buf.timeouts[:50][dones] == 1.0).all()
+    np.testing.assert_array_equal(np.flatnonzero(dones[:, 0]), [24, 49])

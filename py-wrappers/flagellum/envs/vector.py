@@ -82,6 +82,7 @@ def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
     """Dict-of-arrays info (with Gymnasium's ``_key`` masks) from the native info matrix."""
     m = values.shape[0]
     cols = values.T.copy()
+    masks = np.ones((len(INFO_KEYS), m), dtype=np.bool_)  # one allocation, a row per key
     out: dict[str, np.ndarray] = {}
     for j, key in enumerate(INFO_KEYS):
         col = cols[j]
@@ -94,7 +95,7 @@ def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
         else:
             arr = col
         out[key] = arr
-        out[f"_{key}"] = np.ones(m, dtype=np.bool_)
+        out[f"_{key}"] = masks[j]
     return out
 
 
