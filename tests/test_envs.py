@@ -326,3 +326,40 @@ def test_short_sac_run_through_sb3_adapter():
     assert dones.sum() == 4
     assert (buf.timeouts[:50][dones] == 1.0).all()
     np.testing.assert_array_equal(np.flatnonzero(dones[:, 0]), [24, 49])
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_native_batch_matches_gymnasiums_sync_vector_env(mode):
+    # Gymnasium's own SyncVectorEnv over single envs is the reference for the autoreset
+    # semantics: same seeds and actions must give the same arrays across episode ends.
+    m, steps = 3, 30
+    kw = {"num_envs": m, "max_episode_steps": 7}
+    sync = gym.make_vec(
+        SWIM_ID, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw
+    )
+    native = gym.make_vec(SWIM_ID, autoreset_mode=mode, threads=2, **kw)
+    o_s, _ = sync.reset(seed=21)
+    o_n, _ = native.reset(seed=21)
+    np.testing.assert_array_equal(o_s, o_n)
+    rng = np.random.default_rng(4)
+    ends = 0
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, size=(m, 2)).astype(np.float32)
+        out_s = sync.step(a)
+        out_n = native.step(a)
+        for x, y in zip(out_s[:4], out_n[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        inf_s, inf_n = out_s[4], out_n[4]
+        np.testing.assert_array_equal(inf_s["x_position"], inf_n["x_position"])
+        np.testing.assert_array_equal(inf_s["elapsed_steps"], inf_n["elapsed_steps"])
+        if "final_obs" in inf_s:
+            ends += 1
+            np.testing.assert_array_equal(inf_s["_final_obs"], inf_n["_final_obs"])
+            for i in np.flatnonzero(inf_s["_final_obs"]):
+                np.testing.assert_array_equal(inf_s["final_obs"][i], inf_n["final_obs"][i])
+        else:
+            assert "final_obs" not in inf_n
+        ends += int(out_s[3].any())
+    assert ends >= 3
+    sync.close()
+    native.close()
