@@ -302,7 +302,8 @@ def test_bench_command_measures_every_case(capsys):
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts
-    assert len(rows) == 1 + 4 + 2
+    # + PathFollowing
+    assert len(rows) == 1 + 4 + 2 + 1
     assert all(r["steps_per_s"] > 0 for r in rows)
     assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
     assert main(["bench", "--seconds", "-1"]) == 2

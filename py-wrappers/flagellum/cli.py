@@ -56,6 +56,7 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 # ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
 _PLUGINS: list[Callable[[Any], None]] = [
     __import__("flagellum.commands.bench", fromlist=["register"]).register,
+    __import__("flagellum.commands.follow", fromlist=["register"]).register,
 ]
 
 

@@ -1,1 +1,1 @@
-"""Subcommands of the ``flagellum`` CLI defined in their own modules (see ``cli._PLUGINS``)."""
+"""Subcommands of the ``flagellum`` command line, one module each (see ``cli._PLUGINS``)."""

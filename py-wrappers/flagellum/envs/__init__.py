@@ -5,16 +5,20 @@ gives one robot (:class:`SwimEnv`) and ``gymnasium.make_vec("flagellum/Swim-v0",
 num_envs=M)`` the native batch (:class:`SwimVectorEnv`: M robots stepped in Rust in
 parallel). :class:`flagellum.envs.sb3.SwimSB3VecEnv` is the same batch for
 Stable-Baselines3 (import it from ``flagellum.envs.sb3``; it needs stable-baselines3).
+``gymnasium.make("flagellum/PathFollowing-v0")`` (:class:`PathFollowingEnv`) follows a
+random waypoint path in the waveform action mode (alpha_w, phi_t).
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
+from .path import PathFollowingEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
 
 SWIM_ID = "flagellum/Swim-v0"
+PATH_ID = "flagellum/PathFollowing-v0"
 
 
 def register_envs() -> None:
@@ -26,8 +30,21 @@ def register_envs() -> None:
             vector_entry_point="flagellum.envs.vector:SwimVectorEnv",
             max_episode_steps=1000,
         )
+    if PATH_ID not in gym.registry:
+        gym.register(
+            id=PATH_ID,
+            entry_point="flagellum.envs.path:PathFollowingEnv",
+            max_episode_steps=600,
+        )
 
 
 register_envs()
 
-__all__ = ["SWIM_ID", "SwimEnv", "SwimVectorEnv", "register_envs"]
+__all__ = [
+    "PATH_ID",
+    "SWIM_ID",
+    "PathFollowingEnv",
+    "SwimEnv",
+    "SwimVectorEnv",
+    "register_envs",
+]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from . import SWIM_ID
+from . import PATH_ID, SWIM_ID
 from .vector import NativeBatch
 
 
@@ -110,6 +110,11 @@ def run(
         rows.append(
             BenchRow("Swim, Rust batch alone", m, t, *bench_native(config_json, m, t, seconds))
         )
+    rows.append(
+        BenchRow(
+            "PathFollowing-v0 (0.5 s decisions), gym.make", 1, None, *bench_single(PATH_ID, seconds)
+        )
+    )
     if mujoco and importlib.util.find_spec("mujoco") is not None:
         rows.append(
             BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, *bench_single("Swimmer-v5", seconds))

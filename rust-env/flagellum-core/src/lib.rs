@@ -13,6 +13,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod fluid;
+pub mod guidance;
 pub mod integrate;
 pub mod sim;
 pub mod swimmer;

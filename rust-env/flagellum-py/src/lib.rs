@@ -6,6 +6,7 @@
 
 mod config;
 mod env;
+mod guidance;
 mod swimmer;
 mod waveform;
 
@@ -42,5 +43,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     waveform::register(m)?;
     swimmer::register(m)?;
     env::register(m)?;
+    guidance::register(m)?;
     Ok(())
 }
