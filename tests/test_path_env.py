@@ -75,3 +75,38 @@ def test_make_vec_sync_and_bad_arguments():
         PathFollowingEnv(robot_overrides={"waveform.shape": "harmonic"})
     with pytest.raises(ValueError, match="cooridor"):
         PathFollowingEnv(cooridor=1.0)
+
+
+def test_los_policy_runs_in_sb3_evaluation_loop():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    from flagellum.envs.baseline import LOSPolicy
+
+    env = Monitor(gym.make(PATH_ID))
+    env.reset(seed=0)
+    policy = LOSPolicy()
+    ends = []
+
+    def record(local_vars, _globals):
+        if local_vars["done"]:
+            ends.append(local_vars["info"])
+
+    rewards, lengths = evaluate_policy(
+        policy,
+        env,
+        n_eval_episodes=3,
+        deterministic=True,
+        return_episode_rewards=True,
+        callback=record,
+    )
+    # Each episode is a fresh random path; the LOS law completes every one of these.
+    assert len(ends) == 3
+    assert all(e["success"] and e["waypoints_reached"] == 4 for e in ends), ends
+    assert all(n < 600 for n in lengths), lengths
+    assert all(np.isfinite(rewards))
+    a, _ = policy.predict(np.zeros((3, 14), dtype=np.float32))
+    assert a.shape == (3, 2) and a.dtype == np.float32
+    with pytest.raises(ValueError, match="observation"):
+        policy.predict(np.zeros(9))
