@@ -279,3 +279,88 @@ def test_short_ppo_run_through_sb3_adapter():
     obs = venv.reset()
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (4, 2)
+
+
+def test_bench_command_measures_every_case(capsys):
+    import json
+
+    from flagellum.cli import main
+
+    code = main(
+        [
+            "bench",
+            "--batch",
+            "1,4",
+            "--threads",
+            "1,2",
+            "--seconds",
+            "0.02",
+            "--no-mujoco",
+            "--json",
+        ]
+    )
+    assert code == 0
+    rows = json.loads(capsys.readouterr().out)
+    # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts
+    # + PathFollowing
+    assert len(rows) == 1 + 4 + 2 + 1
+    assert all(r["steps_per_s"] > 0 for r in rows)
+    assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
+    assert main(["bench", "--seconds", "-1"]) == 2
+
+
+@pytest.mark.torch
+def test_short_sac_run_through_sb3_adapter():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import SAC
+
+    from flagellum.envs.sb3 import SwimSB3VecEnv
+
+    venv = SwimSB3VecEnv(num_envs=2, max_episode_steps=25, threads=1)
+    model = SAC("MlpPolicy", venv, learning_starts=80, batch_size=32, seed=0, device="cpu")
+    model.learn(total_timesteps=100)
+    buf = model.replay_buffer
+    assert model.num_timesteps == 100 and buf.size() == 50
+    # 2 envs x 50 steps: two 25-step episodes each, stored as time-outs (SB3 reads
+    # TimeLimit.truncated), so they do not cut the bootstrapped value.
+    dones = buf.dones[:50].astype(bool)
+    assert dones.sum() == 4
+    assert (buf.timeouts[:50][dones] == 1.0).all()
+    np.testing.assert_array_equal(np.flatnonzero(dones[:, 0]), [24, 49])
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_native_batch_matches_gymnasiums_sync_vector_env(mode):
+    # Gymnasium's own SyncVectorEnv over single envs is the reference for the autoreset
+    # semantics: same seeds and actions must give the same arrays across episode ends.
+    m, steps = 3, 30
+    kw = {"num_envs": m, "max_episode_steps": 7}
+    sync = gym.make_vec(
+        SWIM_ID, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw
+    )
+    native = gym.make_vec(SWIM_ID, autoreset_mode=mode, threads=2, **kw)
+    o_s, _ = sync.reset(seed=21)
+    o_n, _ = native.reset(seed=21)
+    np.testing.assert_array_equal(o_s, o_n)
+    rng = np.random.default_rng(4)
+    ends = 0
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, size=(m, 2)).astype(np.float32)
+        out_s = sync.step(a)
+        out_n = native.step(a)
+        for x, y in zip(out_s[:4], out_n[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        inf_s, inf_n = out_s[4], out_n[4]
+        np.testing.assert_array_equal(inf_s["x_position"], inf_n["x_position"])
+        np.testing.assert_array_equal(inf_s["elapsed_steps"], inf_n["elapsed_steps"])
+        if "final_obs" in inf_s:
+            ends += 1
+            np.testing.assert_array_equal(inf_s["_final_obs"], inf_n["_final_obs"])
+            for i in np.flatnonzero(inf_s["_final_obs"]):
+                np.testing.assert_array_equal(inf_s["final_obs"][i], inf_n["final_obs"][i])
+        else:
+            assert "final_obs" not in inf_n
+        ends += int(out_s[3].any())
+    assert ends >= 3
+    sync.close()
+    native.close()

@@ -2,8 +2,8 @@
 //! Gymnasium and Stable-Baselines3 layers on these).
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, SwimConfig, SwimEnv, obs_bounds,
-    obs_names,
+    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, PATH_INFO_KEYS, PATH_OBS_DIM,
+    PathEnv, PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
 };
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
@@ -298,5 +298,109 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(swim_obs_bounds, m)?)?;
     m.add_function(wrap_pyfunction!(swim_default_config, m)?)?;
     m.add("SWIM_N_INFO", N_INFO)?;
+    register_path(m)
+}
+
+/// One `PathFollowing` environment (JSON text of a `PathFollowingConfig`).
+#[pyclass(name = "PathEnv", module = "flagellum._core")]
+pub struct PyPathEnv {
+    inner: PathEnv,
+}
+
+#[pymethods]
+impl PyPathEnv {
+    /// Builds the environment; raises ValueError naming the bad field.
+    #[new]
+    fn new(config_json: &str) -> PyResult<Self> {
+        let cfg = PathFollowingConfig::from_json(config_json).py()?;
+        Ok(PyPathEnv {
+            inner: PathEnv::new(cfg).py()?,
+        })
+    }
+
+    /// Total chain length L (m).
+    #[getter]
+    fn body_length(&self) -> f64 {
+        self.inner.body_length()
+    }
+
+    /// The current episode's waypoints (m), the start first.
+    fn waypoints(&self) -> Vec<[f64; 2]> {
+        self.inner.waypoints()
+    }
+
+    /// Starts an episode (`seed=None` continues the random stream); returns `(obs, info_values)`.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
+        let obs = PyArray1::<f32>::zeros(py, PATH_OBS_DIM, false);
+        {
+            let mut w = obs.readwrite();
+            self.inner.reset(seed, w.as_slice_mut()?).py()?;
+        }
+        Ok((obs, PyArray1::from_slice(py, self.inner.info())))
+    }
+
+    /// One decision: `(obs, reward, terminated, truncated, info_values, failure_message)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'_, f32>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyArray1<f64>>,
+        Option<String>,
+    )> {
+        let obs = PyArray1::<f32>::zeros(py, PATH_OBS_DIM, false);
+        let a = action.as_slice()?.to_vec();
+        let out = {
+            let mut w = obs.readwrite();
+            let o = w.as_slice_mut()?;
+            let inner = &mut self.inner;
+            let mut buf = [0f32; PATH_OBS_DIM];
+            let r = py.detach(|| inner.step(&a, &mut buf)).py()?;
+            o.copy_from_slice(&buf);
+            r
+        };
+        let msg = self.inner.failure_message().map(str::to_string);
+        Ok((
+            obs,
+            out.reward,
+            out.terminated,
+            out.truncated,
+            PyArray1::from_slice(py, self.inner.info()),
+            msg,
+        ))
+    }
+}
+
+/// Names of the PathFollowing info values, in order.
+#[pyfunction]
+fn path_info_keys() -> Vec<&'static str> {
+    PATH_INFO_KEYS.to_vec()
+}
+
+/// Lower and upper observation bounds of PathFollowing (float32 arrays).
+#[pyfunction]
+#[pyo3(name = "path_obs_bounds")]
+fn path_obs_bounds_py(py: Python<'_>) -> Bounds<'_> {
+    let (lo, hi) = path_obs_bounds();
+    (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
+}
+
+/// The default `PathFollowingConfig` as JSON text.
+#[pyfunction]
+fn path_default_config() -> String {
+    serde_json::to_string(&PathFollowingConfig::default()).expect("config serializes")
+}
+
+pub(crate) fn register_path(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyPathEnv>()?;
+    m.add_function(wrap_pyfunction!(path_info_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(path_obs_bounds_py, m)?)?;
+    m.add_function(wrap_pyfunction!(path_default_config, m)?)?;
     Ok(())
 }
