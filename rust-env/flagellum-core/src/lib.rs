@@ -9,11 +9,13 @@
 //! brackets). Units are SI (m, s, kg, N, rad).
 #![deny(missing_docs)]
 
+pub mod actuator;
 pub mod config;
 pub mod error;
 pub mod fluid;
 pub mod fractional;
 pub mod integrate;
+pub mod joint_control;
 pub mod sim;
 pub mod swimmer;
 pub mod waveform;

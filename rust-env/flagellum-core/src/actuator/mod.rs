@@ -1,0 +1,84 @@
+//! Joint actuators (MODEL.md section 4): the ideal torque source, the
+//! identified first-order servo [4.34] and the DC motor with gearbox
+//! (Table 5.2). An actuator turns the joint controller's command into the
+//! torque on its joint; [`Actuator::Servo`] instead imposes the joint rate.
+
+mod dc_motor;
+
+pub use dc_motor::{DcMotor, MotorState};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result, require_positive};
+
+/// First-order servo [4.34]: alphadot(s) / nu(s) = k_l / (tau_l s + 1). An
+/// ideal velocity servo: the joint rate follows the command whatever the load.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Servo {
+    /// Gain k_l ((rad/s) per unit command).
+    pub gain: f64,
+    /// Time constant tau_l (s).
+    pub tau: f64,
+}
+
+impl Servo {
+    /// Checks gain and time constant are finite and > 0.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("servo.gain", self.gain)?;
+        require_positive("servo.tau", self.tau)
+    }
+
+    /// d(alphadot)/dt of the servo under command `nu` at joint rate `w`.
+    #[inline]
+    pub fn rate_derivative(&self, nu: f64, w: f64) -> f64 {
+        (self.gain * nu - w) / self.tau
+    }
+}
+
+/// Which actuator drives every actuated joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Actuator {
+    /// The command is the joint torque (N m).
+    Torque,
+    /// The command drives a first-order velocity servo [4.34].
+    Servo(Servo),
+    /// The command is the armature voltage (V) of a geared DC motor.
+    DcMotor(DcMotor),
+}
+
+impl Actuator {
+    /// Builds an actuator from its name (`torque`, `servo`, `dc`) with default
+    /// parameters (servo: k_l = 1, tau_l = 0.05 s; DC motor: Table 5.2).
+    pub fn from_name(name: &str) -> Result<Actuator> {
+        match name {
+            "torque" => Ok(Actuator::Torque),
+            "servo" => Ok(Actuator::Servo(Servo {
+                gain: 1.0,
+                tau: 0.05,
+            })),
+            "dc" | "dc_motor" => Ok(Actuator::DcMotor(DcMotor::default())),
+            other => Err(Error::input(
+                "actuator",
+                format!("unknown actuator `{other}`; expected one of torque, servo, dc"),
+            )),
+        }
+    }
+
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Actuator::Torque => Ok(()),
+            Actuator::Servo(s) => s.validate(),
+            Actuator::DcMotor(m) => m.validate(),
+        }
+    }
+
+    /// Command saturation (symmetric bound), if any: the DC motor's supply voltage.
+    pub fn command_limit(&self) -> Option<f64> {
+        match self {
+            Actuator::DcMotor(m) => Some(m.v_max),
+            _ => None,
+        }
+    }
+}
