@@ -119,3 +119,34 @@ class OustaloupFilter:
     def freq_response(self, w: float) -> complex: ...
     def freq_response_discrete(self, w: float) -> complex: ...
     def reset(self) -> None: ...
+
+# --- closed-loop joint tracking (flagellum-core `joint_control`, `actuator`) ---
+
+def run_joint_tracking(
+    config_json: str,
+    reference: Waveform,
+    controller_name: str,
+    controller_json: str = "{}",
+    actuator_name: str = "dc",
+    actuator_json: str = "{}",
+    duration: float = 10.0,
+    ts: float = 1e-3,
+    dt: float = 1e-3,
+    transient: float = 2.0,
+    start_at_reference: bool = True,
+    theta0: float = 0.0,
+) -> tuple[dict[str, Array], dict[str, Any]]:
+    """Closed-loop joint tracking (controller pid/pdmu/pfl, actuator torque/servo/dc)."""
+
+class JointController:
+    """One sampled pid or pdmu channel: error in, command out."""
+
+    def __init__(
+        self,
+        controller_name: str,
+        controller_json: str = "{}",
+        ts: float = 1e-3,
+        limit: float | None = None,
+    ) -> None: ...
+    def step(self, e: float) -> float: ...
+    def reset(self) -> None: ...

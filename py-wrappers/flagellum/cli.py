@@ -13,6 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .commands import joint_tracking
 from .config import builtin_names
 from .gait import read_gait_csv
 from .robot import WAVE_SHAPES, Robot
@@ -73,6 +74,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "--gait", metavar="FILE.csv", help="gait table: time, then one column per joint (rad)"
     )
     swim.add_argument("--json", action="store_true", help="print one JSON object")
+    joint_tracking.add_swim_args(swim)
 
     speeds = sub.add_parser("speeds", help="mean speed of a robot for every waveform (a table)")
     _add_robot_args(speeds)
@@ -101,6 +103,8 @@ def _swim(args: argparse.Namespace) -> dict[str, Any]:
             )
         overrides.append('waveform.shape="fractional"')
         overrides.append(f"waveform.alpha_w={args.alpha!r}")
+    if getattr(args, "controller", None):
+        return joint_tracking.run_swim(args, overrides)
     robot = Robot(args.robot, overrides)
     if args.gait:
         if args.waveform or args.alpha is not None:
@@ -180,6 +184,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             out = _swim(args)
             if args.json:
                 print(json.dumps(out))
+            elif args.controller:
+                joint_tracking.print_swim(out)
             else:
                 _print_swim(out)
         elif args.command == "speeds":

@@ -6,6 +6,7 @@
 
 mod config;
 mod fractional;
+mod joint_control;
 mod swimmer;
 mod waveform;
 
@@ -42,5 +43,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     waveform::register(m)?;
     swimmer::register(m)?;
     fractional::register(m)?;
+    joint_control::register(m)?;
     Ok(())
 }

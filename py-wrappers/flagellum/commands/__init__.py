@@ -1,0 +1,1 @@
+"""Subcommands of the ``flagellum`` command line, one module each."""
