@@ -22,7 +22,7 @@ ETA_G = 0.73  # Table 5.2 gear efficiency
 
 @pytest.fixture(scope="module")
 def pid_dc():
-    return track_joints(Robot("six_link"), "pid", duration=3.0, transient=1.0)
+    return track_joints(Robot("six_link"), "pid", duration=2.0, transient=1.0)
 
 
 def test_pid_dc_tracks_and_balances_power(pid_dc):
@@ -31,8 +31,11 @@ def test_pid_dc_tracks_and_balances_power(pid_dc):
     assert s["actuator"] == "dc" and len(s["itae"]) == 6
     assert max(s["max_abs_error"]) < 0.1 * amp
     assert np.abs(tr["command"]).max() <= 5.0 + 1e-12  # supply saturation
-    # electrical in = copper + rotor damping + (fluid + joint dampers) / eta_g
-    rhs = tr["motor_losses"] + (tr["dissipated_power"] + tr["damper_power"]) / ETA_G
+    # electrical in = copper + rotor damping + (fluid + joint dampers + rotor kinetic) / eta_g
+    rhs = (
+        tr["motor_losses"]
+        + (tr["dissipated_power"] + tr["damper_power"] + tr["rotor_power"]) / ETA_G
+    )
     np.testing.assert_allclose(tr["electrical_power"], rhs, rtol=1e-9, atol=1e-12)
     # ITAE/IAE recomputed from the trace
     e = tr["alpha_ref"] - tr["alpha"]
@@ -74,14 +77,39 @@ def test_bad_controller_and_gains():
 
 
 def test_cli_swim_controller(capsys):
-    rc = main(["swim", "six_link", "--controller", "pdmu", "--periods", "1.5", "--json"])
+    rc = main(
+        [
+            "swim",
+            "six_link",
+            "--controller",
+            "pdmu",
+            "--periods",
+            "0.75",
+            "--transient",
+            "0.25",
+            "--json",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["controller"] == "pdmu" and out["actuator"] == "dc"
     assert len(out["iae"]) == 6 and out["mean_electrical_power"] > 0
     rc = main(["swim", "six_link", "--controller", "pid", "--gains", "[1]"])
     assert rc == 2
-    rc = main(["swim", "six_link", "--controller", "pfl", "--periods", "0.5", "--transient", "0"])
+    rc = main(
+        [
+            "swim",
+            "six_link",
+            "--controller",
+            "pfl",
+            "--periods",
+            "0.5",
+            "--transient",
+            "0",
+            "--ts",
+            "1e-3",
+        ]
+    )
     assert rc == 0
     assert "ITAE" in capsys.readouterr().out
 

@@ -130,8 +130,8 @@ def run_joint_tracking(
     actuator_name: str = "dc",
     actuator_json: str = "{}",
     duration: float = 10.0,
-    ts: float = 1e-3,
-    dt: float = 1e-3,
+    ts: float = 1e-4,
+    dt: float = 1e-4,
     transient: float = 2.0,
     start_at_reference: bool = True,
     theta0: float = 0.0,
@@ -145,7 +145,7 @@ class JointController:
         self,
         controller_name: str,
         controller_json: str = "{}",
-        ts: float = 1e-3,
+        ts: float = 1e-4,
         limit: float | None = None,
     ) -> None: ...
     def step(self, e: float) -> float: ...

@@ -2,7 +2,8 @@
 controller (``pid``, ``pdmu``, ``pfl``) and an actuator (``torque``, ``servo``, ``dc``).
 
 The controller is sampled every ``ts`` (zero-order hold), the robot integrated by RK4 with
-step ``dt``. Summary keys: ``controller``, ``actuator``, ``itae`` and ``iae`` (per joint,
+step ``dt`` (default ``ts`` = 0.1 ms, fast enough for the DC motor's ~ms mechanical
+time constant with the thesis's gains). Summary keys: ``controller``, ``actuator``, ``itae`` and ``iae`` (per joint,
 index 0 nearest the tail tip), ``max_abs_error`` (rad, after the transient),
 ``mean_electrical_power`` (W, sum V I over the motors), ``mean_joint_power`` (W, sum
 u alphadot), ``propulsive_power`` (W, c_par,head U^2), ``efficiency`` (propulsive /
@@ -40,7 +41,7 @@ def track_joints(
     actuator_params: dict[str, Any] | None = None,
     reference: _core.Waveform | None = None,
     duration: float = 10.0,
-    ts: float = 1e-3,
+    ts: float = 1e-4,
     dt: float | None = None,
     transient: float = 2.0,
     start_at_reference: bool = True,

@@ -30,7 +30,7 @@ def add_swim_args(swim: argparse.ArgumentParser) -> None:
         help='controller parameters, e.g. \'{"kp": 400, "ki": 20, "kd": 3}\' (default: Table 6.1 ITAE)',
     )
     swim.add_argument(
-        "--ts", type=float, default=1e-3, help="controller sample time in s (default 1e-3)"
+        "--ts", type=float, default=1e-4, help="controller sample time in s (default 1e-4)"
     )
 
 

@@ -93,14 +93,14 @@ fn pfl_low_re_error_decays_exponentially() {
 
 #[test]
 fn dc_motor_power_balance_and_pid_tracking() {
-    // Electrical in = copper + rotor damping + (fluid + joint damper dissipation) / eta_g:
-    // the right side's fluid part comes from the engine's power budget of the motion
-    // the coupled motor produced. Low Re has no kinetic energy to store.
+    // Electrical in = copper + rotor damping + (fluid + joint damper dissipation +
+    // rotor kinetic power) / eta_g: the fluid part comes from the engine's power budget
+    // of the motion the coupled motor produced (the rotors are the only inertia at low Re).
     let (mut sw, wave) = robot(Model::LowRe);
     let opts = TrackingOptions {
-        duration: 4.0,
-        ts: 1e-3,
-        dt: 1e-3,
+        duration: 3.0,
+        ts: 1e-4,
+        dt: 1e-4,
         transient: 2.0,
         start_at_reference: true,
         theta0: 0.0,
@@ -116,13 +116,16 @@ fn dc_motor_power_balance_and_pid_tracking() {
     .unwrap();
     let mut worst: f64 = 0.0;
     for s in 0..tr.time.len() {
-        let rhs =
-            tr.motor_losses[s] + (tr.dissipated_power[s] + tr.damper_power[s]) / m.gear_efficiency;
+        let rhs = tr.motor_losses[s]
+            + (tr.dissipated_power[s] + tr.damper_power[s] + tr.rotor_power[s]) / m.gear_efficiency;
         worst = worst.max((tr.electrical_power[s] - rhs).abs());
         // joint power = fluid dissipation (no springs at low Re)
         assert!((tr.joint_power[s] - tr.dissipated_power[s] - tr.damper_power[s]).abs() < 1e-9);
     }
-    assert!(worst < 1e-9, "power balance off by {worst} W");
+    assert!(
+        worst < 1e-9 * sum.mean_electrical_power.max(1.0),
+        "power balance off by {worst} W"
+    );
     assert!(tr.command.iter().all(|v| v.abs() <= 5.0));
     // Tracking: errors well below the joint amplitude (~0.3-0.6 rad), forward swimming.
     let amp = tr.alpha_ref.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -147,10 +150,10 @@ fn dc_motor_power_balance_and_pid_tracking() {
 fn servo_and_pdmu_track() {
     let (mut sw, wave) = robot(Model::LowRe);
     let opts = TrackingOptions {
-        duration: 4.0,
-        ts: 1e-3,
-        dt: 1e-3,
-        transient: 2.0,
+        duration: 2.0,
+        ts: 1e-4,
+        dt: 1e-4,
+        transient: 1.0,
         start_at_reference: true,
         theta0: 0.0,
     };

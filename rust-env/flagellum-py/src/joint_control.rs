@@ -153,7 +153,7 @@ fn parse(json: &str, what: &str) -> PyResult<Value> {
 /// `dc`); parameters as JSON objects (empty: thesis defaults). Returns
 /// (trace, summary) dicts.
 #[pyfunction]
-#[pyo3(signature = (config_json, reference, controller_name, controller_json="{}", actuator_name="dc", actuator_json="{}", duration=10.0, ts=1e-3, dt=1e-3, transient=2.0, start_at_reference=true, theta0=0.0))]
+#[pyo3(signature = (config_json, reference, controller_name, controller_json="{}", actuator_name="dc", actuator_json="{}", duration=10.0, ts=1e-4, dt=1e-4, transient=2.0, start_at_reference=true, theta0=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn run_joint_tracking<'py>(
     py: Python<'py>,
@@ -209,6 +209,7 @@ fn run_joint_tracking<'py>(
         ("motor_losses", trace.motor_losses),
         ("dissipated_power", trace.dissipated_power),
         ("damper_power", trace.damper_power),
+        ("rotor_power", trace.rotor_power),
     ] {
         tr.set_item(key, v.into_pyarray(py))?;
     }
@@ -245,7 +246,7 @@ pub struct PyJointController {
 #[pymethods]
 impl PyJointController {
     #[new]
-    #[pyo3(signature = (controller_name, controller_json="{}", ts=1e-3, limit=None))]
+    #[pyo3(signature = (controller_name, controller_json="{}", ts=1e-4, limit=None))]
     fn new(
         controller_name: &str,
         controller_json: &str,

@@ -2,8 +2,10 @@
 //!
 //! Motor side, with the motor speed omega_m = n_g alphadot:
 //!
-//!     L_m dI/dt = V - R_m I - K_em omega_m                         (armature)
-//!     J domega_m/dt = K_em I - B_m omega_m - tau_load / (eta_g n_g) (rotor, J = J_m + J_g)
+//! ```text
+//! L_m dI/dt = V - R_m I - K_em omega_m                         (armature)
+//! J domega_m/dt = K_em I - B_m omega_m - tau_load / (eta_g n_g) (rotor, J = J_m + J_g)
+//! ```
 //!
 //! and the joint receives u = eta_g n_g (K_em I - J domega_m/dt - B_m omega_m):
 //! a torque source eta_g n_g K_em I with the reflected inertia eta_g n_g^2 J and

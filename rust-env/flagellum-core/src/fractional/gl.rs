@@ -1,8 +1,10 @@
 //! Grunwald-Letnikov fractional derivative of order mu with a fixed memory
 //! window (the "short-memory principle"):
 //!
-//!     D^mu f(t_n) ~= h^-mu sum_{j=0}^{min(n, L)} w_j f(t_n - j h),
-//!     w_0 = 1, w_j = w_{j-1} (1 - (mu + 1) / j)  (w_j = (-1)^j binom(mu, j)).
+//! ```text
+//! D^mu f(t_n) ~= h^-mu sum_{j=0}^{min(n, L)} w_j f(t_n - j h),
+//! w_0 = 1, w_j = w_{j-1} (1 - (mu + 1) / j)  (w_j = (-1)^j binom(mu, j)).
+//! ```
 //!
 //! With the whole history (L >= n) it is first-order accurate in h for
 //! functions that vanish at t = 0 with their derivatives; a finite window L

@@ -1,9 +1,11 @@
 //! Oustaloup's recursive approximation of s^gamma over the band [w_b, w_h]
 //! with N real zeros and N real poles:
 //!
-//!     G(s) = K prod_{k=1}^{N} (s + w'_k) / (s + w_k),   K = w_h^gamma,
-//!     w'_k = w_b (w_h/w_b)^((2k - 1 - gamma) / (2N)),   (zeros)
-//!     w_k  = w_b (w_h/w_b)^((2k - 1 + gamma) / (2N)),   (poles)
+//! ```text
+//! G(s) = K prod_{k=1}^{N} (s + w'_k) / (s + w_k),   K = w_h^gamma,
+//! w'_k = w_b (w_h/w_b)^((2k - 1 - gamma) / (2N)),   (zeros)
+//! w_k  = w_b (w_h/w_b)^((2k - 1 + gamma) / (2N)),   (poles)
+//! ```
 //!
 //! so that |G| runs from w_b^gamma at DC to w_h^gamma at high frequency and the
 //! phase is close to gamma pi / 2 inside the band. This is the form the thesis

@@ -3,7 +3,9 @@
 //! The equations of motion are affine in the joint torques u: the joint
 //! accelerations (medium Re) or joint rates (low Re) are
 //!
-//!     x = a0(state) + G(state) u,   x = alphaddot (medium Re) or alphadot (low Re),
+//! ```text
+//! x = a0(state) + G(state) u,   x = alphaddot (medium Re) or alphadot (low Re),
+//! ```
 //!
 //! where G restricted to the actuated joints is the inverse of the Schur
 //! complement Psi^{alpha,1} - Psi^{gamma,1} (Psi^{gamma,2})^-1 Psi^{alpha,2}

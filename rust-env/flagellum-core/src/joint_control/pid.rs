@@ -1,7 +1,9 @@
 //! Discrete PID in parallel form [4.35] with a filtered derivative and
 //! clamping anti-windup:
 //!
-//!     u = K_p e + K_i int e dt + K_d s / (T_f s + 1) e
+//! ```text
+//! u = K_p e + K_i int e dt + K_d s / (T_f s + 1) e
+//! ```
 //!
 //! sampled every `ts` (backward Euler for the derivative filter, forward Euler
 //! for the integral). While the output saturates, the integral stops growing in

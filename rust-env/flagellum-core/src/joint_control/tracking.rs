@@ -104,7 +104,9 @@ impl ControllerSpec {
 pub struct TrackingOptions {
     /// Simulated time (s), > 0.
     pub duration: f64,
-    /// Controller sample time (s), > 0.
+    /// Controller sample time (s), > 0. The default 0.1 ms resolves the DC motor's
+    /// mechanical time constant (reflected inertia over damping, ~0.3-2 ms): at 1 ms
+    /// the thesis's gains make the sampled loop chatter between the voltage limits.
     pub ts: f64,
     /// Physics step (s), > 0; each sample takes ceil(ts / dt) RK4 steps.
     pub dt: f64,
@@ -120,8 +122,8 @@ impl Default for TrackingOptions {
     fn default() -> Self {
         TrackingOptions {
             duration: 10.0,
-            ts: 1e-3,
-            dt: 1e-3,
+            ts: 1e-4,
+            dt: 1e-4,
             transient: 2.0,
             start_at_reference: true,
             theta0: 0.0,
@@ -150,6 +152,8 @@ pub struct TrackingTrace {
     pub joint_power: Vec<f64>,
     /// Copper plus rotor damping losses of the motors (W).
     pub motor_losses: Vec<f64>,
+    /// Rate of change of the motors' kinetic energy, joint side, sum J_ref alphadot alphaddot (W).
+    pub rotor_power: Vec<f64>,
     /// Power dissipated in the fluid (W).
     pub dissipated_power: Vec<f64>,
     /// Power dissipated in the joint dampers (W).
@@ -196,13 +200,23 @@ struct Plant<'a> {
     swimmer: &'a mut Swimmer,
     actuator: Actuator,
     cmd: Vec<f64>,
+    /// Low Re with a DC motor of nonzero inertia: the joint (motor) rates are
+    /// extra states appended to z.
+    rotor: bool,
 }
 
 /// Per-joint quantities at one instant.
 struct Instant {
     torque: Vec<f64>,
     alphadot: Vec<f64>,
+    alphaddot: Vec<f64>,
     dstate: Vec<f64>,
+}
+
+/// Whether a DC-motor plant at low Re carries the motor rates as states.
+fn has_rotor_state(swimmer: &Swimmer, actuator: &Actuator) -> bool {
+    matches!(actuator, Actuator::DcMotor(m) if m.joint_inertia() > 0.0)
+        && swimmer.model() == Model::LowRe
 }
 
 impl Plant<'_> {
@@ -214,8 +228,9 @@ impl Plant<'_> {
         self.swimmer.model() == Model::MediumRe
     }
 
-    /// DC motor: joint torques u = c V - b alphadot - J alphaddot solved with the
-    /// affine joint response (J only at medium Re: the low-Re model has no inertia).
+    /// DC motor without rotor states: joint torques u = c V - b alphadot - J alphaddot
+    /// solved with the affine joint response (medium Re; at low Re only when the
+    /// motor has no inertia).
     fn dc_torques(&mut self, m: &DcMotor, t: f64, y: &[f64]) -> Result<Vec<f64>> {
         let nj = self.nj();
         let resp = JointResponse::at(self.swimmer, t, y)?;
@@ -263,9 +278,62 @@ impl Plant<'_> {
             .collect())
     }
 
+    /// Low Re with rotor inertia: state (z, w), w the joint rates the motors
+    /// impose. The torque that makes the fluid-loaded chain move at w solves
+    /// G_aa u_a = w_a - a0_a; the rotors obey J_ref wdot = c V - b w - u.
+    fn rotor_instant(&mut self, m: &DcMotor, t: f64, y: &[f64]) -> Result<Instant> {
+        let nj = self.nj();
+        let ns = self.swimmer.state_dim();
+        let (z, w) = y.split_at(ns);
+        let resp = JointResponse::at(self.swimmer, t, z)?;
+        let act = self.swimmer.joints().actuated.clone();
+        let idx: Vec<usize> = (0..nj).filter(|&k| act[k]).collect();
+        let na = idx.len();
+        let mut gaa = DMatrix::zeros(na, na);
+        let mut rhs = DVector::zeros(na);
+        for (i, &r) in idx.iter().enumerate() {
+            rhs[i] = w[r] - resp.a0[r];
+            for (j, &c) in idx.iter().enumerate() {
+                gaa[(i, j)] = resp.g[(r, c)];
+            }
+        }
+        let ua = gaa
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| Error::Numerical("DC motor coupling: singular joint response".into()))?;
+        let mut torque = vec![0.0; nj];
+        for (i, &k) in idx.iter().enumerate() {
+            torque[k] = ua[i];
+        }
+        let mut dstate = vec![0.0; y.len()];
+        self.swimmer.torque_rhs(t, z, &torque, &mut dstate[..ns])?;
+        let mut alphadot = vec![0.0; nj];
+        joint_part(self.swimmer, &dstate[..ns], &mut alphadot);
+        let mut alphaddot = vec![0.0; nj];
+        for &k in &idx {
+            let v = m.saturate(self.cmd[k]);
+            alphaddot[k] = (m.torque_per_volt() * v - m.joint_damping() * w[k] - torque[k])
+                / m.joint_inertia();
+            dstate[ns + k] = alphaddot[k];
+            alphadot[k] = w[k];
+        }
+        Ok(Instant {
+            torque,
+            alphadot,
+            alphaddot,
+            dstate,
+        })
+    }
+
     /// Torques, joint rates and state derivative at (t, y) under the held command.
     fn instant(&mut self, t: f64, y: &[f64]) -> Result<Instant> {
         let nj = self.nj();
+        if self.rotor {
+            let Actuator::DcMotor(m) = self.actuator else {
+                unreachable!("rotor states belong to the DC motor")
+            };
+            return self.rotor_instant(&m, t, y);
+        }
         let torque = match self.actuator {
             Actuator::Torque => self.cmd.clone(),
             Actuator::DcMotor(m) => self.dc_torques(&m, t, y)?,
@@ -274,17 +342,20 @@ impl Plant<'_> {
         let mut dstate = vec![0.0; y.len()];
         self.swimmer.torque_rhs(t, y, &torque, &mut dstate)?;
         let mut alphadot = vec![0.0; nj];
+        let mut alphaddot = vec![0.0; nj];
         if self.medium() {
             let n = self.swimmer.n_links();
             for k in 0..nj {
                 alphadot[k] = y[n + 2 + k + 1] - y[n + 2 + k];
             }
+            joint_part(self.swimmer, &dstate, &mut alphaddot);
         } else {
             joint_part(self.swimmer, &dstate, &mut alphadot);
         }
         Ok(Instant {
             torque,
             alphadot,
+            alphaddot,
             dstate,
         })
     }
@@ -292,7 +363,7 @@ impl Plant<'_> {
 
 impl OdeSystem for Plant<'_> {
     fn dim(&self) -> usize {
-        self.swimmer.state_dim()
+        self.swimmer.state_dim() + if self.rotor { self.nj() } else { 0 }
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
@@ -452,8 +523,15 @@ pub fn run_tracking(
             y.extend(std::iter::repeat_n(0.0, nj));
             y
         }
-        None => swimmer.initial_state(opts.theta0, [0.0, 0.0], &alpha0)?,
+        None => {
+            let mut y = swimmer.initial_state(opts.theta0, [0.0, 0.0], &alpha0)?;
+            if has_rotor_state(swimmer, &actuator) {
+                y.extend(std::iter::repeat_n(0.0, nj));
+            }
+            y
+        }
     };
+    let rotor = has_rotor_state(swimmer, &actuator);
     let samples = (opts.duration / opts.ts).round() as usize;
     let sub = (opts.ts / opts.dt).ceil().max(1.0) as usize;
     let h = opts.ts / sub as f64;
@@ -508,6 +586,7 @@ pub fn run_tracking(
             }
         }
         // Record the instant (torques, power) under the new command.
+        let mut alphaddot = vec![0.0; nj];
         let (torque, alphadot, z, zdot) = match servo {
             Some(sv) => {
                 let nb = swimmer.body_state_dim();
@@ -535,6 +614,7 @@ pub fn run_tracking(
                     None
                 };
                 let u = swimmer.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+                alphaddot = accel;
                 (u, rates, z, zdot)
             }
             None => {
@@ -542,19 +622,21 @@ pub fn run_tracking(
                     swimmer,
                     actuator,
                     cmd: cmd.clone(),
+                    rotor,
                 };
                 let i = plant.instant(t, &y)?;
                 let z = y[..n + 2].to_vec();
                 let zdot = if medium {
-                    y[n + 2..].to_vec()
+                    y[n + 2..2 * (n + 2)].to_vec()
                 } else {
                     i.dstate[..n + 2].to_vec()
                 };
+                alphaddot = i.alphaddot;
                 (i.torque, i.alphadot, z, zdot)
             }
         };
         let pw = swimmer.power(t, &z, &zdot, &torque)?;
-        let (mut pe, mut losses) = (0.0, 0.0);
+        let (mut pe, mut losses, mut rotor_power) = (0.0, 0.0, 0.0);
         let mut currents = vec![0.0; nj];
         if let Some(m) = motor {
             for k in (0..nj).filter(|&k| act[k]) {
@@ -562,6 +644,7 @@ pub fn run_tracking(
                 currents[k] = st.current;
                 pe += st.electrical_power;
                 losses += st.copper_loss + st.damping_loss;
+                rotor_power += m.joint_inertia() * alphadot[k] * alphaddot[k];
             }
         }
         trace.time.push(t);
@@ -573,6 +656,7 @@ pub fn run_tracking(
         trace.electrical_power.push(pe);
         trace.joint_power.push(pw.joint.iter().sum());
         trace.motor_losses.push(losses);
+        trace.rotor_power.push(rotor_power);
         trace.dissipated_power.push(pw.dissipated);
         trace.damper_power.push(pw.damper);
         trace.head_pose.push([z[n - 1], z[n], z[n + 1]]);
@@ -596,6 +680,7 @@ pub fn run_tracking(
                     swimmer,
                     actuator,
                     cmd: cmd.clone(),
+                    rotor,
                 };
                 rk.integrate(&mut p, t, &mut y, h, sub)?;
             }
