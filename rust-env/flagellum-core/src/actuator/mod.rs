@@ -4,8 +4,10 @@
 //! torque on its joint; [`Actuator::Servo`] instead imposes the joint rate.
 
 mod dc_motor;
+mod ipmc;
 
 pub use dc_motor::{DcMotor, MotorState};
+pub use ipmc::{IpmcFilter, IpmcLink, crossover_and_margin};
 
 use serde::{Deserialize, Serialize};
 
