@@ -64,3 +64,22 @@ def test_oustaloup_band_and_tustin_sine():
     assert complex(a, b) == pytest.approx(f.freq_response(wf), rel=2e-3)
     with pytest.raises(ValueError, match="w_h"):
         OustaloupFilter(0.5, 10.0, 1.0, 4, ts)
+
+
+def test_ipmc_link_model_table_6_3():
+    from flagellum._core import IpmcLink
+
+    link = IpmcLink(3)
+    a0, b2, b1 = 376.09e-3, 2.13e-3, 23.31e-3  # [6.9]
+    assert link.params == pytest.approx((a0, b2, b1))
+    for w in (0.2, 1.0, 5.0, 50.0):
+        s = 1j * w
+        assert link.freq_response(w) == pytest.approx(s**-0.5 * a0 / (b2 * s * s + b1 * s + 1))
+    # discrete step response grows as a0 sqrt(t) / Gamma(1.5) inside the Oustaloup band
+    first = IpmcLink(1)
+    f = first.discretize(ts=1e-3, w_b=1e-4, w_h=1e3, n=14)
+    y = f.filter(np.ones(4000))
+    t = 3.999
+    assert y[-1] == pytest.approx(first.params[0] * math.sqrt(t) / math.gamma(1.5), rel=0.02)
+    with pytest.raises(ValueError, match="link"):
+        IpmcLink(4)

@@ -6,6 +6,7 @@
 
 mod config;
 mod fractional;
+mod ipmc;
 mod joint_control;
 mod swimmer;
 mod waveform;
@@ -44,5 +45,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     swimmer::register(m)?;
     fractional::register(m)?;
     joint_control::register(m)?;
+    ipmc::register(m)?;
     Ok(())
 }
