@@ -217,3 +217,61 @@ class PathEnv:
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, float, bool, bool, Array, str | None]: ...
+
+# --- closed-loop joint tracking (flagellum-core `joint_control`, `actuator`) ---
+
+def run_joint_tracking(
+    config_json: str,
+    reference: Waveform,
+    controller_name: str,
+    controller_json: str = "{}",
+    actuator_name: str = "dc",
+    actuator_json: str = "{}",
+    duration: float = 10.0,
+    ts: float = 1e-4,
+    dt: float = 1e-4,
+    transient: float = 2.0,
+    start_at_reference: bool = True,
+    theta0: float = 0.0,
+) -> tuple[dict[str, Array], dict[str, Any]]:
+    """Closed-loop joint tracking (controller pid/pdmu/pfl, actuator torque/servo/dc)."""
+
+class JointController:
+    """One sampled pid or pdmu channel: error in, command out."""
+
+    def __init__(
+        self,
+        controller_name: str,
+        controller_json: str = "{}",
+        ts: float = 1e-4,
+        limit: float | None = None,
+    ) -> None: ...
+    def step(self, e: float) -> float: ...
+    def reset(self) -> None: ...
+
+# --- IPMC link model (flagellum-core `actuator::ipmc`) ---
+
+class IpmcFilter:
+    """Discrete IPMC link model: voltage samples in, deflection out."""
+
+    def step(self, v: float) -> float: ...
+    def filter(self, v: Array) -> Array: ...
+    def freq_response(self, w: float) -> complex: ...
+    def reset(self) -> None: ...
+
+class IpmcLink:
+    """IPMC link P(s) = s^-0.5 a0 / (b2 s^2 + b1 s + 1), Table 6.3's G_1 for link 1-3."""
+
+    def __init__(
+        self,
+        link: int = 3,
+        a0: float | None = None,
+        b2: float | None = None,
+        b1: float | None = None,
+    ) -> None: ...
+    @property
+    def params(self) -> tuple[float, float, float]: ...
+    def freq_response(self, w: float) -> complex: ...
+    def discretize(
+        self, ts: float = 1e-3, w_b: float = 1e-3, w_h: float = 1e3, n: int = 12
+    ) -> IpmcFilter: ...

@@ -9,6 +9,7 @@
 //! brackets). Units are SI (m, s, kg, N, rad).
 #![deny(missing_docs)]
 
+pub mod actuator;
 pub mod cardio;
 pub mod config;
 pub mod env;
@@ -17,6 +18,7 @@ pub mod fluid;
 pub mod fractional;
 pub mod guidance;
 pub mod integrate;
+pub mod joint_control;
 pub mod sim;
 pub mod swimmer;
 pub mod waveform;

@@ -9,6 +9,8 @@ mod config;
 mod env;
 mod fractional;
 mod guidance;
+mod ipmc;
+mod joint_control;
 mod swimmer;
 mod waveform;
 
@@ -48,5 +50,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fractional::register(m)?;
     guidance::register(m)?;
     env::register(m)?;
+    joint_control::register(m)?;
+    ipmc::register(m)?;
     Ok(())
 }
