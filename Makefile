@@ -1,8 +1,9 @@
 # One set of commands for people, hooks and CI.
-#   make demo   - the main job: swim every built-in robot and print the 6-link speed table
+#   make demo   - the main job: swim every built-in robot, the 6-link speed table, LOS path
+#                 following on the thesis path, a settled heart beat, env throughput
 #   make test   - lint, Rust tests (unit + physics invariants) and Python tests
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
-#   make bench  - criterion benchmarks of the physics step
+#   make bench  - criterion benchmarks of the physics step and the env step
 #   make build  - (re)build the Python extension into the project's virtual environment
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
 
@@ -26,6 +27,12 @@ demo: build
 	done
 	@echo "== flagellum speeds six_link (README table)"
 	$(BIN)/flagellum speeds six_link
+	@echo "== flagellum follow --path thesis (nested LOS controller, Figure 6.7 waypoints)"
+	$(BIN)/flagellum follow --path thesis
+	@echo "== flagellum cvs (cardiovascular model, settled beat)"
+	$(BIN)/flagellum cvs
+	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
+	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco
 
 lint: build
 	$(CARGO) fmt --all -- --check
@@ -48,7 +55,7 @@ test-py: build
 test: lint test-rust test-py
 
 bench:
-	$(CARGO) bench -p flagellum-core --bench step
+	$(CARGO) bench -p flagellum-core --bench step --bench env
 
 clean:
 	rm -rf $(VENV) target
