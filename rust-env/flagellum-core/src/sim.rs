@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use crate::config::Model;
 use crate::error::{Error, Result};
+use crate::fluid::first_contact;
 use crate::integrate::{DormandPrince, OdeSystem, Rk4};
 use crate::swimmer::Swimmer;
 use crate::waveform::JointReference;
@@ -142,6 +143,9 @@ pub struct Trajectory {
     pub joint_power: Vec<f64>,
     /// Power dissipated in the fluid (W) per sample.
     pub dissipated_power: Vec<f64>,
+    /// Wall clearance of the chain per sample (m, [`crate::fluid::Vessel::chain_clearance`]);
+    /// empty unless the fluid is a vessel.
+    pub wall_clearance: Vec<f64>,
 }
 
 /// What a swimming run measured (over the periods after the transient).
@@ -167,6 +171,10 @@ pub struct SwimSummary {
     pub mean_joint_power: f64,
     /// Mean power dissipated in the fluid over the measured periods (W).
     pub mean_dissipated_power: f64,
+    /// In a vessel: the first time (s, over the whole run, transient included)
+    /// a link's capsule touches the wall, interpolated between samples
+    /// ([`crate::fluid::first_contact`]); `None` without contact or vessel.
+    pub wall_contact_time: Option<f64>,
 }
 
 fn validate(opts: &RunOptions) -> Result<()> {
@@ -281,6 +289,12 @@ pub fn run_prescribed(
         for i in 0..n {
             traj.link_pose.extend([z[i], pos[i][0], pos[i][1]]);
         }
+        if let Some(v) = swimmer.flow().vessel() {
+            let l = swimmer.links();
+            let pose = &traj.link_pose[traj.link_pose.len() - 3 * n..];
+            traj.wall_clearance
+                .push(v.chain_clearance(pose, &l.length, &l.radius));
+        }
         traj.alpha.extend_from_slice(&a);
         traj.alphadot.extend_from_slice(&ad);
         traj.torque.extend_from_slice(&u);
@@ -294,7 +308,8 @@ pub fn run_prescribed(
             return Err(Error::Numerical(format!("non-finite head pose at t = {t}")));
         }
     }
-    let summary = summarize(&traj, first_measured, period, swimmer.body_length(), nj);
+    let mut summary = summarize(&traj, first_measured, period, swimmer.body_length(), nj);
+    summary.wall_contact_time = first_contact(&traj.time, &traj.wall_clearance);
     Ok((traj, summary))
 }
 
@@ -337,6 +352,7 @@ pub fn summarize(
         speed_body_lengths: mean_speed / body_length,
         mean_joint_power,
         mean_dissipated_power,
+        wall_contact_time: None,
     }
 }
 
@@ -352,6 +368,12 @@ pub struct TorqueTrajectory {
     pub joint_power: Vec<f64>,
     /// Fluid dissipation at each interval's start (W), K.
     pub dissipated_power: Vec<f64>,
+    /// Wall clearance of the chain at each state (m), K+1; empty unless the
+    /// fluid is a vessel.
+    pub wall_clearance: Vec<f64>,
+    /// First wall contact time (s), interpolated between the states; `None`
+    /// without contact or vessel.
+    pub wall_contact_time: Option<f64>,
 }
 
 /// Runs the torque-driven dynamics from `state` under a torque schedule:
@@ -393,6 +415,7 @@ pub fn run_torque(
     let mut rk = Rk4::new(dim);
     out.time.push(0.0);
     out.state.extend_from_slice(&y);
+    record_clearance(swimmer, &y[..n + 2], &mut out.wall_clearance)?;
     for row in 0..k {
         let u = &torques[row * nj..(row + 1) * nj];
         let t0 = row as f64 * substeps as f64 * dt;
@@ -408,6 +431,23 @@ pub fn run_torque(
         let t1 = rk.integrate(&mut sys, t0, &mut y, dt, substeps)?;
         out.time.push(t1);
         out.state.extend_from_slice(&y);
+        record_clearance(swimmer, &y[..n + 2], &mut out.wall_clearance)?;
     }
+    out.wall_contact_time = first_contact(&out.time, &out.wall_clearance);
     Ok(out)
+}
+
+/// Appends the chain's wall clearance at z if the swimmer is in a vessel.
+fn record_clearance(swimmer: &Swimmer, z: &[f64], out: &mut Vec<f64>) -> Result<()> {
+    if let Some(v) = swimmer.flow().vessel() {
+        let pos = swimmer.link_positions(z)?;
+        let pose: Vec<f64> = pos
+            .iter()
+            .enumerate()
+            .flat_map(|(i, p)| [z[i], p[0], p[1]])
+            .collect();
+        let l = swimmer.links();
+        out.push(v.chain_clearance(&pose, &l.length, &l.radius));
+    }
+    Ok(())
 }

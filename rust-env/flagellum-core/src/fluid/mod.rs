@@ -13,7 +13,13 @@ use std::f64::consts::PI;
 use std::fmt::Debug;
 use std::sync::Arc;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, require_positive};
+
+mod vessel;
+
+pub use vessel::{
+    FlowRate, Physiological, Profile, Scales, Vessel, first_contact, reynolds, womersley,
+};
 
 /// Fluid velocity, its time derivative and gradient at one point and time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +82,106 @@ pub enum FlowConfig {
         /// Shear rate dv_x/dy in 1/s.
         shear_rate: f64,
     },
+    /// A straight vessel with plug or Poiseuille flow and a wall (see [`Vessel`]).
+    Vessel {
+        /// Lumen radius R (m), > 0.
+        radius: f64,
+        /// A point on the axis (m). Default the origin.
+        #[serde(default)]
+        axis_point: [f64; 2],
+        /// Downstream axis direction (non-zero). Default [1, 0].
+        #[serde(default = "x_axis")]
+        axis_direction: [f64; 2],
+        /// Velocity profile. Default Poiseuille.
+        #[serde(default)]
+        profile: Profile,
+        /// Time into the beat at t = 0 (s). Default 0.
+        #[serde(default)]
+        phase: f64,
+        /// The flow rate Q(t).
+        flow_rate: FlowRateConfig,
+    },
+}
+
+fn x_axis() -> [f64; 2] {
+    [1.0, 0.0]
+}
+
+/// The flow rate Q(t) of a vessel, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FlowRateConfig {
+    /// Steady flow rate `value` (m^3/s).
+    Constant {
+        /// Q in m^3/s.
+        value: f64,
+    },
+    /// One beat of Q in platform units: `samples` (m^3/s, >= 3) at equally
+    /// spaced times i period / n over `period` (s); periodic cubic spline.
+    Table {
+        /// Q samples in m^3/s (the last is not a repeat of the first).
+        samples: Vec<f64>,
+        /// Beat period in s, > 0.
+        period: f64,
+    },
+    /// One physiological beat (e.g. the cardiovascular model's descending
+    /// aorta or carotid flow) in ml/s at equally spaced times over 60 / HR s,
+    /// mapped to the platform (the vessel's `radius` and the robot's fluid)
+    /// keeping the Reynolds and Womersley numbers ([`Physiological::scales_to`]).
+    Physiological {
+        /// Q samples in ml/s over one physiological beat (>= 3).
+        samples_ml_s: Vec<f64>,
+        /// The physiological vessel, blood and heart rate.
+        similarity: Physiological,
+    },
+}
+
+impl FlowRateConfig {
+    fn build(&self, prefix: &str, radius: f64, fluid: Option<(f64, f64)>) -> Result<FlowRate> {
+        match self {
+            FlowRateConfig::Constant { value } => {
+                if value.is_finite() {
+                    Ok(FlowRate::Constant(*value))
+                } else {
+                    Err(Error::config(
+                        format!("{prefix}.value"),
+                        format!("must be finite, got {value}"),
+                    ))
+                }
+            }
+            FlowRateConfig::Table { samples, period } => Ok(FlowRate::Periodic({
+                require_positive(&format!("{prefix}.period"), *period)?;
+                crate::waveform::PeriodicSpline::uniform(
+                    &format!("{prefix}.samples"),
+                    samples,
+                    *period,
+                )?
+            })),
+            FlowRateConfig::Physiological {
+                samples_ml_s,
+                similarity,
+            } => {
+                similarity.validate(&format!("{prefix}.similarity"))?;
+                let Some((mu, rho)) = fluid else {
+                    return Err(Error::config(
+                        prefix,
+                        "a physiological flow rate needs the platform fluid (FlowConfig::build_in)",
+                    ));
+                };
+                let sc = similarity.scales_to(radius, mu, rho)?;
+                let q: Vec<f64> = samples_ml_s
+                    .iter()
+                    .map(|v| v * 1e-6 * sc.flow_rate)
+                    .collect();
+                let spline = crate::waveform::PeriodicSpline::uniform(
+                    &format!("{prefix}.samples_ml_s"),
+                    &q,
+                    similarity.period() * sc.time,
+                )?;
+                Ok(FlowRate::Periodic(spline))
+            }
+        }
+    }
 }
 
 impl FlowConfig {
@@ -111,11 +217,61 @@ impl FlowConfig {
                 finite("phase", *phase)
             }
             FlowConfig::Shear { shear_rate } => finite("shear_rate", *shear_rate),
+            FlowConfig::Vessel { .. } => self.build_vessel(prefix, Some((1.0, 1.0))).map(|_| ()),
         }
     }
 
-    /// Builds the field.
-    pub fn build(&self) -> Flow {
+    fn build_vessel(&self, prefix: &str, fluid: Option<(f64, f64)>) -> Result<Vessel> {
+        let FlowConfig::Vessel {
+            radius,
+            axis_point,
+            axis_direction,
+            profile,
+            phase,
+            flow_rate,
+        } = self
+        else {
+            unreachable!("build_vessel on a non-vessel flow")
+        };
+        require_positive(&format!("{prefix}.radius"), *radius)?;
+        let rate = flow_rate.build(&format!("{prefix}.flow_rate"), *radius, fluid)?;
+        Vessel::new(
+            prefix,
+            *axis_point,
+            *axis_direction,
+            *radius,
+            *profile,
+            rate,
+            *phase,
+        )
+    }
+
+    /// Builds the field for a robot in a fluid of viscosity `viscosity` (Pa s)
+    /// and density `density` (kg/m^3), which the physiological flow rate's
+    /// scaling needs. Validates first (errors name `fluid.flow.*`).
+    pub fn build_in(&self, viscosity: f64, density: f64) -> Result<Flow> {
+        self.validate("fluid.flow")?;
+        match self {
+            FlowConfig::Vessel { .. } => Ok(Flow::Vessel(Arc::new(
+                self.build_vessel("fluid.flow", Some((viscosity, density)))?,
+            ))),
+            _ => self.build(),
+        }
+    }
+
+    /// Builds the field (validated first). A physiological vessel flow rate
+    /// needs the fluid: use [`FlowConfig::build_in`].
+    pub fn build(&self) -> Result<Flow> {
+        self.validate("fluid.flow")?;
+        Ok(match self {
+            FlowConfig::Vessel { .. } => {
+                Flow::Vessel(Arc::new(self.build_vessel("fluid.flow", None)?))
+            }
+            _ => self.build_simple(),
+        })
+    }
+
+    fn build_simple(&self) -> Flow {
         match *self {
             FlowConfig::Rest => Flow::Rest,
             FlowConfig::Uniform { velocity } => Flow::Uniform(Vector2::from(velocity)),
@@ -131,6 +287,7 @@ impl FlowConfig {
                 phase,
             },
             FlowConfig::Shear { shear_rate } => Flow::Shear(shear_rate),
+            FlowConfig::Vessel { .. } => unreachable!("vessels are built by build_vessel"),
         }
     }
 }
@@ -156,6 +313,8 @@ pub enum Flow {
     },
     /// Simple shear v = (rate * y, 0).
     Shear(f64),
+    /// A straight vessel with a wall.
+    Vessel(Arc<Vessel>),
     /// Any other field.
     Custom(Arc<dyn FlowField>),
 }
@@ -197,7 +356,16 @@ impl Flow {
                 dvdt: Vector2::zeros(),
                 gradient: Matrix2::new(0.0, *rate, 0.0, 0.0),
             },
+            Flow::Vessel(v) => v.sample(p, t),
             Flow::Custom(f) => f.sample(p, t),
+        }
+    }
+
+    /// The vessel, if the field is one (its wall bounds the swimmer).
+    pub fn vessel(&self) -> Option<&Vessel> {
+        match self {
+            Flow::Vessel(v) => Some(v),
+            _ => None,
         }
     }
 }
@@ -214,7 +382,8 @@ mod tests {
             frequency: 1.25,
             phase: 0.4,
         }
-        .build();
+        .build()
+        .unwrap();
         let p = Vector2::new(0.3, -1.0);
         let (t, h) = (0.37, 1e-6);
         let fd = (f.sample(&p, t + h).velocity - f.sample(&p, t - h).velocity) / (2.0 * h);

@@ -95,7 +95,9 @@ impl Swimmer {
             links,
             joints,
             cfg.model,
-            cfg.fluid.flow.build(),
+            cfg.fluid
+                .flow
+                .build_in(cfg.fluid.viscosity, cfg.fluid.density)?,
         ))
     }
 

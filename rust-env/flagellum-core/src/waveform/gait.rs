@@ -2,6 +2,7 @@
 //! interpolated by periodic cubic splines.
 
 use super::JointReference;
+use super::spline::{CyclicWork, cubic_segment};
 use crate::error::{Error, Result};
 
 /// An arbitrary periodic gait: joint angles (rad) sampled over one period,
@@ -126,27 +127,15 @@ impl GaitTable {
             ));
         }
 
-        // Periodic spline: for i = 0..n-1 (indices mod n)
-        // h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1}
-        //   = 6 ((y_{i+1} - y_i) / h_i - (y_i - y_{i-1}) / h_{i-1}).
-        let sub: Vec<f64> = (0..n).map(|i| h[(i + n - 1) % n]).collect();
-        let diag: Vec<f64> = (0..n).map(|i| 2.0 * (h[(i + n - 1) % n] + h[i])).collect();
-        let sup: Vec<f64> = h.clone();
         let mut values = vec![0.0; n_joints * (n + 1)];
         let mut second = vec![0.0; n_joints * (n + 1)];
-        let mut rhs = vec![0.0; n];
-        let mut work = CyclicWork::new(n);
+        let mut work = CyclicWork::new(&h);
         for k in 0..n_joints {
-            let y = |i: usize| angles_row_major[(i % n) * n_joints + k];
-            for (i, r) in rhs.iter_mut().enumerate() {
-                let im1 = (i + n - 1) % n;
-                *r = 6.0 * ((y(i + 1) - y(i)) / h[i] - (y(i) - y(im1)) / h[im1]);
-            }
             let base = k * (n + 1);
             for i in 0..=n {
-                values[base + i] = y(i);
+                values[base + i] = angles_row_major[(i % n) * n_joints + k];
             }
-            work.solve(&sub, &diag, &sup, &rhs, &mut second[base..base + n]);
+            work.periodic_second_derivatives(&values[base..base + n], &mut second[base..base + n]);
             second[base + n] = second[base];
         }
         Ok(GaitTable {
@@ -212,74 +201,15 @@ impl JointReference for GaitTable {
             .min(n - 1);
         let h = self.times[i + 1] - self.times[i];
         let b = (tau - self.times[i]) / h;
-        let a = 1.0 - b;
         for k in 0..self.n_joints {
             let base = k * (n + 1) + i;
-            let (y0, y1) = (self.values[base], self.values[base + 1]);
-            let (m0, m1) = (self.second[base], self.second[base + 1]);
-            alpha[k] =
-                a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
-            alpha_dot[k] = (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
-                + (3.0 * b * b - 1.0) / 6.0 * h * m1;
-            alpha_ddot[k] = a * m0 + b * m1;
+            (alpha[k], alpha_dot[k], alpha_ddot[k]) = cubic_segment(
+                h,
+                b,
+                [self.values[base], self.values[base + 1]],
+                [self.second[base], self.second[base + 1]],
+            );
         }
-    }
-}
-
-/// Scratch space of the cyclic tridiagonal solver (Sherman-Morrison).
-struct CyclicWork {
-    bb: Vec<f64>,
-    u: Vec<f64>,
-    z: Vec<f64>,
-    gam: Vec<f64>,
-}
-
-impl CyclicWork {
-    fn new(n: usize) -> Self {
-        CyclicWork {
-            bb: vec![0.0; n],
-            u: vec![0.0; n],
-            z: vec![0.0; n],
-            gam: vec![0.0; n],
-        }
-    }
-
-    /// Solves the cyclic tridiagonal system: row i is
-    /// sub[i] x_{i-1} + diag[i] x_i + sup[i] x_{i+1} = rhs[i] (indices mod n, n >= 3).
-    fn solve(&mut self, sub: &[f64], diag: &[f64], sup: &[f64], rhs: &[f64], x: &mut [f64]) {
-        let n = diag.len();
-        let alpha = sup[n - 1]; // row n-1, column 0
-        let beta = sub[0]; // row 0, column n-1
-        let gamma = -diag[0];
-        self.bb.copy_from_slice(diag);
-        self.bb[0] = diag[0] - gamma;
-        self.bb[n - 1] = diag[n - 1] - alpha * beta / gamma;
-        tridiag(sub, &self.bb, sup, rhs, x, &mut self.gam);
-        self.u.fill(0.0);
-        self.u[0] = gamma;
-        self.u[n - 1] = alpha;
-        tridiag(sub, &self.bb, sup, &self.u, &mut self.z, &mut self.gam);
-        let fact =
-            (x[0] + beta * x[n - 1] / gamma) / (1.0 + self.z[0] + beta * self.z[n - 1] / gamma);
-        for (xi, zi) in x.iter_mut().zip(&self.z) {
-            *xi -= fact * zi;
-        }
-    }
-}
-
-/// Thomas algorithm for the (non-cyclic) tridiagonal system with sub-diagonal
-/// `a` (a[0] unused), diagonal `b`, super-diagonal `c` (c[n-1] unused).
-fn tridiag(a: &[f64], b: &[f64], c: &[f64], r: &[f64], x: &mut [f64], gam: &mut [f64]) {
-    let n = b.len();
-    let mut bet = b[0];
-    x[0] = r[0] / bet;
-    for j in 1..n {
-        gam[j] = c[j - 1] / bet;
-        bet = b[j] - a[j] * gam[j];
-        x[j] = (r[j] - a[j] * x[j - 1]) / bet;
-    }
-    for j in (0..n - 1).rev() {
-        x[j] -= gam[j + 1] * x[j + 1];
     }
 }
 

@@ -15,10 +15,12 @@
 mod discretize;
 mod gait;
 mod shape;
+mod spline;
 
 pub use discretize::WaveformReference;
 pub use gait::GaitTable;
 pub use shape::{Wave, WaveJet};
+pub use spline::PeriodicSpline;
 
 use crate::error::{Error, Result, require_in_range, require_positive};
 use serde::{Deserialize, Serialize};
