@@ -55,6 +55,7 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 # sets ``handler`` (a callable taking the parsed args and returning the exit code) with
 # ``parser.set_defaults(handler=...)``. Add a command by appending its register here.
 _PLUGINS: list[Callable[[Any], None]] = []
+_PLUGINS.append(__import__("flagellum.commands.vessel", fromlist=["register"]).register)
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -6,6 +6,7 @@
 
 mod config;
 mod swimmer;
+mod vessel;
 mod waveform;
 
 use flagellum_core::Error;
@@ -40,5 +41,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     config::register(m)?;
     waveform::register(m)?;
     swimmer::register(m)?;
+    vessel::register(m)?;
     Ok(())
 }

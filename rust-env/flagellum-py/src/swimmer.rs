@@ -226,6 +226,8 @@ impl PySwimmer {
         d.set_item("state", array2(py, tr.state, k + 1, dim)?)?;
         d.set_item("joint_power", array2(py, tr.joint_power, k, nj)?)?;
         d.set_item("dissipated_power", tr.dissipated_power.into_pyarray(py))?;
+        d.set_item("wall_clearance", tr.wall_clearance.into_pyarray(py))?;
+        d.set_item("wall_contact_time", tr.wall_contact_time)?;
         Ok(d)
     }
 
@@ -336,6 +338,7 @@ impl PySwimmer {
         t.set_item("torque", array2(py, traj.torque, s, nj)?)?;
         t.set_item("joint_power", array2(py, traj.joint_power, s, nj)?)?;
         t.set_item("dissipated_power", traj.dissipated_power.into_pyarray(py))?;
+        t.set_item("wall_clearance", traj.wall_clearance.into_pyarray(py))?;
         let m = PyDict::new(py);
         m.set_item("mean_speed", sum.mean_speed)?;
         m.set_item("forward_speed", sum.forward_speed)?;
@@ -347,6 +350,7 @@ impl PySwimmer {
         m.set_item("speed_body_lengths", sum.speed_body_lengths)?;
         m.set_item("mean_joint_power", sum.mean_joint_power)?;
         m.set_item("mean_dissipated_power", sum.mean_dissipated_power)?;
+        m.set_item("wall_contact_time", sum.wall_contact_time)?;
         Ok((t, m))
     }
 }
