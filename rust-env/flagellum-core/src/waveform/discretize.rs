@@ -352,31 +352,43 @@ fn rel_to_joints(v: &mut [f64], offset: f64) {
 /// and g(x0 + l) >= 0 always), then safeguarded Newton (bisection fallback) to
 /// ~1 ulp. A pair of roots closer than the scan spacing can be missed.
 fn fit_chord(w: &Wave, t: f64, x0: f64, y0: f64, l: f64, n_scan: usize) -> f64 {
-    let g = |x: f64| {
-        let dx = x - x0;
-        let dy = w.y(x, t) - y0;
-        dx * dx + dy * dy - l * l
-    };
-    // Bracket [a, b] with g(a) < 0 <= g(b).
+    // Bracket [a, b] with g(a) < 0 <= g(b). The scan points are equally spaced,
+    // so the phase advances by k l / n_scan per point and its sine follows by
+    // rotation (two trig calls per link instead of one per point).
     let mut a = x0;
     let mut b = x0 + l;
+    let (mut ga, mut gb) = (-l * l, f64::NAN);
+    let step = l / n_scan as f64;
+    let (sd, cd) = (w.wavenumber() * step).sin_cos();
+    let (mut s, mut c) = w.phase(x0 + step, t).sin_cos();
     for i in 1..=n_scan {
         let xi = if i == n_scan {
             x0 + l
         } else {
             x0 + l * (i as f64) / (n_scan as f64)
         };
-        let gi = g(xi);
+        let dx = xi - x0;
+        let dy = w.y_with_sine(xi, s) - y0;
+        let gi = dx * dx + dy * dy - l * l;
         if gi >= 0.0 {
             if gi == 0.0 {
                 return xi;
             }
             b = xi;
+            gb = gi;
             break;
         }
         a = xi;
+        ga = gi;
+        (s, c) = (s * cd + c * sd, c * cd - s * sd);
     }
-    let mut x = 0.5 * (a + b);
+    // Start from the secant point of the bracket (the midpoint if degenerate).
+    let secant = a - ga * (b - a) / (gb - ga);
+    let mut x = if secant > a && secant < b {
+        secant
+    } else {
+        0.5 * (a + b)
+    };
     let mut dx_old = b - a;
     for _ in 0..FIT_MAX_ITER {
         let ddx = x - x0;

@@ -209,8 +209,15 @@ impl Wave {
 
     /// Phase k (x - V_p t) in rad.
     #[inline]
-    fn phase(&self, x: f64, t: f64) -> f64 {
+    pub(crate) fn phase(&self, x: f64, t: f64) -> f64 {
         self.k * x - self.omega * t
+    }
+
+    /// y_w at x given the sine of the phase there (for scans that advance the
+    /// phase by rotation): c_t x + envelope(x) sin_phase.
+    #[inline]
+    pub(crate) fn y_with_sine(&self, x: f64, sin_phase: f64) -> f64 {
+        self.c_t * x + self.amplitude_envelope(x) * sin_phase
     }
 
     /// Transverse displacement y_w(x, t) in m at head-frame x (m) and time t (s).
