@@ -5,6 +5,7 @@
 ``flagellum configs``: the built-in configs.
 ``flagellum follow``: nested LOS path following (``commands/follow.py``).
 ``flagellum cvs`` / ``flagellum platform``: the cardiovascular model and the hydraulic platform.
+``flagellum vessel``: swimming in a straight vessel with pulsatile flow.
 ``flagellum bench``: environment throughput (``commands/bench.py``).
 """
 
@@ -21,6 +22,7 @@ from .commands import cvs as _cvs
 from .commands import follow as _follow
 from .commands import joint_tracking
 from .commands import platform as _platform
+from .commands import vessel as _vessel
 from .config import builtin_names
 from .gait import read_gait_csv
 from .robot import WAVE_SHAPES, Robot
@@ -67,6 +69,7 @@ _PLUGINS: list[Callable[[Any], None]] = [
     _bench.register,
     _cvs.register,
     _platform.register,
+    _vessel.register,
 ]
 
 

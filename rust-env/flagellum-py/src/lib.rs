@@ -12,6 +12,7 @@ mod guidance;
 mod ipmc;
 mod joint_control;
 mod swimmer;
+mod vessel;
 mod waveform;
 
 use flagellum_core::Error;
@@ -52,5 +53,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     env::register(m)?;
     joint_control::register(m)?;
     ipmc::register(m)?;
+    vessel::register(m)?;
     Ok(())
 }
