@@ -377,3 +377,57 @@ samples = [1e-5, 3e-5, 2e-5, 1e-5]
     let unknown = base.replace("profile = \"plug\"", "profile = \"turbulent\"");
     assert!(flagellum_core::config::RobotConfig::from_toml(&unknown).is_err());
 }
+
+#[test]
+fn cardio_flow_rate_carries_the_cardiac_output_to_the_platform() {
+    // The descending-aorta flow of the cardiovascular model's settled beat,
+    // mapped from a 10 mm aorta with blood to a 0.25 m tube of the robot's
+    // fluid. Independent expectation: the mean platform flow rate is the
+    // model's cardiac output SV / t_c (from its own indices, not from the
+    // sampled flow) times the similarity flow scale, and the platform beat
+    // lasts t_c times the time scale.
+    let toml = r#"
+[fluid.flow]
+kind = "vessel"
+radius = 0.25
+[fluid.flow.flow_rate]
+kind = "cardio"
+[fluid.flow.flow_rate.vessel]
+radius = 0.01
+"#;
+    let cfg = flagellum_core::config::RobotConfig::from_toml(toml).unwrap();
+    let sw = flagellum_core::swimmer::Swimmer::from_config(&cfg).unwrap();
+    let v = sw.flow().vessel().expect("a vessel");
+    let p = flagellum_core::cardio::CvsParams::default();
+    let beat = flagellum_core::cardio::settled_beat(&p, &Default::default()).unwrap();
+    let phys = Physiological {
+        radius: 0.01,
+        viscosity: 3.5e-3,
+        density: 1060.0,
+        heart_rate: p.hr,
+    };
+    let sc = phys
+        .scales_to(0.25, cfg.fluid.viscosity, cfg.fluid.density)
+        .unwrap();
+    let period = beat.period() * sc.time;
+    let n = 20_000;
+    let mean_q: f64 = (0..n)
+        .map(|k| v.flow_rate(period * k as f64 / n as f64).0)
+        .sum::<f64>()
+        / n as f64;
+    let expect = beat.indices.sv_ml / beat.period() * 1e-6 * sc.flow_rate;
+    assert!(
+        (mean_q / expect - 1.0).abs() < 2e-3,
+        "mean platform Q {mean_q} vs {expect}"
+    );
+    // Periodic with the scaled beat.
+    for t in [0.013, 0.4, 1.7] {
+        let (a, b) = (v.flow_rate(t).0, v.flow_rate(t + period).0);
+        assert!((a - b).abs() <= 1e-9 * expect.abs().max(a.abs()));
+    }
+    // A bad cardiovascular parameter is named with its full path.
+    let bad = format!("{toml}[fluid.flow.flow_rate.model]\nr_s = -1.0\n");
+    let cfg = flagellum_core::config::RobotConfig::from_toml(&bad).unwrap();
+    let e = cfg.resolve().unwrap_err().to_string();
+    assert!(e.contains("fluid.flow.flow_rate.model.r_s"), "{e}");
+}

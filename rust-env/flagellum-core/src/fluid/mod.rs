@@ -134,6 +134,81 @@ pub enum FlowRateConfig {
         /// The physiological vessel, blood and heart rate.
         similarity: Physiological,
     },
+    /// The cardiovascular model's settled beat (MODEL.md section 8) at `site`,
+    /// computed once when the flow is built, so a swimmer step never
+    /// integrates the heart, and mapped to the platform like `physiological`
+    /// (the heart rate is the model's `hr`).
+    Cardio {
+        /// Cardiovascular parameters; Table 5.5 defaults.
+        #[serde(default)]
+        model: Box<crate::cardio::CvsParams>,
+        /// Where the flow is taken: `descending-aorta` (x5, default) or
+        /// `carotid` (x7).
+        #[serde(default = "descending_aorta")]
+        site: crate::cardio::FlowSite,
+        /// The physiological vessel and blood of that site.
+        vessel: PhysiologicalVessel,
+    },
+}
+
+fn descending_aorta() -> crate::cardio::FlowSite {
+    crate::cardio::FlowSite::DescendingAorta
+}
+
+/// Samples per beat kept from the cardiovascular model's settled beat (it is
+/// integrated at <= 0.1 ms; 500 samples resolve the valve events to ~2 ms at
+/// 75 bpm and keep one flow table small enough to copy per environment).
+const CARDIO_SAMPLES_PER_BEAT: usize = 500;
+
+/// A physiological vessel and its blood, without the heart rate (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysiologicalVessel {
+    /// Vessel (lumen) radius R_p (m), > 0; e.g. 0.01 for the descending aorta.
+    pub radius: f64,
+    /// Blood dynamic viscosity mu_p (Pa s), > 0. Default 3.5e-3.
+    #[serde(default = "blood_viscosity")]
+    pub viscosity: f64,
+    /// Blood density rho_p (kg/m^3), > 0. Default 1060.
+    #[serde(default = "blood_density")]
+    pub density: f64,
+}
+
+fn blood_viscosity() -> f64 {
+    3.5e-3
+}
+
+fn blood_density() -> f64 {
+    1060.0
+}
+
+/// One physiological beat of flow-rate samples (ml/s, equally spaced over
+/// 60 / HR s) mapped to the platform, keeping Re and Wo.
+fn physiological_rate(
+    prefix: &str,
+    samples_ml_s: &[f64],
+    similarity: &Physiological,
+    radius: f64,
+    fluid: Option<(f64, f64)>,
+) -> Result<FlowRate> {
+    similarity.validate(&format!("{prefix}.similarity"))?;
+    let Some((mu, rho)) = fluid else {
+        return Err(Error::config(
+            prefix,
+            "a physiological flow rate needs the platform fluid (FlowConfig::build_in)",
+        ));
+    };
+    let sc = similarity.scales_to(radius, mu, rho)?;
+    let q: Vec<f64> = samples_ml_s
+        .iter()
+        .map(|v| v * 1e-6 * sc.flow_rate)
+        .collect();
+    let spline = crate::waveform::PeriodicSpline::uniform(
+        &format!("{prefix}.samples_ml_s"),
+        &q,
+        similarity.period() * sc.time,
+    )?;
+    Ok(FlowRate::Periodic(spline))
 }
 
 impl FlowRateConfig {
@@ -160,25 +235,39 @@ impl FlowRateConfig {
             FlowRateConfig::Physiological {
                 samples_ml_s,
                 similarity,
+            } => physiological_rate(prefix, samples_ml_s, similarity, radius, fluid),
+            FlowRateConfig::Cardio {
+                model,
+                site,
+                vessel,
             } => {
-                similarity.validate(&format!("{prefix}.similarity"))?;
-                let Some((mu, rho)) = fluid else {
-                    return Err(Error::config(
-                        prefix,
-                        "a physiological flow rate needs the platform fluid (FlowConfig::build_in)",
-                    ));
-                };
-                let sc = similarity.scales_to(radius, mu, rho)?;
-                let q: Vec<f64> = samples_ml_s
-                    .iter()
-                    .map(|v| v * 1e-6 * sc.flow_rate)
-                    .collect();
-                let spline = crate::waveform::PeriodicSpline::uniform(
-                    &format!("{prefix}.samples_ml_s"),
-                    &q,
-                    similarity.period() * sc.time,
+                let beat = crate::cardio::settled_beat(model, &Default::default()).map_err(
+                    |e| match e {
+                        Error::InvalidConfig { field, reason } => {
+                            Error::config(format!("{prefix}.model.{field}"), reason)
+                        }
+                        other => other,
+                    },
                 )?;
-                Ok(FlowRate::Periodic(spline))
+                // Resample the fine (<= 0.1 ms) beat on an even grid of one beat.
+                let t_c = beat.period();
+                let m = CARDIO_SAMPLES_PER_BEAT;
+                let samples: Vec<f64> = (0..m)
+                    .map(|k| beat.flow_at(*site, k as f64 * t_c / m as f64))
+                    .collect();
+                let similarity = Physiological {
+                    radius: vessel.radius,
+                    viscosity: vessel.viscosity,
+                    density: vessel.density,
+                    heart_rate: model.hr,
+                };
+                physiological_rate(
+                    &format!("{prefix}.vessel"),
+                    &samples,
+                    &similarity,
+                    radius,
+                    fluid,
+                )
             }
         }
     }
