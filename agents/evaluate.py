@@ -1,0 +1,283 @@
+"""Evaluate a trained model against the baselines: ``python -m agents.evaluate RUN_DIR``.
+
+Every policy (the saved model, then the baselines: LOS on PathFollowing; a random and an
+open-loop travelling-wave torque policy on Swim) runs the same seeded episodes through ONE
+loop (:func:`run_episodes`) on the run's env config. Prints a table and saves a figure
+(learning curve from ``monitor.csv``, example trajectories, returns per episode).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .common import PATH_ID, AgentConfig, algorithm_class, load_config, make_single_env
+
+
+@dataclass
+class Episode:
+    """One evaluated episode: return, length (decisions), flags and the head's track."""
+
+    seed: int
+    ret: float
+    length: int
+    success: bool
+    terminated: bool
+    mean_abs_cross_track: float  # m (PathFollowing), nan on Swim
+    energy: float  # J dissipated (PathFollowing) or control cost paid (Swim)
+    x_speed: float  # net head x displacement / episode time (m/s)
+    xy: np.ndarray = field(repr=False)  # (length + 1, 2) head positions (m)
+    waypoints: np.ndarray | None = field(default=None, repr=False)
+
+
+def run_episodes(policy: Any, cfg: AgentConfig, seeds: Sequence[int]) -> list[Episode]:
+    """Runs ``policy.predict`` (deterministic) on one env of ``cfg`` for each seed."""
+    env = make_single_env(cfg)
+    dt = control_dt(cfg)
+    out = []
+    for seed in seeds:
+        obs, info = env.reset(seed=int(seed))
+        xy = [(info["x_position"], info["y_position"])]
+        wps = np.array(env.unwrapped.waypoints) if cfg.env_id == PATH_ID else None
+        state, start = None, np.ones(1, dtype=bool)
+        ret, n, cross, energy, done = 0.0, 0, [], 0.0, False
+        terminated = success = False
+        while not done:
+            action, state = policy.predict(obs[None], state, start, deterministic=True)
+            start = np.zeros(1, dtype=bool)
+            obs, r, terminated, truncated, info = env.step(action[0])
+            done = terminated or truncated
+            ret += float(r)
+            n += 1
+            xy.append((info["x_position"], info["y_position"]))
+            if cfg.env_id == PATH_ID:
+                cross.append(abs(info["cross_track"]))
+                energy += info["dissipated_power"] * dt
+                success = bool(info["success"])
+            else:
+                energy -= info["reward_ctrl"]
+        track = np.asarray(xy)
+        out.append(
+            Episode(
+                seed=int(seed),
+                ret=ret,
+                length=n,
+                success=success,
+                terminated=bool(terminated),
+                mean_abs_cross_track=float(np.mean(cross)) if cross else float("nan"),
+                energy=energy,
+                x_speed=float((track[-1, 0] - track[0, 0]) / (n * dt)),
+                xy=track,
+                waypoints=wps,
+            )
+        )
+    env.close()
+    return out
+
+
+def control_dt(cfg: AgentConfig) -> float:
+    """The decision time (s) of the config's env (its kwarg or the task's default)."""
+    if cfg.env_kwargs.get("control_dt") is not None:
+        return float(cfg.env_kwargs["control_dt"])
+    if cfg.env_id == PATH_ID:
+        from flagellum.envs.path import PATH_DEFAULTS
+
+        return float(PATH_DEFAULTS["control_dt"])
+    from flagellum.envs._config import SWIM_DEFAULTS
+
+    return float(SWIM_DEFAULTS["control_dt"])
+
+
+def baselines(cfg: AgentConfig, seed: int = 0) -> dict[str, Any]:
+    """The baseline policies of the config's task, by name."""
+    if cfg.env_id == PATH_ID:
+        from flagellum.envs.baseline import LOSPolicy
+
+        return {"LOS (k_ph 3, alpha_w 0.2)": LOSPolicy(phi_max=cfg.env_kwargs.get("phi_max", 0.8))}
+    from .policies import RandomPolicy, TravellingWavePolicy
+
+    env = make_single_env(cfg)
+    dim = int(env.action_space.shape[0])
+    env.close()
+    dt = control_dt(cfg)
+    return {
+        "random": RandomPolicy(dim, seed),
+        "travelling wave (2 Hz)": TravellingWavePolicy(dim, dt, frequency=2.0),
+    }
+
+
+@dataclass(frozen=True)
+class Row:
+    """Aggregates of one policy's episodes."""
+
+    name: str
+    episodes: int
+    success_rate: float
+    mean_return: float
+    std_return: float
+    mean_abs_cross_track: float
+    mean_time_to_finish: float  # s over the successful episodes, nan if none
+    mean_energy: float
+    mean_x_speed: float
+
+
+def summarize(name: str, eps: Sequence[Episode], dt: float) -> Row:
+    """The table row of a policy's episodes."""
+    rets = np.array([e.ret for e in eps])
+    fin = [e.length * dt for e in eps if e.success]
+    return Row(
+        name=name,
+        episodes=len(eps),
+        success_rate=float(np.mean([e.success for e in eps])),
+        mean_return=float(rets.mean()),
+        std_return=float(rets.std()),
+        mean_abs_cross_track=float(np.mean([e.mean_abs_cross_track for e in eps])),
+        mean_time_to_finish=float(np.mean(fin)) if fin else float("nan"),
+        mean_energy=float(np.mean([e.energy for e in eps])),
+        mean_x_speed=float(np.mean([e.x_speed for e in eps])),
+    )
+
+
+def table(rows: Sequence[Row], env_id: str) -> str:
+    """A Markdown table of the rows (columns fitting the task)."""
+    if env_id == PATH_ID:
+        head = "| policy | episodes | success | mean return | mean \\|e_w\\| (cm) | time to finish (s) | energy (mJ) |"
+        lines = [head, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        for r in rows:
+            lines.append(
+                f"| {r.name} | {r.episodes} | {r.success_rate:.0%} | {r.mean_return:.2f} "
+                f"+- {r.std_return:.2f} | {100 * r.mean_abs_cross_track:.1f} | "
+                f"{r.mean_time_to_finish:.0f} | {1e3 * r.mean_energy:.2f} |"
+            )
+    else:
+        head = "| policy | episodes | mean return | head x-speed (mm/s) | control cost |"
+        lines = [head, "| --- | ---: | ---: | ---: | ---: |"]
+        for r in rows:
+            lines.append(
+                f"| {r.name} | {r.episodes} | {r.mean_return:.2f} +- {r.std_return:.2f} | "
+                f"{1e3 * r.mean_x_speed:.2f} | {r.mean_energy:.4f} |"
+            )
+    return "\n".join(lines)
+
+
+def read_monitor(path: Path) -> np.ndarray:
+    """The (return, length) rows of an SB3 monitor CSV, shape (episodes, 2)."""
+    with open(path) as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    return np.array([(float(r["r"]), float(r["l"])) for r in rows]).reshape(-1, 2)
+
+
+def plot(results: dict[str, list[Episode]], env_id: str, monitor: Path | None, path: Path) -> None:
+    """Saves the learning curve (if ``monitor`` exists), example tracks and returns."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curve = read_monitor(monitor) if monitor is not None and monitor.exists() else None
+    has_curve = curve is not None and len(curve) > 0
+    n = 2 + has_curve
+    fig, axes = plt.subplots(1, n, figsize=(5 * n, 4))
+    k = 0
+    if has_curve:
+        data = curve
+        ax = axes[0]
+        steps = np.cumsum(data[:, 1])
+        ax.plot(steps, data[:, 0], ".", ms=2, alpha=0.3, label="episodes")
+        w = max(len(data) // 20, 1)
+        if len(data) >= w:
+            smooth = np.convolve(data[:, 0], np.ones(w) / w, mode="valid")
+            ax.plot(steps[w - 1 :], smooth, "-", label=f"mean of {w}")
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("episode return")
+        ax.set_title("learning curve")
+        ax.legend()
+        k = 1
+    ax = axes[k]
+    for i, (name, eps) in enumerate(results.items()):
+        e = eps[0]
+        if env_id == PATH_ID and i == 0 and e.waypoints is not None:
+            ax.plot(e.waypoints[:, 0], e.waypoints[:, 1], "k--o", ms=3, lw=1, label="path")
+        if env_id == PATH_ID:
+            ax.plot(e.xy[:, 0], e.xy[:, 1], label=name)
+        else:
+            t = np.arange(len(e.xy))
+            ax.plot(t, 1e3 * (e.xy[:, 0] - e.xy[0, 0]), label=name)
+    if env_id == PATH_ID:
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"head track, seed {next(iter(results.values()))[0].seed}")
+    else:
+        ax.set_xlabel("decision")
+        ax.set_ylabel("head x - x0 (mm)")
+        ax.set_title(f"head progress, seed {next(iter(results.values()))[0].seed}")
+    ax.legend(fontsize=8)
+    ax = axes[k + 1]
+    for name, eps in results.items():
+        ax.plot([e.seed for e in eps], [e.ret for e in eps], "o-", ms=3, label=name)
+    ax.set_xlabel("seed")
+    ax.set_ylabel("episode return")
+    ax.set_title("evaluation returns")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def evaluate(
+    run_dir: str | Path,
+    episodes: int = 10,
+    seed: int = 1000,
+    model_file: str = "model.zip",
+    plot_path: str | Path | None = None,
+) -> tuple[list[Row], dict[str, list[Episode]]]:
+    """Evaluates ``run_dir``'s model and the baselines on seeds ``seed .. seed+episodes-1``."""
+    run = Path(run_dir)
+    if episodes < 1:
+        raise ValueError(f"invalid input `episodes`: must be >= 1, got {episodes}")
+    cfg = load_config(run / "config.toml")
+    model_path = run / model_file
+    if not model_path.exists():
+        raise ValueError(f"invalid input `run_dir`: no {model_file} in {run}")
+    model = algorithm_class(cfg.algorithm).load(model_path, device="cpu")
+    seeds = list(range(seed, seed + episodes))
+    policies = {f"{cfg.algorithm} ({run.name})": model, **baselines(cfg, seed)}
+    results = {name: run_episodes(p, cfg, seeds) for name, p in policies.items()}
+    dt = control_dt(cfg)
+    rows = [summarize(name, eps, dt) for name, eps in results.items()]
+    plot(results, cfg.env_id, run / "monitor.csv", Path(plot_path or run / "evaluation.png"))
+    return rows, results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line entry point."""
+    p = argparse.ArgumentParser(
+        prog="python -m agents.evaluate", description=__doc__.splitlines()[0]
+    )
+    p.add_argument("run_dir", help="a training output directory (config.toml, model.zip)")
+    p.add_argument("--episodes", type=int, default=10, help="episodes per policy (%(default)s)")
+    p.add_argument("--seed", type=int, default=1000, help="first episode seed (%(default)s)")
+    p.add_argument("--model", default="model.zip", help="model file in RUN_DIR (%(default)s)")
+    p.add_argument("--plot", help="figure path (default RUN_DIR/evaluation.png)")
+    args = p.parse_args(argv)
+    try:
+        rows, _ = evaluate(args.run_dir, args.episodes, args.seed, args.model, args.plot)
+        cfg = load_config(Path(args.run_dir) / "config.toml", check_env=False)
+    except (ValueError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(table(rows, cfg.env_id))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
