@@ -232,14 +232,58 @@ pub(crate) struct ChainSolver {
     u: Vec<Vector2<f64>>,
     /// w_j (the factor's column generators).
     w: Vec<Vector2<f64>>,
-    /// l_j, the factor's diagonal.
-    l: Vec<f64>,
+    /// 1 / l_j, the inverse of the factor's diagonal.
+    inv_l: Vec<f64>,
+}
+
+/// A symmetric 2x2 matrix by its three distinct entries (the chain solve's
+/// running sums; half the flops of a general `Matrix2`).
+#[derive(Debug, Clone, Copy, Default)]
+struct Sym2 {
+    xx: f64,
+    xy: f64,
+    yy: f64,
+}
+
+impl Sym2 {
+    /// The lower triangle of a symmetric `m`.
+    #[inline(always)]
+    fn lower(m: &Matrix2<f64>) -> Sym2 {
+        Sym2 {
+            xx: m[(0, 0)],
+            xy: m[(1, 0)],
+            yy: m[(1, 1)],
+        }
+    }
+
+    /// `self * v`.
+    #[inline(always)]
+    fn mul(&self, v: Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(self.xx * v.x + self.xy * v.y, self.xy * v.x + self.yy * v.y)
+    }
+
+    /// `self += o`.
+    #[inline(always)]
+    fn add(&mut self, o: Sym2) {
+        self.xx += o.xx;
+        self.xy += o.xy;
+        self.yy += o.yy;
+    }
+
+    /// `self += v v^T`.
+    #[inline(always)]
+    fn add_outer(&mut self, v: Vector2<f64>) {
+        self.xx += v.x * v.x;
+        self.xy += v.x * v.y;
+        self.yy += v.y * v.y;
+    }
 }
 
 /// Running sums of the forward pass of [`ChainSolver::solve`].
+#[derive(Default)]
 struct Forward {
     /// W_j = sum_{i<j} w_i w_i^T.
-    ww: Matrix2<f64>,
+    ww: Sym2,
     /// sum_{i<j} w_i y_i.
     wy: Vector2<f64>,
 }
@@ -250,14 +294,19 @@ impl ChainSolver {
         ChainSolver {
             u: vec![Vector2::zeros(); n + 2],
             w: vec![Vector2::zeros(); n + 2],
-            l: vec![0.0; n + 2],
+            inv_l: vec![0.0; n + 2],
         }
     }
 
-    /// Solves `K x = b` for the chain matrix of `geometry` with per-link 2x2
-    /// matrices `a`, rotational terms `d` and normals `nrm`; `b` (N+2) is
-    /// overwritten by x. Returns false if K is not positive definite (or not
-    /// finite).
+    /// Solves `K x = b` for the chain matrix of `geometry` with per-link
+    /// symmetric 2x2 matrices `a`, rotational terms `d` and normals `nrm`; `b`
+    /// (N+2) is overwritten by x. Returns false if K is not positive definite
+    /// (or not finite).
+    ///
+    /// Column j's generator is `r_j = P_j n_j = chat_j S_j n_j + cdiag_j A_j n_j`
+    /// and its diagonal `n_j . (chat_j^2 S_j + cdiag_j^2 A_j) n_j + d_j`, with the
+    /// prefix sum S_j = sum_{i<j} A_i (see [`ChainGeometry::assemble`]); only
+    /// the products S_j n_j and A_j n_j are formed, one pass front to back.
     pub(crate) fn solve(
         &mut self,
         geometry: &ChainGeometry,
@@ -267,40 +316,40 @@ impl ChainSolver {
         b: &mut [f64],
     ) -> bool {
         let n = geometry.n();
-        let mut fw = Forward {
-            ww: Matrix2::zeros(),
-            wy: Vector2::zeros(),
-        };
-        // Angle columns: the same prefix sums as `assemble`, S_j = sum_{i<j} A_i.
-        let mut prefix = Matrix2::zeros();
+        // Equal lengths up front let the compiler drop the bounds checks.
+        let (a, d, nrm) = (&a[..n], &d[..n], &nrm[..n]);
+        let (chat, cdiag) = (&geometry.chat[..n], &geometry.cdiag[..n]);
+        let b = &mut b[..n + 2];
+        let mut fw = Forward::default();
+        // Angle columns.
+        let mut prefix = Sym2::default();
         for j in 0..n {
-            let (chat, cdiag) = (geometry.chat[j], geometry.cdiag[j]);
-            let pj = prefix * chat + a[j] * cdiag;
-            let wj = prefix * chat.powi(2) + a[j] * cdiag.powi(2);
-            let r = pj.transpose() * nrm[j];
-            let diag = nrm[j].dot(&(wj * nrm[j])) + d[j];
-            if !self.pivot(j, nrm[j] * chat, r, diag, &mut fw, b) {
+            let (nj, aj) = (nrm[j], Sym2::lower(&a[j]));
+            let (sn, an) = (prefix.mul(nj), aj.mul(nj));
+            let r = sn * chat[j] + an * cdiag[j];
+            let diag = nj.dot(&(sn * (chat[j] * chat[j]) + an * (cdiag[j] * cdiag[j]))) + d[j];
+            if !self.pivot(j, nj * chat[j], r, diag, &mut fw, b) {
                 return false;
             }
-            prefix += a[j];
+            prefix.add(aj);
         }
         // The q columns: K[q][q] = S_N, so r_{q_x} = (0, -S_N[1][0]).
         let (ux, uy) = (Vector2::new(-1.0, 0.0), Vector2::new(0.0, -1.0));
-        if !self.pivot(
-            n,
-            ux,
-            Vector2::new(0.0, -prefix[(1, 0)]),
-            prefix[(0, 0)],
-            &mut fw,
-            b,
-        ) || !self.pivot(n + 1, uy, Vector2::zeros(), prefix[(1, 1)], &mut fw, b)
+        if !self.pivot(n, ux, Vector2::new(0.0, -prefix.xy), prefix.xx, &mut fw, b)
+            || !self.pivot(n + 1, uy, Vector2::zeros(), prefix.yy, &mut fw, b)
         {
             return false;
         }
         // Backward substitution, h = sum_{k>j} u_k x_k.
         let mut h = Vector2::zeros();
-        for (((x, u), w), l) in b.iter_mut().zip(&self.u).zip(&self.w).zip(&self.l).rev() {
-            *x = (*x - w.dot(&h)) / l;
+        for (((x, u), w), il) in b
+            .iter_mut()
+            .zip(&self.u)
+            .zip(&self.w)
+            .zip(&self.inv_l)
+            .rev()
+        {
+            *x = (*x - w.dot(&h)) * il;
             h += u * *x;
         }
         true
@@ -308,6 +357,7 @@ impl ChainSolver {
 
     /// Column j of the factor from its generators u_j, r_j and diagonal d_j,
     /// and the forward substitution for b_j.
+    #[inline(always)]
     fn pivot(
         &mut self,
         j: usize,
@@ -317,21 +367,21 @@ impl ChainSolver {
         fw: &mut Forward,
         b: &mut [f64],
     ) -> bool {
-        let wu = fw.ww * u;
+        let wu = fw.ww.mul(u);
         let pivot = diag - u.dot(&wu);
         // Not `> 0` (including NaN): not positive definite.
         if pivot.is_nan() || pivot <= 0.0 {
             return false;
         }
-        let l = pivot.sqrt();
-        let w = (r - wu) / l;
-        let y = (b[j] - u.dot(&fw.wy)) / l;
+        let il = 1.0 / pivot.sqrt();
+        let w = (r - wu) * il;
+        let y = (b[j] - u.dot(&fw.wy)) * il;
         b[j] = y;
-        fw.ww += w * w.transpose();
+        fw.ww.add_outer(w);
         fw.wy += w * y;
         self.u[j] = u;
         self.w[j] = w;
-        self.l[j] = l;
+        self.inv_l[j] = il;
         true
     }
 }
@@ -513,6 +563,60 @@ mod tests {
             assert!(!ChainSolver::new(n).solve(&g, &a, &bad, &nrm, &mut x));
             let nan = vec![f64::NAN; n];
             assert!(!ChainSolver::new(n).solve(&g, &a, &nan, &nrm, &mut x));
+        }
+    }
+
+    #[test]
+    fn structured_solve_matches_dense_cholesky_on_random_chains() {
+        // xorshift64*: a fixed, dependency-free stream of uniforms in [0, 1).
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..300 {
+            let n = 1 + case % 20;
+            let lengths: Vec<f64> = (0..n).map(|_| 0.01 + 0.2 * uniform()).collect();
+            let theta: Vec<f64> = (0..n).map(|_| 8.0 * uniform() - 4.0).collect();
+            let g = ChainGeometry::new(&lengths);
+            let (_, nrm) = frames(&g, &theta);
+            // General symmetric positive definite per-link matrices (not
+            // aligned with the link), as the medium-Re mass terms can be.
+            let a: Vec<Matrix2<f64>> = (0..n)
+                .map(|_| {
+                    let (p, q) = (0.01 + uniform(), 0.01 + uniform());
+                    let (s, c) = (6.3 * uniform()).sin_cos();
+                    let e = Vector2::new(c, s);
+                    let f = Vector2::new(-s, c);
+                    e * e.transpose() * p + f * f.transpose() * q
+                })
+                .collect();
+            let d: Vec<f64> = (0..n).map(|_| 1e-3 * (0.1 + uniform())).collect();
+            let b: Vec<f64> = (0..n + 2).map(|_| 2.0 * uniform() - 1.0).collect();
+            let mut k = DMatrix::zeros(n + 2, n + 2);
+            g.assemble(&a, &d, &nrm, &mut k);
+            mirror_lower(&mut k);
+            let dense = k
+                .clone()
+                .cholesky()
+                .expect("SPD")
+                .solve(&DVector::from_column_slice(&b));
+            let mut x = b.clone();
+            assert!(ChainSolver::new(n).solve(&g, &a, &d, &nrm, &mut x));
+            // Both are backward stable: compare to the conditioning's scale.
+            let cond = {
+                let ev = k.clone().symmetric_eigenvalues();
+                ev.max() / ev.min()
+            };
+            let scale = dense.amax();
+            for (xi, di) in x.iter().zip(dense.iter()) {
+                assert!(
+                    (xi - di).abs() <= 1e-14 * cond.max(1.0) * scale,
+                    "case {case}: {x:?} vs {dense}"
+                );
+            }
         }
     }
 

@@ -18,7 +18,6 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use super::{Swimmer, check_len};
 use crate::config::Model;
 use crate::error::{Error, Result};
-use crate::fluid::FlowSample;
 
 /// Instantaneous power budget of a swimmer (W).
 #[derive(Debug, Clone, PartialEq)]
@@ -31,21 +30,25 @@ pub struct PowerReport {
     pub damper: f64,
 }
 
+/// The link tensor `c_t t t^T + c_n n n^T` of a unit tangent t = (c, s) and
+/// its normal n = (-s, c) (the resistance R_i or added mass A_i), written
+/// out entrywise: `[[c_t c^2 + c_n s^2, (c_t - c_n) c s], [.., c_t s^2 + c_n c^2]]`.
 #[inline]
-fn outer(a: &Vector2<f64>, c_a: f64, b: &Vector2<f64>, c_b: f64) -> Matrix2<f64> {
-    a * a.transpose() * c_a + b * b.transpose() * c_b
+fn link_tensor(t: &Vector2<f64>, c_t: f64, c_n: f64) -> Matrix2<f64> {
+    let (cc, ss, cs) = (t.x * t.x, t.y * t.y, t.x * t.y);
+    let off = (c_t - c_n) * cs;
+    Matrix2::new(c_t * cc + c_n * ss, off, off, c_t * ss + c_n * cc)
 }
 
 impl Swimmer {
     /// Fills the frames from `theta`, and positions and fluid samples where
-    /// the fluid moves.
+    /// the fluid moves (at rest, `ws.flow` holds [`crate::fluid::FlowSample::REST`], kept so
+    /// by [`Swimmer::set_flow`]).
     fn prepare(&mut self, t: f64, theta: &[f64], q: Vector2<f64>) {
         let n = self.n_links();
         let ws = &mut self.ws;
         self.geometry.frames(theta, &mut ws.tangent, &mut ws.normal);
-        if self.flow.is_rest() {
-            ws.flow.fill(FlowSample::REST);
-        } else {
+        if !self.flow.is_rest() {
             self.geometry.positions(q, &ws.tangent, &mut ws.pos);
             for i in 0..n {
                 ws.flow[i] = self.flow.sample(&ws.pos[i], t);
@@ -115,30 +118,40 @@ impl Swimmer {
         self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
         let l = &self.links;
         let ws = &mut self.ws;
-        let moving = !self.flow.is_rest();
-        for i in 0..n {
-            ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
-            if moving {
+        for (m, (t, (cp, cn))) in ws
+            .mats
+            .iter_mut()
+            .zip(ws.tangent.iter().zip(l.c_par.iter().zip(&l.c_perp)))
+        {
+            *m = link_tensor(t, *cp, *cn);
+        }
+        if self.flow.is_rest() {
+            // Fluid at rest: no fluid term, only the joints drive the chain.
+            ws.rhs.fill(0.0);
+        } else {
+            for i in 0..n {
                 let s = &ws.flow[i];
                 ws.force[i] = ws.mats[i] * s.velocity;
                 ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
             }
-        }
-        if moving {
             self.geometry.generalized_force(
                 &ws.force,
                 &ws.torque,
                 &ws.normal,
                 ws.rhs.as_mut_slice(),
             );
-        } else {
-            // Fluid at rest: no fluid term, only the joints drive the chain.
-            ws.rhs.fill(0.0);
         }
-        super::joint_angles(&z[..n], &mut ws.alpha);
-        self.joint_torque(u, false);
-        super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
-        self.ws.rot.copy_from_slice(&self.links.c_rot);
+        // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k, in one pass (the
+        // arithmetic of `joint_angles`, `joint_torque`, `add_joint_torques`).
+        let j = &self.joints;
+        let rhs = &mut ws.rhs.as_mut_slice()[..n];
+        for (k, w) in z[..n].windows(2).enumerate() {
+            let act = if j.actuated[k] { u[k] } else { 0.0 };
+            let tau = act - j.stiffness[k] * (w[1] - w[0]);
+            rhs[k] -= tau;
+            rhs[k + 1] += tau;
+        }
+        ws.rot.copy_from_slice(&l.c_rot);
         let damped = self.joints.damping.iter().any(|&b| b != 0.0);
         self.solve_chain(damped)?;
         zdot.copy_from_slice(self.ws.rhs.as_slice());
@@ -161,8 +174,8 @@ impl Swimmer {
             let (t, nr) = (ws.tangent[i], ws.normal[i]);
             let s = &ws.flow[i];
             let w = ws.vel[i] - s.velocity;
-            let drag = outer(&t, l.c_par[i], &nr, l.c_perp[i]);
-            let added = outer(&t, l.ca_par[i], &nr, l.ca_perp[i]);
+            let drag = link_tensor(&t, l.c_par[i], l.c_perp[i]);
+            let added = link_tensor(&t, l.ca_par[i], l.ca_perp[i]);
             let inertia = added + Matrix2::identity() * l.mass[i];
             let vdot_f = s.dvdt + s.gradient * ws.vel[i];
             let omega_f = nr.dot(&(s.gradient * t));
@@ -270,7 +283,7 @@ impl Swimmer {
         let l = &self.links;
         let ws = &mut self.ws;
         for i in 0..l.c_par.len() {
-            ws.mats[i] = outer(&ws.tangent[i], l.c_par[i], &ws.normal[i], l.c_perp[i]);
+            ws.mats[i] = link_tensor(&ws.tangent[i], l.c_par[i], l.c_perp[i]);
             let s = &ws.flow[i];
             ws.force[i] = ws.mats[i] * s.velocity;
             ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
@@ -571,5 +584,57 @@ fn subtract_product(k: &nalgebra::DMatrix<f64>, x: &[f64], g: &mut [f64]) {
                 g[r] -= k[(r, c)] * xc;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::builtin;
+    use crate::fluid::Flow;
+
+    #[test]
+    fn link_tensor_is_the_outer_product_form() {
+        for angle in [0.0, 0.3, -1.2, 2.9, 7.5] {
+            let (s, c) = f64::sin_cos(angle);
+            let (t, n) = (Vector2::new(c, s), Vector2::new(-s, c));
+            let (ct, cn) = (0.013, 0.031);
+            let outer = t * t.transpose() * ct + n * n.transpose() * cn;
+            let m = link_tensor(&t, ct, cn);
+            assert!((m - outer).amax() < 1e-17, "{m} vs {outer}");
+            // Eigenpairs (c_t, t), (c_n, n).
+            assert!((m * t - t * ct).norm() < 1e-17);
+            assert!((m * n - n * cn).norm() < 1e-17);
+        }
+    }
+
+    #[test]
+    fn rest_flow_after_a_moving_one_drops_the_old_samples() {
+        let cfg = builtin("six_link").expect("built-in config");
+        let mut fresh = Swimmer::from_config(&cfg).expect("swimmer");
+        let mut reused = fresh.clone();
+        let z = fresh
+            .pose_to_z(0.2, [0.05, -0.02], &[0.3, -0.2, 0.1, 0.4, -0.1, 0.2])
+            .unwrap();
+        let u = vec![1e-4; fresh.n_joints()];
+        let (mut a, mut b) = (vec![0.0; z.len()], vec![0.0; z.len()]);
+        reused.set_flow(Flow::Shear(2.0));
+        reused
+            .medium_re_acceleration(0.0, &z, &vec![0.1; z.len()], &u, &mut b)
+            .unwrap();
+        reused.low_re_velocity(0.0, &z, &u, &mut b).unwrap();
+        fresh.low_re_velocity(0.0, &z, &u, &mut a).unwrap();
+        assert!(a.iter().zip(&b).any(|(x, y)| x != y), "shear had no effect");
+        reused.set_flow(Flow::Rest);
+        reused
+            .medium_re_acceleration(0.0, &z, &vec![0.1; z.len()], &u, &mut b)
+            .unwrap();
+        fresh
+            .medium_re_acceleration(0.0, &z, &vec![0.1; z.len()], &u, &mut a)
+            .unwrap();
+        assert_eq!(a, b);
+        reused.low_re_velocity(0.0, &z, &u, &mut b).unwrap();
+        fresh.low_re_velocity(0.0, &z, &u, &mut a).unwrap();
+        assert_eq!(a, b);
     }
 }

@@ -155,6 +155,9 @@ impl Swimmer {
     /// Replaces the fluid field.
     pub fn set_flow(&mut self, flow: Flow) {
         self.flow = flow;
+        // The dynamics sample a moving fluid on every evaluation and leave
+        // these rest samples untouched otherwise.
+        self.ws.flow.fill(FlowSample::REST);
     }
 
     /// Length of the torque-driven state: N+2 (low Re) or 2N+4 (medium Re).

@@ -1,0 +1,65 @@
+//! Fixed workload for instruction counting (the box is shared, so wall time
+//! is noisy): `step_count torque N STEPS` runs STEPS RK4 steps of 1 ms of the
+//! torque-driven low-Re dynamics of the `six_link` robot resized to N links
+//! (the `torque_low_re` bench case); `step_count env - STEPS` runs STEPS
+//! `Swim-v0` decisions (the `env_step` bench case). Count with
+//!
+//! ```text
+//! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+//!     target/release/examples/step_count torque 3 1000
+//! ```
+//!
+//! and difference two STEPS values to remove the set-up cost.
+
+use flagellum_core::config::{Model, builtin};
+use flagellum_core::env::{SwimConfig, SwimEnv};
+use flagellum_core::integrate::Rk4;
+use flagellum_core::sim::TorqueSystem;
+use flagellum_core::swimmer::Swimmer;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let steps: usize = args[3].parse().expect("STEPS");
+    match args[1].as_str() {
+        "torque" => {
+            let n: usize = args[2].parse().expect("N");
+            let mut cfg = builtin("six_link").expect("built-in config");
+            cfg.body.n_links = n;
+            cfg.model = Model::LowRe;
+            let mut swimmer = Swimmer::from_config(&cfg).expect("swimmer");
+            let nj = swimmer.n_joints();
+            let alpha: Vec<f64> = (0..nj)
+                .map(|k| 0.4 * (0.9 * k as f64 + 0.3).sin())
+                .collect();
+            let u: Vec<f64> = (0..nj)
+                .map(|k| if k % 2 == 0 { 2e-4 } else { -2e-4 } * (1.0 + 0.3 * k as f64))
+                .collect();
+            let mut y = swimmer.pose_to_z(0.2, [0.05, -0.02], &alpha).expect("pose");
+            let mut rk4 = Rk4::new(y.len());
+            let mut sys = TorqueSystem {
+                swimmer: &mut swimmer,
+                torque: &u,
+            };
+            rk4.integrate(&mut sys, 0.0, &mut y, 1e-3, steps)
+                .expect("step");
+            println!("{y:?}");
+        }
+        "env" => {
+            let cfg = SwimConfig {
+                max_episode_steps: 0,
+                ..SwimConfig::default()
+            };
+            let mut env = SwimEnv::new(cfg).expect("env");
+            let mut obs = vec![0f32; env.obs_dim()];
+            env.reset(Some(1), &mut obs).expect("reset");
+            let mut r = 0.0;
+            for k in 0..steps {
+                let t = k as f32 * 0.04;
+                let a = [(6.0 * t).sin(), (6.0 * t + 1.2).sin()];
+                r += env.step(&a, &mut obs).expect("step").reward;
+            }
+            println!("{r:.17e} {obs:?}");
+        }
+        other => panic!("unknown workload {other}"),
+    }
+}
