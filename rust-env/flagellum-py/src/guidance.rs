@@ -1,10 +1,11 @@
 //! The nested path-following controller: closed-loop runs (path following,
 //! turning and heading trials) and the controller itself as a stepping object.
 
+use crate::joint_control::{actuator, controller, parse};
 use flagellum_core::config::RobotConfig;
 use flagellum_core::guidance::{
     ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, TrialConfig,
-    from_json, run_follow, run_trial,
+    from_json, run_follow, run_follow_torque, run_trial,
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -40,18 +41,37 @@ fn record_dict<'py>(py: Python<'py>, r: GuidedRecord) -> PyResult<Bound<'py, PyD
     Ok(d)
 }
 
-/// Path following (prescribed shape) of the robot `robot_json` with the follow
-/// config `follow_json` (JSON). Returns a dict: `metrics` (dict), `waypoints`
-/// (K, 2), `k_ph` and `record` (time series). Releases the GIL.
+/// Path following of the robot `robot_json` with the follow config
+/// `follow_json` (JSON). Without `controller_name` the joints follow the
+/// waveform exactly (prescribed shape); with one (`pid`, `pdmu`, `pfl`) they
+/// track it through that controller and the actuator (`torque`, `servo`, `dc`;
+/// parameters as JSON objects, empty: thesis defaults), sampled every `ts` s.
+/// Returns a dict: `metrics` (dict), `waypoints` (K, 2), `k_ph` and `record`
+/// (time series). Releases the GIL.
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (robot_json, follow_json, controller_name=None, controller_json="{}", actuator_name="dc", actuator_json="{}", ts=1e-4))]
 fn follow<'py>(
     py: Python<'py>,
     robot_json: &str,
     follow_json: &str,
+    controller_name: Option<&str>,
+    controller_json: &str,
+    actuator_name: &str,
+    actuator_json: &str,
+    ts: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let robot = RobotConfig::from_json(robot_json).py()?;
     let cfg: FollowConfig = from_json(follow_json).py()?;
-    let res = py.detach(|| run_follow(&robot, &cfg)).py()?;
+    let res = match controller_name {
+        None => py.detach(|| run_follow(&robot, &cfg)).py()?,
+        Some(name) => {
+            let spec = controller(name, &parse(controller_json, "controller")?, robot.model)?;
+            let act = actuator(actuator_name, &parse(actuator_json, "actuator")?)?;
+            py.detach(|| run_follow_torque(&robot, &cfg, &spec, act, ts))
+                .py()?
+        }
+    };
     let d = PyDict::new(py);
     let m = &res.metrics;
     let md = PyDict::new(py);
@@ -63,6 +83,7 @@ fn follow<'py>(
     md.set_item("max_abs_cross_track", m.max_abs_cross_track)?;
     md.set_item("energy", m.energy)?;
     md.set_item("dissipated_energy", m.dissipated_energy)?;
+    md.set_item("electrical_energy", m.electrical_energy)?;
     md.set_item("path_length_swum", m.path_length_swum)?;
     md.set_item("path_length", m.path_length)?;
     md.set_item("mean_speed", m.mean_speed)?;

@@ -39,7 +39,7 @@ fn check_keys(v: &Value, allowed: &[&str], what: &str) -> PyResult<()> {
 }
 
 /// Controller spec from a name and a JSON object of parameters (thesis defaults).
-fn controller(name: &str, p: &Value, model: Model) -> PyResult<ControllerSpec> {
+pub(crate) fn controller(name: &str, p: &Value, model: Model) -> PyResult<ControllerSpec> {
     match name {
         "pid" => {
             check_keys(p, &["kp", "ki", "kd", "tf"], "controller")?;
@@ -112,7 +112,7 @@ fn controller(name: &str, p: &Value, model: Model) -> PyResult<ControllerSpec> {
     }
 }
 
-fn actuator(name: &str, p: &Value) -> PyResult<Actuator> {
+pub(crate) fn actuator(name: &str, p: &Value) -> PyResult<Actuator> {
     let a = match name {
         "torque" => {
             check_keys(p, &[], "actuator")?;
@@ -136,7 +136,7 @@ fn actuator(name: &str, p: &Value) -> PyResult<Actuator> {
     Ok(a)
 }
 
-fn parse(json: &str, what: &str) -> PyResult<Value> {
+pub(crate) fn parse(json: &str, what: &str) -> PyResult<Value> {
     let v: Value = serde_json::from_str(json)
         .map_err(|e| PyValueError::new_err(format!("invalid input `{what}`: {e}")))?;
     if v.is_object() || v.is_null() {

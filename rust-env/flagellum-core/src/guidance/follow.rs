@@ -7,8 +7,11 @@ use serde::{Deserialize, Serialize};
 use super::inner::{GaitCommand, InnerLoop, PrescribedLoop};
 use super::nested::{ControllerConfig, ControllerOutput, NestedController};
 use super::path::PathSpec;
+use super::torque::TorqueLoop;
+use crate::actuator::Actuator;
 use crate::config::RobotConfig;
 use crate::error::{Error, Result, require_in_range};
+use crate::joint_control::ControllerSpec;
 use crate::waveform::WaveShape;
 
 /// Longest run accepted (s).
@@ -205,6 +208,9 @@ pub struct FollowMetrics {
     pub energy: f64,
     /// Integral of the fluid dissipation (J); equals `energy` at low Re.
     pub dissipated_energy: f64,
+    /// Electrical energy drawn by the joint motors (J, rectangle rule at the
+    /// controller samples); None without motors (ideal servos, torque sources).
+    pub electrical_energy: Option<f64>,
     /// Length of the beat-averaged head path (m; the head's own path also
     /// contains its sideways recoil at the beat frequency).
     pub path_length_swum: f64,
@@ -248,14 +254,37 @@ fn check_robot(robot: &RobotConfig, cfg: &ControllerConfig) -> Result<()> {
 /// `cfg.start_heading` (default along the first segment).
 pub fn run_follow(robot: &RobotConfig, cfg: &FollowConfig) -> Result<FollowResult> {
     check_robot(robot, &cfg.guidance)?;
+    let (theta0, start) = start_pose(cfg)?;
+    let mut inner = PrescribedLoop::new(robot, theta0, start)?;
+    follow_with(&mut inner, cfg, robot.waveform.alpha_w)
+}
+
+/// [`run_follow`] with the full nested controller (Figure 4.11): the joints
+/// track the commanded waveform through the joint controller `spec` and
+/// `actuator`, sampled every `ts` s (`guidance.control_dt` must be a whole
+/// number of samples), instead of following it exactly.
+pub fn run_follow_torque(
+    robot: &RobotConfig,
+    cfg: &FollowConfig,
+    spec: &ControllerSpec,
+    actuator: Actuator,
+    ts: f64,
+) -> Result<FollowResult> {
+    check_robot(robot, &cfg.guidance)?;
+    let (theta0, start) = start_pose(cfg)?;
+    let mut inner = TorqueLoop::new(robot, spec, actuator, ts, theta0, start)?;
+    follow_with(&mut inner, cfg, robot.waveform.alpha_w)
+}
+
+/// The start pose (head angle, head position) of a follow run.
+fn start_pose(cfg: &FollowConfig) -> Result<(f64, [f64; 2])> {
     let path = cfg.path.build()?;
     let pts = path.points();
     let start = cfg.start.unwrap_or(pts[0]);
     let theta0 = cfg
         .start_heading
         .unwrap_or_else(|| (pts[1][1] - pts[0][1]).atan2(pts[1][0] - pts[0][0]));
-    let mut inner = PrescribedLoop::new(robot, theta0, start)?;
-    follow_with(&mut inner, cfg, robot.waveform.alpha_w)
+    Ok((theta0, start))
 }
 
 /// Path following with any joint level `inner` (already in its start pose):
@@ -279,6 +308,7 @@ pub fn follow_with(
     let h = ctrl.control_dt();
     let t_start = inner.time();
     let n_max = (cfg.t_max / h).ceil() as usize;
+    let e0 = inner.electrical_energy();
     let mut rec = GuidedRecord::default();
     let mut unwrap = Unwrapper::default();
     for k in 0..=n_max {
@@ -305,6 +335,7 @@ pub fn follow_with(
         max_abs_cross_track: abs_e.iter().cloned().fold(0.0, f64::max),
         energy: rec.integral(&rec.joint_power),
         dissipated_energy: rec.integral(&rec.dissipated_power),
+        electrical_energy: inner.electrical_energy().map(|e| e - e0.unwrap_or(0.0)),
         path_length_swum: swum,
         path_length: path.length(),
         mean_speed: if time > 0.0 { swum / time } else { 0.0 },

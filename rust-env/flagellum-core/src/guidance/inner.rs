@@ -42,6 +42,10 @@ pub trait InnerLoop {
     fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()>;
     /// (Total joint power sum_k u_k alphadot_k, fluid dissipation) now (W).
     fn power(&mut self) -> Result<(f64, f64)>;
+    /// Electrical energy drawn by the motors since t = 0 (J); None without motors.
+    fn electrical_energy(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Prescribed-shape joint level: the joints follow the discretized waveform

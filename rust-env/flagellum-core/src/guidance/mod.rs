@@ -12,7 +12,8 @@
 //! * [`BeatAverager`]: moving averages over one beat period (the head oscillates).
 //! * [`NestedController`]: all of them at one control sample time, giving the
 //!   gait command (phi_t, alpha_w) to an [`InnerLoop`] (the joint level): here
-//!   [`PrescribedLoop`], ideal joint servos that follow the waveform exactly.
+//!   [`PrescribedLoop`], ideal joint servos that follow the waveform exactly,
+//!   or [`TorqueLoop`], joint controllers and actuators tracking it (Figure 4.11).
 //! * [`run_follow`] / [`run_trial`]: closed-loop simulations and their metrics.
 //!
 //! Angles in rad wrapped to (-pi, pi], lengths in m, times in s.
@@ -24,16 +25,18 @@ pub mod los;
 mod nested;
 mod path;
 mod speed;
+mod torque;
 
 pub use averager::BeatAverager;
 pub use follow::{
     FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
-    follow_with, from_json, run_follow, run_trial,
+    follow_with, from_json, run_follow, run_follow_torque, run_trial,
 };
 pub use inner::{GaitCommand, InnerLoop, PrescribedLoop};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};
 pub use path::{BUILTIN_PATHS, Path, PathSpec, RandomPathConfig, THESIS_PATH, WaypointManager};
 pub use speed::{SpeedConfig, SpeedPi};
+pub use torque::TorqueLoop;
 
 use std::f64::consts::{PI, TAU};
 

@@ -11,6 +11,7 @@ mod tracking;
 pub use pdmu::{FracDerivative, PdMu};
 pub use pfl::{JointResponse, Pfl};
 pub use pid::Pid;
+pub(crate) use tracking::{ClosedLoop, Sample};
 pub use tracking::{ControllerSpec, TrackingOptions, TrackingSummary, TrackingTrace, run_tracking};
 
 use crate::error::{Error, Result};

@@ -468,87 +468,170 @@ fn actuator_name(a: &Actuator) -> &'static str {
     }
 }
 
-/// Runs the closed loop and measures it. PFL needs the torque actuator; the
-/// servo needs every joint actuated.
-pub fn run_tracking(
-    swimmer: &mut Swimmer,
-    reference: &dyn JointReference,
-    spec: &ControllerSpec,
-    actuator: Actuator,
-    opts: &TrackingOptions,
-) -> Result<(TrackingTrace, TrackingSummary)> {
-    validate(opts)?;
-    actuator.validate()?;
-    let n = swimmer.n_links();
-    let nj = n - 1;
-    if reference.n_joints() != nj {
-        return Err(Error::input(
-            "reference",
-            format!("has {} joints, the robot has {nj}", reference.n_joints()),
-        ));
-    }
-    if matches!(spec, ControllerSpec::Pfl { .. }) && actuator != Actuator::Torque {
-        return Err(Error::input(
-            "actuator",
-            "the PFL controller computes joint torques: use the torque actuator",
-        ));
-    }
-    let servo = match actuator {
-        Actuator::Servo(s) => {
-            if swimmer.joints().actuated.iter().any(|a| !a) {
-                return Err(Error::input(
-                    "actuator",
-                    "the servo actuator needs every joint actuated",
-                ));
-            }
-            Some(s)
-        }
-        _ => None,
-    };
-    let medium = swimmer.model() == Model::MediumRe;
-    let mut law = build_law(spec, nj, opts.ts, actuator.command_limit())?;
+/// Everything one controller sample produces: the measurement, the new
+/// (held) command and the instant's torques and powers under it.
+#[derive(Debug, Clone)]
+pub(crate) struct Sample {
+    /// Measured joint angles (rad).
+    pub alpha: Vec<f64>,
+    /// Reference joint angles (rad).
+    pub alpha_ref: Vec<f64>,
+    /// Tracking errors alpha_ref - alpha (rad).
+    pub error: Vec<f64>,
+    /// The command held until the next sample.
+    pub command: Vec<f64>,
+    /// Joint torques (N m).
+    pub torque: Vec<f64>,
+    /// Motor currents (A; zero without a motor).
+    pub current: Vec<f64>,
+    /// Total electrical power V I (W; zero without a motor).
+    pub electrical_power: f64,
+    /// Total mechanical joint power sum u alphadot (W).
+    pub joint_power: f64,
+    /// Copper plus rotor damping losses (W).
+    pub motor_losses: f64,
+    /// Rotor kinetic power, joint side (W).
+    pub rotor_power: f64,
+    /// Fluid dissipation (W).
+    pub dissipated_power: f64,
+    /// Joint damper dissipation (W).
+    pub damper_power: f64,
+    /// Head pose (theta, x, y).
+    pub head_pose: [f64; 3],
+}
 
-    let (mut a, mut ad, mut add) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
-    reference.eval(0.0, &mut a, &mut ad, &mut add);
-    let alpha0 = if opts.start_at_reference {
-        a.clone()
-    } else {
-        vec![0.0; nj]
-    };
-    let mut y = match servo {
-        Some(_) => {
-            let mut y = vec![0.0; swimmer.body_state_dim()];
-            y[0] = opts.theta0;
-            y.extend_from_slice(&alpha0);
-            y.extend(std::iter::repeat_n(0.0, nj));
-            y
+/// The sampled closed loop as a steppable state: controller, actuator and
+/// plant state. [`ClosedLoop::sample`] measures and sets the command (ZOH),
+/// [`ClosedLoop::step`] integrates one sample time under it. The swimmer and
+/// the reference are passed in, so the caller may change the reference
+/// between samples (the guidance loops do).
+pub(crate) struct ClosedLoop {
+    actuator: Actuator,
+    servo: Option<Servo>,
+    motor: Option<DcMotor>,
+    rotor: bool,
+    medium: bool,
+    law: Law,
+    y: Vec<f64>,
+    cmd: Vec<f64>,
+    act: Vec<bool>,
+    ts: f64,
+    sub: usize,
+    h: f64,
+    rk: Rk4,
+}
+
+impl ClosedLoop {
+    /// Checks the combination and builds the loop at t = 0 with the head at
+    /// (theta0, q), the joints at the reference (or straight) and at rest.
+    /// PFL needs the torque actuator; the servo needs every joint actuated.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        swimmer: &Swimmer,
+        reference: &dyn JointReference,
+        spec: &ControllerSpec,
+        actuator: Actuator,
+        ts: f64,
+        dt: f64,
+        start_at_reference: bool,
+        theta0: f64,
+        q: [f64; 2],
+    ) -> Result<ClosedLoop> {
+        require_positive("ts", ts)?;
+        require_positive("dt", dt)?;
+        actuator.validate()?;
+        let nj = swimmer.n_links() - 1;
+        if reference.n_joints() != nj {
+            return Err(Error::input(
+                "reference",
+                format!("has {} joints, the robot has {nj}", reference.n_joints()),
+            ));
         }
-        None => {
-            let mut y = swimmer.initial_state(opts.theta0, [0.0, 0.0], &alpha0)?;
-            if has_rotor_state(swimmer, &actuator) {
-                y.extend(std::iter::repeat_n(0.0, nj));
+        if matches!(spec, ControllerSpec::Pfl { .. }) && actuator != Actuator::Torque {
+            return Err(Error::input(
+                "actuator",
+                "the PFL controller computes joint torques: use the torque actuator",
+            ));
+        }
+        let servo = match actuator {
+            Actuator::Servo(s) => {
+                if swimmer.joints().actuated.iter().any(|a| !a) {
+                    return Err(Error::input(
+                        "actuator",
+                        "the servo actuator needs every joint actuated",
+                    ));
+                }
+                Some(s)
             }
-            y
-        }
-    };
-    let rotor = has_rotor_state(swimmer, &actuator);
-    let samples = (opts.duration / opts.ts).round() as usize;
-    let sub = (opts.ts / opts.dt).ceil().max(1.0) as usize;
-    let h = opts.ts / sub as f64;
-    let mut rk = Rk4::new(y.len());
-    let mut trace = TrackingTrace::default();
-    let (mut itae, mut iae, mut emax) = (vec![0.0; nj], vec![0.0; nj], vec![0.0f64; nj]);
-    let motor = match actuator {
-        Actuator::DcMotor(m) => Some(m),
-        _ => None,
-    };
-    let act = swimmer.joints().actuated.clone();
-    let mut cmd = vec![0.0; nj];
-    for s in 0..=samples {
-        let t = s as f64 * opts.ts;
+            _ => None,
+        };
+        let law = build_law(spec, nj, ts, actuator.command_limit())?;
+        let (mut a, mut ad, mut add) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
+        reference.eval(0.0, &mut a, &mut ad, &mut add);
+        let alpha0 = if start_at_reference { a } else { vec![0.0; nj] };
+        let rotor = has_rotor_state(swimmer, &actuator);
+        let y = match servo {
+            Some(_) => {
+                let mut y = vec![0.0; swimmer.body_state_dim()];
+                y[0] = theta0;
+                y[1] = q[0];
+                y[2] = q[1];
+                y.extend_from_slice(&alpha0);
+                y.extend(std::iter::repeat_n(0.0, nj));
+                y
+            }
+            None => {
+                let mut y = swimmer.initial_state(theta0, q, &alpha0)?;
+                if rotor {
+                    y.extend(std::iter::repeat_n(0.0, nj));
+                }
+                y
+            }
+        };
+        let sub = (ts / dt).ceil().max(1.0) as usize;
+        Ok(ClosedLoop {
+            actuator,
+            servo,
+            motor: match actuator {
+                Actuator::DcMotor(m) => Some(m),
+                _ => None,
+            },
+            rotor,
+            medium: swimmer.model() == Model::MediumRe,
+            law,
+            rk: Rk4::new(y.len()),
+            y,
+            cmd: vec![0.0; nj],
+            act: swimmer.joints().actuated.clone(),
+            ts,
+            sub,
+            h: ts / sub as f64,
+        })
+    }
+
+    /// Whether the actuator is a DC motor (electrical power is meaningful).
+    pub fn has_motor(&self) -> bool {
+        self.motor.is_some()
+    }
+
+    /// Measures at time t, runs the controller (new held command) and
+    /// evaluates the instant under that command.
+    pub fn sample(
+        &mut self,
+        swimmer: &mut Swimmer,
+        reference: &dyn JointReference,
+        t: f64,
+    ) -> Result<Sample> {
+        let n = swimmer.n_links();
+        let nj = n - 1;
+        let medium = self.medium;
+        let (mut a, mut ad, mut add) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
         reference.eval(t, &mut a, &mut ad, &mut add);
+        let y = &self.y;
+        let act = &self.act;
+        let cmd = &mut self.cmd;
         // Measured joint angles (and rates where they are state).
-        let (alpha, alphadot_state): (Vec<f64>, Option<Vec<f64>>) = match servo {
+        let (alpha, alphadot_state): (Vec<f64>, Option<Vec<f64>>) = match self.servo {
             Some(_) => {
                 let nb = swimmer.body_state_dim();
                 (y[nb..nb + nj].to_vec(), Some(y[nb + nj..].to_vec()))
@@ -561,7 +644,7 @@ pub fn run_tracking(
             }
         };
         let e: Vec<f64> = (0..nj).map(|k| a[k] - alpha[k]).collect();
-        match &mut law {
+        match &mut self.law {
             Law::Pid(c) => {
                 (0..nj).for_each(|k| cmd[k] = if act[k] { c[k].step(e[k]) } else { 0.0 })
             }
@@ -570,24 +653,12 @@ pub fn run_tracking(
             }
             Law::Pfl(p) => {
                 let rates = alphadot_state.clone().unwrap_or_else(|| vec![0.0; nj]);
-                cmd = p.torques(swimmer, t, &y, &a, &ad, &add, &alpha, &rates)?;
+                *cmd = p.torques(swimmer, t, y, &a, &ad, &add, &alpha, &rates)?;
             }
         }
-        // Errors are integrated over the whole run (rectangle rule at the samples).
-        if s < samples {
-            for k in 0..nj {
-                itae[k] += t * e[k].abs() * opts.ts;
-                iae[k] += e[k].abs() * opts.ts;
-            }
-        }
-        if t >= opts.transient {
-            for k in 0..nj {
-                emax[k] = emax[k].max(e[k].abs());
-            }
-        }
-        // Record the instant (torques, power) under the new command.
+        // The instant (torques, power) under the new command.
         let mut alphaddot = vec![0.0; nj];
-        let (torque, alphadot, z, zdot) = match servo {
+        let (torque, alphadot, z, zdot) = match self.servo {
             Some(sv) => {
                 let nb = swimmer.body_state_dim();
                 let rates = alphadot_state.clone().unwrap();
@@ -620,11 +691,11 @@ pub fn run_tracking(
             None => {
                 let mut plant = Plant {
                     swimmer,
-                    actuator,
+                    actuator: self.actuator,
                     cmd: cmd.clone(),
-                    rotor,
+                    rotor: self.rotor,
                 };
-                let i = plant.instant(t, &y)?;
+                let i = plant.instant(t, y)?;
                 let z = y[..n + 2].to_vec();
                 let zdot = if medium {
                     y[n + 2..2 * (n + 2)].to_vec()
@@ -638,7 +709,7 @@ pub fn run_tracking(
         let pw = swimmer.power(t, &z, &zdot, &torque)?;
         let (mut pe, mut losses, mut rotor_power) = (0.0, 0.0, 0.0);
         let mut currents = vec![0.0; nj];
-        if let Some(m) = motor {
+        if let Some(m) = self.motor {
             for k in (0..nj).filter(|&k| act[k]) {
                 let st = m.state(m.saturate(cmd[k]), alphadot[k], 0.0);
                 currents[k] = st.current;
@@ -647,44 +718,119 @@ pub fn run_tracking(
                 rotor_power += m.joint_inertia() * alphadot[k] * alphaddot[k];
             }
         }
-        trace.time.push(t);
-        trace.alpha.extend_from_slice(&alpha);
-        trace.alpha_ref.extend_from_slice(&a);
-        trace.command.extend_from_slice(&cmd);
-        trace.torque.extend_from_slice(&torque);
-        trace.current.extend_from_slice(&currents);
-        trace.electrical_power.push(pe);
-        trace.joint_power.push(pw.joint.iter().sum());
-        trace.motor_losses.push(losses);
-        trace.rotor_power.push(rotor_power);
-        trace.dissipated_power.push(pw.dissipated);
-        trace.damper_power.push(pw.damper);
-        trace.head_pose.push([z[n - 1], z[n], z[n + 1]]);
         if z.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!("non-finite state at t = {t}")));
         }
-        if s == samples {
-            break;
-        }
-        match servo {
+        Ok(Sample {
+            alpha,
+            alpha_ref: a,
+            error: e,
+            command: cmd.clone(),
+            torque,
+            current: currents,
+            electrical_power: pe,
+            joint_power: pw.joint.iter().sum(),
+            motor_losses: losses,
+            rotor_power,
+            dissipated_power: pw.dissipated,
+            damper_power: pw.damper,
+            head_pose: [z[n - 1], z[n], z[n + 1]],
+        })
+    }
+
+    /// Integrates from t over one sample time under the held command.
+    pub fn step(&mut self, swimmer: &mut Swimmer, t: f64) -> Result<()> {
+        let cmd = self.cmd.clone();
+        match self.servo {
             Some(sv) => {
                 let mut p = ServoPlant {
                     swimmer,
                     servo: sv,
-                    cmd: cmd.clone(),
+                    cmd,
                 };
-                rk.integrate(&mut p, t, &mut y, h, sub)?;
+                self.rk
+                    .integrate(&mut p, t, &mut self.y, self.h, self.sub)?;
+                Ok(())
             }
             None => {
                 let mut p = Plant {
                     swimmer,
-                    actuator,
-                    cmd: cmd.clone(),
-                    rotor,
+                    actuator: self.actuator,
+                    cmd,
+                    rotor: self.rotor,
                 };
-                rk.integrate(&mut p, t, &mut y, h, sub)?;
+                self.rk
+                    .integrate(&mut p, t, &mut self.y, self.h, self.sub)?;
+                Ok(())
             }
         }
+    }
+
+    /// The controller sample time (s).
+    pub fn ts(&self) -> f64 {
+        self.ts
+    }
+}
+
+/// Runs the closed loop and measures it. PFL needs the torque actuator; the
+/// servo needs every joint actuated.
+pub fn run_tracking(
+    swimmer: &mut Swimmer,
+    reference: &dyn JointReference,
+    spec: &ControllerSpec,
+    actuator: Actuator,
+    opts: &TrackingOptions,
+) -> Result<(TrackingTrace, TrackingSummary)> {
+    validate(opts)?;
+    let n = swimmer.n_links();
+    let nj = n - 1;
+    let mut cl = ClosedLoop::new(
+        swimmer,
+        reference,
+        spec,
+        actuator,
+        opts.ts,
+        opts.dt,
+        opts.start_at_reference,
+        opts.theta0,
+        [0.0, 0.0],
+    )?;
+    let samples = (opts.duration / opts.ts).round() as usize;
+    let mut trace = TrackingTrace::default();
+    let (mut itae, mut iae, mut emax) = (vec![0.0; nj], vec![0.0; nj], vec![0.0f64; nj]);
+    for s in 0..=samples {
+        let t = s as f64 * opts.ts;
+        let smp = cl.sample(swimmer, reference, t)?;
+        let e = &smp.error;
+        // Errors are integrated over the whole run (rectangle rule at the samples).
+        if s < samples {
+            for k in 0..nj {
+                itae[k] += t * e[k].abs() * opts.ts;
+                iae[k] += e[k].abs() * opts.ts;
+            }
+        }
+        if t >= opts.transient {
+            for k in 0..nj {
+                emax[k] = emax[k].max(e[k].abs());
+            }
+        }
+        trace.time.push(t);
+        trace.alpha.extend_from_slice(&smp.alpha);
+        trace.alpha_ref.extend_from_slice(&smp.alpha_ref);
+        trace.command.extend_from_slice(&smp.command);
+        trace.torque.extend_from_slice(&smp.torque);
+        trace.current.extend_from_slice(&smp.current);
+        trace.electrical_power.push(smp.electrical_power);
+        trace.joint_power.push(smp.joint_power);
+        trace.motor_losses.push(smp.motor_losses);
+        trace.rotor_power.push(smp.rotor_power);
+        trace.dissipated_power.push(smp.dissipated_power);
+        trace.damper_power.push(smp.damper_power);
+        trace.head_pose.push(smp.head_pose);
+        if s == samples {
+            break;
+        }
+        cl.step(swimmer, t)?;
     }
     let summary = summarize(
         &trace,
@@ -693,7 +839,7 @@ pub fn run_tracking(
         spec.name(),
         actuator_name(&actuator),
         (itae, iae, emax),
-        motor.is_some(),
+        cl.has_motor(),
     );
     Ok((trace, summary))
 }
