@@ -122,7 +122,15 @@ class OustaloupFilter:
 
 # --- guidance (nested LOS path following, MODEL.md section 6) ---
 
-def follow(robot_json: str, follow_json: str) -> dict[str, Any]: ...
+def follow(
+    robot_json: str,
+    follow_json: str,
+    controller_name: str | None = None,
+    controller_json: str = "{}",
+    actuator_name: str = "dc",
+    actuator_json: str = "{}",
+    ts: float = 1e-4,
+) -> dict[str, Any]: ...
 def trial(robot_json: str, trial_json: str) -> dict[str, Array]: ...
 def path_waypoints(spec_json: str) -> Array: ...
 

@@ -2,7 +2,8 @@
 
 The controller runs in the Rust core at its control sample time; the joints follow the
 waveform exactly (prescribed shape, ideal joint servos) with the commanded turning offset
-``phi_t`` and fractional order ``alpha_w``.
+``phi_t`` and fractional order ``alpha_w`` — or, with ``follow(..., controller=...)``, track it
+through joint controllers and actuators (the full nested controller of Figure 4.11).
 """
 
 from __future__ import annotations
@@ -94,11 +95,38 @@ def _merge(base: dict[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def follow(robot: Robot, config: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def follow(
+    robot: Robot,
+    config: Mapping[str, Any] | None = None,
+    controller: str | None = None,
+    actuator: str | None = None,
+    gains: Mapping[str, Any] | None = None,
+    actuator_params: Mapping[str, Any] | None = None,
+    ts: float = 1e-4,
+) -> dict[str, Any]:
     """Path following of ``robot`` with a follow config (dict; defaults: the thesis path and
     the default controller). Returns ``metrics``, ``waypoints`` (K, 2), ``k_ph`` and
-    ``record`` (numpy time series at the control sample time)."""
-    return _core.follow(json.dumps(robot.config), json.dumps(dict(config or {})))
+    ``record`` (numpy time series at the control sample time).
+
+    Without ``controller`` the joints follow the waveform exactly (ideal servos). With
+    ``controller`` (``pid``, ``pdmu``, ``pfl``) they track it through that joint controller
+    (``gains`` override Table 6.1's) and ``actuator`` (``torque``, ``servo``, ``dc``; default
+    ``dc``, ``torque`` for pfl), sampled every ``ts`` s: the full nested controller of
+    Figure 4.11. ``metrics["electrical_energy"]`` is then the motors' energy (J; None without
+    motors)."""
+    if controller is None:
+        return _core.follow(json.dumps(robot.config), json.dumps(dict(config or {})))
+    if actuator is None:
+        actuator = "torque" if controller == "pfl" else "dc"
+    return _core.follow(
+        json.dumps(robot.config),
+        json.dumps(dict(config or {})),
+        controller,
+        json.dumps(dict(gains or {})),
+        actuator,
+        json.dumps(dict(actuator_params or {})),
+        ts,
+    )
 
 
 def trial(robot: Robot, config: Mapping[str, Any]) -> dict[str, np.ndarray]:

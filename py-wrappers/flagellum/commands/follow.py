@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from ..guidance import _merge, follow, follow_config_from_path_arg, plot_follow
+from ..joint_tracking import ACTUATORS, CONTROLLERS
 from ..robot import Robot
 
 KEYS = (
@@ -17,6 +18,7 @@ KEYS = (
     "mean_abs_cross_track",
     "max_abs_cross_track",
     "energy",
+    "electrical_energy",
     "path_length_swum",
 )
 
@@ -25,7 +27,7 @@ def register(sub: Any) -> None:
     """Adds the ``follow`` parser."""
     p = sub.add_parser(
         "follow",
-        help="nested LOS path following on a waypoint path (prescribed shape)",
+        help="nested LOS path following on a waypoint path (ideal servos, or --controller)",
         description=__doc__,
     )
     p.add_argument(
@@ -55,6 +57,26 @@ def register(sub: Any) -> None:
     g.add_argument("--speed-ref", type=float, help="enable the speed PI at this speed (m/s)")
     g.add_argument("--kp-speed", type=float, help="speed PI proportional gain (per m/s)")
     g.add_argument("--ki-speed", type=float, help="speed PI integral gain (per m)")
+    j = p.add_argument_group("joint level (default: ideal servos, the prescribed shape)")
+    j.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        help="track the commanded waveform through this joint controller (Figure 4.11)",
+    )
+    j.add_argument(
+        "--actuator",
+        choices=ACTUATORS,
+        help="actuator for --controller (default dc for pid/pdmu, torque for pfl)",
+    )
+    j.add_argument(
+        "--gains",
+        metavar="JSON",
+        default="{}",
+        help="joint controller parameters as JSON (default: Table 6.1 ITAE)",
+    )
+    j.add_argument(
+        "--ts", type=float, default=1e-4, help="joint controller sample time in s (default 1e-4)"
+    )
     p.add_argument("--t-max", type=float, help="give up after this time (s)")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the path, trajectory, heading, phi_t")
@@ -97,13 +119,28 @@ def run(args: argparse.Namespace) -> int:
     overrides = list(args.overrides)
     if args.speed_ref is not None and not any(o.startswith("waveform.shape=") for o in overrides):
         overrides.append('waveform.shape="fractional"')
+    if args.actuator and not args.controller:
+        raise ValueError("invalid input `--actuator`: needs --controller")
+    try:
+        gains = json.loads(args.gains)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"invalid input `--gains`: not JSON ({e})") from e
+    if not isinstance(gains, dict):
+        raise ValueError("invalid input `--gains`: must be a JSON object")
     robot = Robot(args.robot, overrides)
-    res = follow(robot, _config(args))
+    res = follow(
+        robot,
+        _config(args),
+        controller=args.controller,
+        actuator=args.actuator,
+        gains=gains,
+        ts=args.ts,
+    )
     m = res["metrics"]
     if args.plot:
         plot_follow(res, args.plot)
     if args.json:
-        out = {"robot": robot.config["name"], "k_ph": res["k_ph"]}
+        out = {"robot": robot.config["name"], "k_ph": res["k_ph"], "controller": args.controller}
         out.update(m)
         print(json.dumps(out))
     else:
@@ -119,5 +156,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"swum         {m['path_length_swum']:.3f} m (path {m['path_length']:.3f} m), mean speed {m['mean_speed'] * 1e3:.2f} mm/s"
         )
-        print(f"energy       {m['energy']:.4g} J")
+        print(f"joint work   {m['energy']:.4g} J (mechanical)")
+        if m["electrical_energy"] is not None:
+            print(f"electrical   {m['electrical_energy']:.4g} J (motors)")
     return 0
