@@ -10,6 +10,7 @@ mod env;
 mod fractional;
 mod guidance;
 mod ipmc;
+mod ipmc_robot;
 mod joint_control;
 mod swimmer;
 mod vessel;
@@ -53,6 +54,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     env::register(m)?;
     joint_control::register(m)?;
     ipmc::register(m)?;
+    ipmc_robot::register(m)?;
     vessel::register(m)?;
     Ok(())
 }

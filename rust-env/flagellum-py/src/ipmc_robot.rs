@@ -1,0 +1,73 @@
+//! The IPMC robot's per-link tracking (Table 6.6) and its swimming speed.
+
+use flagellum_core::ipmc_robot::{
+    CarangiformReference, IpmcController, IpmcTrackingOptions, gait_from_deflections, swim_gait,
+    track_robot,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::ToPyResult;
+
+/// Tracks Table 6.5's references on the three IPMC links under `controller`
+/// (`pid`, `fi` = C_I*, or `ideal` = no tracking error) and swims `ipmc_3link`
+/// with the achieved angles. Returns a dict: `iae` (m s) and `itae` (m s^2)
+/// per link (empty for `ideal`), `ref_peak` (m) per link, `forward_speed` (m/s).
+#[pyfunction]
+#[pyo3(signature = (controller, ts=1e-3, duration=200.0, swim_periods=3.0, swim_dt=0.01))]
+fn ipmc_robot_run<'py>(
+    py: Python<'py>,
+    controller: &str,
+    ts: f64,
+    duration: f64,
+    swim_periods: f64,
+    swim_dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = CarangiformReference::thesis();
+    let opts = IpmcTrackingOptions {
+        ts,
+        duration,
+        ..Default::default()
+    };
+    let c = match controller {
+        "pid" => Some(IpmcController::thesis_pid()),
+        "fi" => Some(IpmcController::thesis_fractional()),
+        "ideal" => None,
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "controller: expected pid, fi or ideal, got `{other}`"
+            )));
+        }
+    };
+    // The ideal case runs the PID only to get the sample times and references.
+    let tr = track_robot(&r, &c.unwrap_or(IpmcController::thesis_pid()), &opts).py()?;
+    let series: Vec<Vec<f64>> = tr
+        .iter()
+        .map(|t| match c {
+            Some(_) => t.output.clone(),
+            None => t.reference.clone(),
+        })
+        .collect();
+    let g = gait_from_deflections(&tr[0].time, &series, r.link_length, r.period(), 200).py()?;
+    let s = swim_gait(&g, swim_periods, swim_dt).py()?;
+    let d = PyDict::new(py);
+    let (iae, itae): (Vec<f64>, Vec<f64>) = if c.is_some() {
+        tr.iter().map(|t| (t.iae, t.itae)).unzip()
+    } else {
+        (vec![], vec![])
+    };
+    let peak: Vec<f64> = tr
+        .iter()
+        .map(|t| t.reference.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .collect();
+    d.set_item("iae", iae)?;
+    d.set_item("itae", itae)?;
+    d.set_item("ref_peak", peak)?;
+    d.set_item("forward_speed", s.forward_speed)?;
+    Ok(d)
+}
+
+/// Registers the function.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(ipmc_robot_run, m)?)
+}
