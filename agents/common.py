@@ -19,7 +19,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 SWIM_ID = "flagellum/Swim-v0"
-PATH_ID = "flagellum/PathFollowing-v0"
+PATH_ID = "flagellum/PathFollowing-v1"
 ENV_IDS = (SWIM_ID, PATH_ID)
 ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
 _FIELDS = {

@@ -125,7 +125,7 @@ def test_train_writes_model_and_monitor_and_evaluate_is_consistent(tmp_path):
 
 def test_path_following_los_row_completes_seed_0(tmp_path):
     cfg = {
-        "env_id": "flagellum/PathFollowing-v0",
+        "env_id": "flagellum/PathFollowing-v1",
         "algorithm": "PPO",
         "total_timesteps": 32,
         "n_envs": 1,
@@ -157,4 +157,4 @@ def test_path_following_los_row_completes_seed_0(tmp_path):
     assert lens[0] == ep.length
     assert rets[0] == pytest.approx(ep.ret, rel=1e-5)
     assert los.mean_time_to_finish == pytest.approx(0.5 * ep.length)
-    assert "| 100% |" in evaluate_mod.table(rows, "flagellum/PathFollowing-v0")
+    assert "| 100% |" in evaluate_mod.table(rows, "flagellum/PathFollowing-v1")

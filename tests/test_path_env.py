@@ -58,14 +58,20 @@ def test_los_law_on_the_observation_completes_the_default_episode():
     assert info["success"] and info["waypoints_reached"] == 4, info
     assert not trunc
     assert max(cross) < 0.5
-    parts = ("reward_progress", "reward_cross_track", "reward_waypoint", "reward_corridor")
+    parts = (
+        "reward_progress",
+        "reward_cross_track",
+        "reward_waypoint",
+        "reward_corridor",
+        "reward_wall",
+    )
     assert sum(info[k] for k in parts) + info["reward_energy"] == pytest.approx(r)
 
 
 def test_make_vec_sync_and_bad_arguments():
     venv = gym.make_vec(PATH_ID, num_envs=2, vectorization_mode="sync")
     obs, _ = venv.reset(seed=0)
-    assert obs.shape == (2, 14)
+    assert obs.shape == (2, 28)  # 16 + 2 x 6 joints
     obs, rew, _term, _trunc, _ = venv.step(np.zeros((2, 2), dtype=np.float32))
     assert np.isfinite(rew).all()
     venv.close()
@@ -106,7 +112,7 @@ def test_los_policy_runs_in_sb3_evaluation_loop():
     assert all(e["success"] and e["waypoints_reached"] == 4 for e in ends), ends
     assert all(n < 600 for n in lengths), lengths
     assert all(np.isfinite(rewards))
-    a, _ = policy.predict(np.zeros((3, 14), dtype=np.float32))
+    a, _ = policy.predict(np.zeros((3, 28), dtype=np.float32))
     assert a.shape == (3, 2) and a.dtype == np.float32
     with pytest.raises(ValueError, match="observation"):
         policy.predict(np.zeros(9))

@@ -5,20 +5,23 @@ gives one robot (:class:`SwimEnv`) and ``gymnasium.make_vec("flagellum/Swim-v0",
 num_envs=M)`` the native batch (:class:`SwimVectorEnv`: M robots stepped in Rust in
 parallel). :class:`flagellum.envs.sb3.SwimSB3VecEnv` is the same batch for
 Stable-Baselines3 (import it from ``flagellum.envs.sb3``; it needs stable-baselines3).
-``gymnasium.make("flagellum/PathFollowing-v0")`` (:class:`PathFollowingEnv`) follows a
-random waypoint path in the waveform action mode (alpha_w, phi_t).
+``gymnasium.make("flagellum/PathFollowing-v1")`` (:class:`PathFollowingEnv`) follows a
+random waypoint path and ``gymnasium.make("flagellum/VesselNavigation-v0")``
+(:class:`VesselNavigationEnv`) waypoints along a vessel in pulsatile flow, in the
+``waveform`` (default), ``heading``, ``joint`` or ``torque`` action mode.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-from .path import PathFollowingEnv
+from .path import PathFollowingEnv, VesselNavigationEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
 
 SWIM_ID = "flagellum/Swim-v0"
-PATH_ID = "flagellum/PathFollowing-v0"
+PATH_ID = "flagellum/PathFollowing-v1"
+VESSEL_ID = "flagellum/VesselNavigation-v0"
 
 
 def register_envs() -> None:
@@ -36,15 +39,23 @@ def register_envs() -> None:
             entry_point="flagellum.envs.path:PathFollowingEnv",
             max_episode_steps=600,
         )
+    if VESSEL_ID not in gym.registry:
+        gym.register(
+            id=VESSEL_ID,
+            entry_point="flagellum.envs.path:VesselNavigationEnv",
+            max_episode_steps=600,
+        )
 
 
 register_envs()
 
 __all__ = [
     "PATH_ID",
+    "VESSEL_ID",
     "SWIM_ID",
     "PathFollowingEnv",
     "SwimEnv",
     "SwimVectorEnv",
+    "VesselNavigationEnv",
     "register_envs",
 ]

@@ -112,7 +112,7 @@ def run(
         )
     rows.append(
         BenchRow(
-            "PathFollowing-v0 (0.5 s decisions), gym.make", 1, None, *bench_single(PATH_ID, seconds)
+            "PathFollowing-v1 (0.5 s decisions), gym.make", 1, None, *bench_single(PATH_ID, seconds)
         )
     )
     if mujoco and importlib.util.find_spec("mujoco") is not None:

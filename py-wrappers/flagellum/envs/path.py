@@ -1,4 +1,5 @@
-"""The ``flagellum/PathFollowing-v0`` Gymnasium environment (one robot, stepped in Rust)."""
+"""The path tasks as Gymnasium environments: ``flagellum/PathFollowing-v1`` and
+``flagellum/VesselNavigation-v0`` (one robot each, stepped in Rust)."""
 
 from __future__ import annotations
 
@@ -11,27 +12,31 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import _core
-from ..config import ConfigLike, load_config, parse_overrides
+from ..config import ConfigLike
+from ._config import link_radii, path_config, path_defaults
 
 INFO_KEYS: tuple[str, ...] = tuple(_core.path_info_keys())
-_INT_KEYS = {"waypoint", "waypoints_reached", "elapsed_steps"}
-_FAILURES = ("", "numerical")
+INT_KEYS = frozenset({"waypoint", "waypoints_reached", "elapsed_steps"})
+BOOL_KEYS = frozenset({"success", "left_corridor", "wall_hit"})
+FAILURES = ("", "numerical")
+ACTION_MODES = ("waveform", "heading", "joint", "torque")
 
 #: The task fields PathFollowing accepts as keyword arguments, with their defaults.
-PATH_DEFAULTS: dict[str, Any] = {
-    k: v for k, v in json.loads(_core.path_default_config()).items() if k != "robot"
-}
+PATH_DEFAULTS: dict[str, Any] = path_defaults("path_following")
+#: The task fields VesselNavigation accepts as keyword arguments, with their defaults.
+VESSEL_DEFAULTS: dict[str, Any] = path_defaults("vessel_navigation")
 
 
-def _info(values: np.ndarray, message: str | None) -> dict[str, Any]:
+def info_dict(values: np.ndarray, message: str | None = None) -> dict[str, Any]:
+    """The ``info`` dict of a path task from the native info values."""
     out: dict[str, Any] = {}
     for key, v in zip(INFO_KEYS, values.tolist(), strict=True):
-        if key in _INT_KEYS:
+        if key in INT_KEYS:
             out[key] = int(v)
-        elif key == "success":
+        elif key in BOOL_KEYS:
             out[key] = bool(v)
         elif key == "failure":
-            out[key] = _FAILURES[int(v)]
+            out[key] = FAILURES[int(v)]
         else:
             out[key] = float(v)
     if message:
@@ -39,89 +44,18 @@ def _info(values: np.ndarray, message: str | None) -> dict[str, Any]:
     return out
 
 
-class PathFollowingEnv(gym.Env):
-    """Follow a seeded random waypoint path by setting the waveform (alpha_w, phi_t).
+def observation_space(n_joints: int, vessel: bool) -> spaces.Box:
+    """The observation space of a path task for an ``n_joints`` robot."""
+    lo, hi = _core.path_obs_bounds(n_joints, vessel)
+    return spaces.Box(lo, hi, dtype=np.float32)
 
-    ## Description
 
-    The thesis's 6-link robot (six 0.1 m tail links and a 0.1 m head) in the test-platform
-    fluid at rest (mu = 0.1 Pa s, rho = 964 kg/m^3), low Reynolds number, swims a random
-    path of 4 segments (0.5-1.0 m each, turning by up to 45 deg, a new path every episode)
-    from the origin. The joints follow the fractional travelling waveform exactly
-    (prescribed shape, projection discretization); the agent sets, once per 0.5 s decision
-    (a quarter of the 2 s beat), the waveform's fractional order alpha_w and the turning
-    offset phi_t on the joint next to the head — exactly what the LOS baseline outputs.
-    Waypoints switch by the thesis's Algorithm 1 (acceptance circle r_a = 0.1 m or the
-    half-plane past the waypoint).
+class _PathTaskEnv(gym.Env):
+    """The common body of the path tasks (see the subclasses' docstrings)."""
 
-    ## Action Space
-
-    ``Box(-1, 1, (2,), float32)``: ``alpha_w = (a[0] + 1) / 2`` in [0, 1] and
-    ``phi_t = a[1] * phi_max`` (rad, phi_max = 0.8; phi_t > 0 turns counter-clockwise).
-
-    ## Observation Space
-
-    ``Box(low, high, (14,), float32)``; L is the body length (0.7 m), theta_bar the
-    circular mean of the head angle over the decision times of the last beat, beta the
-    current segment's direction, theta_LOS the LOS heading beta + atan(-e_w / Delta),
-    Delta = 0.3 m:
-
-    | index | observation | unit |
-    | --- | --- | --- |
-    | 0 | cross-track error e_w, positive left of the path | L |
-    | 1 | along-track distance left on the segment | L |
-    | 2, 3 | sin, cos of theta_bar - beta | - |
-    | 4, 5 | sin, cos of theta_bar - theta_LOS | - |
-    | 6, 7 | head displacement over the last decision / 0.5 s, along and across theta_bar | L/s |
-    | 8 | rate of theta_bar over the last decision | rad/s |
-    | 9 | current alpha_w | - |
-    | 10 | current phi_t / phi_max | - |
-    | 11, 12 | sin, cos of the next segment's direction relative to the current (0, 1 on the last) | - |
-    | 13 | distance from the head to the current waypoint | L |
-
-    ## Rewards
-
-    ``progress_weight * ds / L - cross_track_weight * |e_w| / L - energy_weight * |P| dt
-    + waypoint_bonus * (waypoint reached) - corridor_penalty * (corridor left)`` with ds the
-    along-track progress on the segment current at the decision's start and P the joint
-    power (W) at its end; defaults 1, 0.1, 0, 1, 10. ``info`` reports every term
-    (``reward_progress``, ``reward_cross_track``, ``reward_energy``, ``reward_waypoint``,
-    ``reward_corridor``).
-
-    ## Starting State
-
-    Head at the origin, heading uniform in [-0.1, 0.1] rad about +x (the first segment
-    also starts at the origin along +x), body straight, beat phase 0. ``reset(seed=...)``
-    makes the path and the start reproducible.
-
-    ## Episode End
-
-    * Termination: every waypoint reached (``info["success"]``), |e_w| > 0.5 m (the
-      corridor), or a numerical failure (``info["failure"] = "numerical"``, never a NaN).
-    * Truncation: 600 decisions (300 s) through the registry's ``TimeLimit``.
-
-    ## Arguments
-
-    ``gymnasium.make("flagellum/PathFollowing-v0", robot="six_link", robot_overrides=(),
-    model=None, control_dt=0.5, path={"n_segments": 4, "min_length": 0.5, "max_length": 1.0,
-    "max_turn": 0.785}, acceptance_radius=0.1, half_plane=True, lookahead=0.3, phi_max=0.8,
-    corridor=0.5, progress_weight=1.0, cross_track_weight=0.1, energy_weight=0.0,
-    waypoint_bonus=1.0, corridor_penalty=10.0, reset_noise_scale=0.1)``. The robot's
-    waveform is made fractional with the projection discretization unless
-    ``robot_overrides`` says otherwise (the shape must stay fractional). Bad values raise
-    ``ValueError`` naming the field.
-
-    ``info`` also holds ``x_position``, ``y_position`` (head, m), ``theta_head`` (rad),
-    ``waypoint`` (index of the target), ``waypoints_reached``, ``cross_track``,
-    ``along_track`` (m), ``joint_power``, ``dissipated_power`` (W) and ``elapsed_steps``.
-
-    ## Version History
-
-    * v0: initial version (no rendering; the vector entry point is Gymnasium's
-      SyncVectorEnv, not yet a native batch).
-    """
-
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
+    _scene: ClassVar[str] = "path_following"
+    _title: ClassVar[str] = ""
 
     def __init__(
         self,
@@ -129,38 +63,47 @@ class PathFollowingEnv(gym.Env):
         robot_overrides: Iterable[str] | Mapping[str, Any] = (),
         model: str | None = None,
         render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
         max_episode_steps: int | None = None,
         **task: Any,
     ) -> None:
-        if render_mode is not None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"invalid input `render_mode`: PathFollowing-v0 does not render yet, got {render_mode!r}"
+                f"invalid input `render_mode`: must be None or one of "
+                f"{self.metadata['render_modes']}, got {render_mode!r}"
             )
-        unknown = sorted(set(task) - set(PATH_DEFAULTS))
-        if unknown:
+        mode = task.get("action_mode")
+        if mode is not None and mode not in ACTION_MODES:
             raise ValueError(
-                f"invalid config field `{unknown[0]}`: unknown PathFollowing argument; known: "
-                f"robot, robot_overrides, model, {', '.join(PATH_DEFAULTS)}"
+                f"invalid config field `action_mode`: must be one of {ACTION_MODES}, got {mode!r}"
             )
-        overrides: dict[str, Any] = {
-            "waveform.shape": "fractional",
-            "waveform.discretization": "projection",
-        }
-        if isinstance(robot_overrides, Mapping):
-            overrides.update(robot_overrides)
-        else:
-            overrides.update(parse_overrides(robot_overrides))
-        if model is not None:
-            overrides["model"] = model
-        cfg: dict[str, Any] = {"robot": load_config(robot, overrides)}
-        cfg.update({k: v for k, v in task.items() if v is not None})
-        cfg["max_episode_steps"] = int(max_episode_steps or 0)
-        self._env = _core.PathEnv(json.dumps(cfg, allow_nan=True))
-        self.config = cfg["robot"]
-        lo, hi = _core.path_obs_bounds()
-        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.render_mode = None
+        # The registry's TimeLimit wrapper truncates; a native limit is for direct use.
+        config_json, robot_cfg = path_config(
+            robot, robot_overrides, model, max_episode_steps, scene=self._scene, **task
+        )
+        self._env = _core.PathEnv(config_json, self._scene)
+        self.config = robot_cfg
+        self.task_config: dict[str, Any] = json.loads(self._env.config_json())
+        n_joints = int(robot_cfg["body"]["n_links"]) - 1
+        vessel = self._env.vessel()
+        self.observation_space = observation_space(n_joints, vessel is not None)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
+        control_dt = float(self.task_config["control_dt"])
+        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / control_dt)))
+        self.render_mode = render_mode
+        self._lengths = np.asarray(_link_lengths(robot_cfg))
+        self._radii = np.asarray(link_radii(robot_cfg))
+        self._vessel = (
+            None
+            if vessel is None
+            else (np.asarray(vessel[0]), np.asarray(vessel[1]), float(vessel[2]))
+        )
+        self._peak_flow = float(self._env.peak_flow_speed)
+        self._size = (int(width), int(height))
+        self._viewer: Any = None
+        self._trail: list[tuple[float, float]] = []
+        self._info: dict[str, Any] = {}
         self._seeded = False
 
     @property
@@ -168,10 +111,19 @@ class PathFollowingEnv(gym.Env):
         """The current episode's waypoints (m), shape (K+1, 2), the start first."""
         return np.asarray(self._env.waypoints(), dtype=np.float64)
 
+    @property
+    def body_length(self) -> float:
+        """Total chain length L (m)."""
+        return float(self._env.body_length)
+
+    def link_poses(self) -> np.ndarray:
+        """Every link's (theta rad, x m, y m), shape (N, 3), index 0 the tail tip."""
+        return self._env.link_poses()
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode on a new random path; ``seed`` makes it reproducible."""
+        """Starts an episode; ``seed`` makes its path, start (and cardiac phase) reproducible."""
         super().reset(seed=seed)
         if seed is not None:
             native: int | None = int(seed) % 2**64
@@ -180,11 +132,223 @@ class PathFollowingEnv(gym.Env):
         else:
             native = None
         self._seeded = True
-        obs, info = self._env.reset(native)
-        return obs, _info(info, None)
+        obs, values = self._env.reset(native)
+        self._info = info_dict(values)
+        self._trail = [(self._info["x_position"], self._info["y_position"])]
+        if self.render_mode == "human":
+            self.render()
+        return obs, dict(self._info)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One 0.5 s decision (the GIL is released while the robot swims)."""
+        """One decision (the GIL is released while the robot swims)."""
         a = np.ascontiguousarray(action, dtype=np.float32).reshape(-1)
-        obs, reward, terminated, truncated, info, msg = self._env.step(a)
-        return obs, float(reward), bool(terminated), bool(truncated), _info(info, msg)
+        obs, reward, terminated, truncated, values, msg = self._env.step(a)
+        self._info = info_dict(values, msg)
+        self._trail.append((self._info["x_position"], self._info["y_position"]))
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), bool(terminated), bool(truncated), dict(self._info)
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: a top view (robot, path, waypoints, walls, flow); ``human``: shows it."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        from .render_path import draw_navigation
+
+        w, h = self._size
+        flow = None
+        phase = None
+        if self._vessel is not None:
+            flow = (float(self._info.get("flow_speed", 0.0)), max(self._peak_flow, 1e-12))
+            phase = float(self._info.get("cardiac_phase", 0.0))
+        frame = draw_navigation(
+            self._env.link_poses(),
+            self._lengths,
+            self._radii,
+            self.waypoints,
+            int(self._info.get("waypoint", 1)),
+            float(self.task_config["acceptance_radius"]),
+            trail=np.asarray(self._trail, dtype=np.float64),
+            vessel=self._vessel,
+            flow=flow,
+            cardiac_phase=phase,
+            width=w,
+            height=h,
+        )
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            from .render import HumanViewer
+
+            self._viewer = HumanViewer(self._title)
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Closes the human-mode window, if any."""
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+
+def _link_lengths(robot_cfg: Mapping[str, Any]) -> list[float]:
+    from ..config import resolve_parameters
+
+    links, _ = resolve_parameters(robot_cfg)
+    return [float(v) for v in links["length"]]
+
+
+_COMMON_DOC = """
+    ## Action Space
+
+    ``Box(-1, 1, (d,), float32)`` by ``action_mode``:
+
+    * ``"waveform"`` (default, d = 2): ``alpha_w = (a[0] + 1) / 2`` in [0, 1] and
+      ``phi_t = a[1] * phi_max`` (rad, phi_max = 0.8; phi_t > 0 turns counter-clockwise);
+      both move linearly over the decision. This is what the LOS baseline outputs.
+    * ``"heading"`` (d = 1): heading offset ``a[0] * heading_max`` (rad, pi/3) relative to
+      the current segment's direction; every 0.05 s the heading law [4.54] (K_ph = 2 L)
+      steers the beat-averaged head angle to it and the speed PI [4.47] (25 mm/s) sets
+      alpha_w.
+    * ``"joint"`` (d = J = 6): joint references ``a * joint_max`` (rad, 1.0), reached by
+      ideal servos along a smoothstep over the decision (use a short ``control_dt``).
+    * ``"torque"`` (d = J): joint torques ``a * max_torque`` (N m, 5e-4) on the
+      torque-driven dynamics, with spring stops at +-100 deg (use a short ``control_dt``).
+
+    ## Observation Space
+
+    ``Box(low, high, (16 + 2 J [+ 3],), float32)``; L is the body length (0.7 m),
+    theta_bar the circular mean of the head angle over the decision times of the last beat,
+    beta the current segment's direction, theta_LOS = beta + atan(-e_w / Delta), Delta = 0.3 m:
+
+    | index | observation | unit |
+    | --- | --- | --- |
+    | 0 | cross-track error e_w, positive left of the path | L |
+    | 1 | along-track distance left on the segment | L |
+    | 2, 3 | sin, cos of theta_bar - beta | - |
+    | 4, 5 | sin, cos of theta_bar - theta_LOS | - |
+    | 6, 7 | head displacement over the last decision / control_dt, along and across theta_bar | L/s |
+    | 8 | rate of theta_bar over the last decision | rad/s |
+    | 9 | current alpha_w (0 in the joint and torque modes) | - |
+    | 10 | current phi_t / phi_max (0 in the joint and torque modes) | - |
+    | 11, 12 | sin, cos of the next segment's direction relative to the current (0, 1 on the last) | - |
+    | 13 | distance from the head to the current waypoint | L |
+    | 14, 15 | fluid velocity at the head, along and across the head's axis | L/s |
+    | 16 .. 16+J | joint angles, tail joint first | rad |
+    | 16+J .. 16+2J | joint rates | rad/s |
+    | 16+2J, 17+2J | VesselNavigation only: sin, cos of the cardiac phase | - |
+    | 18+2J | VesselNavigation only: wall clearance of the body | L |
+
+    ## Rewards
+
+    ``progress_weight * ds / L - cross_track_weight * |e_w| / L - energy_weight * |P| dt
+    + waypoint_bonus * (waypoints reached) - corridor_penalty * (corridor left)
+    - wall_penalty * (wall touched)``, ds the along-track progress on the segment current
+    at the decision's start, P the joint power (W) at its end; defaults 1, 0.1, 0, 1, 10,
+    10. ``info`` reports every term (``reward_progress``, ``reward_cross_track``,
+    ``reward_energy``, ``reward_waypoint``, ``reward_corridor``, ``reward_wall``).
+
+    ## Episode End
+
+    * Termination: every waypoint reached (``info["success"]``), |e_w| > ``corridor``
+      (``info["left_corridor"]``), the body touching the vessel wall (``info["wall_hit"]``,
+      checked every 0.05 s), or a numerical failure (``info["failure"] = "numerical"``,
+      never a NaN).
+    * Truncation: 600 decisions (300 s) through the registry's ``TimeLimit``.
+
+    ``info`` also holds ``x_position``, ``y_position`` (head, m), ``theta_head`` (rad),
+    ``waypoint`` (target index), ``waypoints_reached``, ``cross_track``, ``along_track``
+    (m), ``joint_power``, ``dissipated_power`` (W), ``wall_clearance`` (m, inf without a
+    vessel), ``flow_speed`` (the vessel's centre-line speed, m/s, + downstream; without a vessel the
+    fluid speed at the head), ``cardiac_phase`` (in [0, 1)), ``time`` (s
+    since the episode's start) and ``elapsed_steps``.
+"""
+
+
+class PathFollowingEnv(_PathTaskEnv):
+    __doc__ = (
+        """Follow a seeded random waypoint path (``flagellum/PathFollowing-v1``).
+
+    ## Description
+
+    The thesis's 6-link robot (six 0.1 m tail links and a 0.1 m head) in the test-platform
+    fluid at rest (mu = 0.1 Pa s, rho = 964 kg/m^3), low Reynolds number, swims a random
+    path of 4 segments (0.5-1.0 m each, turning by up to 45 deg, a new path every episode)
+    from the origin. One decision lasts 0.5 s (a quarter of the 2 s beat); waypoints switch
+    by the thesis's Algorithm 1 (acceptance circle r_a = 0.1 m or the half-plane past the
+    waypoint), checked every 0.05 s.
+"""
+        + _COMMON_DOC
+        + """
+    ## Starting State
+
+    Head at the origin, heading uniform in [-0.1, 0.1] rad about the first segment (+x),
+    beat phase 0. ``reset(seed=...)`` makes the path and the start reproducible.
+
+    ## Arguments
+
+    ``gymnasium.make("flagellum/PathFollowing-v1", robot="six_link", robot_overrides=(),
+    model=None, render_mode=None, width=640, height=480, **task)`` with the task fields of
+    ``PATH_DEFAULTS`` (``action_mode``, ``control_dt``, ``inner_dt``, ``path`` (a dict:
+    ``n_segments``, ``min_length``, ``max_length``, ``max_turn``), ``acceptance_radius``,
+    ``half_plane``, ``lookahead``, ``phi_max``, ``heading_max``, ``k_ph``, ``speed``,
+    ``joint_max``, ``max_torque``, ``joint_limit``, ``corridor``, the reward weights,
+    ``reset_noise_scale``). The robot's waveform is made fractional with the projection
+    discretization unless ``robot_overrides`` says otherwise (the waveform and heading
+    modes need the fractional shape). Bad values raise ``ValueError`` naming the field.
+
+    ## Version History
+
+    * v1: action modes heading, joint and torque; fluid velocity, joint angles and rates in
+      the observation (16 + 2 J values); waypoint checks every 0.05 s; rendering; native
+      vector env.
+    * v0: waveform mode only, 14 observations, no rendering.
+    """
+    )
+
+    _scene = "path_following"
+    _title = "flagellum/PathFollowing-v1"
+
+
+class VesselNavigationEnv(_PathTaskEnv):
+    __doc__ = (
+        """Follow waypoints along a vessel in pulsatile flow (``flagellum/VesselNavigation-v0``).
+
+    ## Description
+
+    The 6-link robot swims inside a straight vessel (lumen radius R = 0.25 m, axis along x
+    through the origin) in the test-platform fluid. The fluid moves: Poiseuille flow
+    u = 2 U(t) (1 - s^2 / R^2) toward +x whose flow rate is the cardiovascular model's
+    settled beat at the descending aorta (MODEL.md section 8), mapped to the platform by
+    Reynolds/Womersley similarity (beat period 15.9 s) and scaled by ``flow_scale`` = 0.01
+    (mean centre-line speed 4.2 mm/s, systolic peak 48 mm/s, against the robot's ~28 mm/s).
+    The path: 4 segments of 0.5 m along the axis, downstream (+x) or upstream (-x) at
+    random, each waypoint offset laterally by up to 0.2 R. Touching the wall (any link's
+    capsule crossing it) ends the episode.
+"""
+        + _COMMON_DOC
+        + """
+    ## Starting State
+
+    Head at the origin on the axis, heading along the first segment +- 0.1 rad, a uniformly
+    random cardiac phase and the beat's phase 0 at that instant. ``reset(seed=...)`` makes the
+    path, direction, start and cardiac phase reproducible.
+
+    ## Arguments
+
+    As PathFollowing, plus ``vessel`` (a dict merged into the default: ``radius``,
+    ``profile`` ("poiseuille" or "plug"), ``flow_rate`` (any vessel flow rate of
+    docs/vessel.md, default the cardiovascular model), ``flow_scale`` in [0, 1],
+    ``direction`` ("random", "downstream", "upstream"), ``length``, ``n_segments``,
+    ``lateral`` (fraction of R), ``random_phase``) and ``wall_penalty``; the corridor
+    defaults to 1 m (the wall bounds first).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+    )
+
+    _scene = "vessel_navigation"
+    _title = "flagellum/VesselNavigation-v0"

@@ -294,15 +294,7 @@ impl RobotConfig {
 
     /// Parses a config from JSON text; errors name the field's dotted path.
     pub fn from_json(text: &str) -> Result<RobotConfig> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            // serde_json appends "at line L column C"; keep only the message.
-            let msg = inner.to_string();
-            let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
-            Error::config(path, msg)
-        })
+        from_json_text(text)
     }
 
     /// Validates the config and applies the defaults of MODEL.md section 2.
@@ -477,4 +469,24 @@ pub fn builtin_toml(name: &str) -> Result<&'static str> {
 /// A built-in config, parsed.
 pub fn builtin(name: &str) -> Result<RobotConfig> {
     RobotConfig::from_toml(builtin_toml(name)?)
+}
+
+/// A JSON deserialization error as [`Error::InvalidConfig`] naming the field's dotted path.
+fn json_path_error(e: serde_path_to_error::Error<serde_json::Error>) -> Error {
+    let path = e.path().to_string();
+    // serde_json appends "at line L column C"; keep only the message.
+    let msg = e.into_inner().to_string();
+    let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
+    Error::config(path, msg)
+}
+
+/// Deserializes any config from JSON text; errors name the field's dotted path.
+pub fn from_json_text<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(&mut de).map_err(json_path_error)
+}
+
+/// Deserializes any config from a JSON value; errors name the field's dotted path.
+pub fn from_json_value<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T> {
+    serde_path_to_error::deserialize(value).map_err(json_path_error)
 }

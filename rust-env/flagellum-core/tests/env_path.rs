@@ -2,9 +2,7 @@
 //! corridor exit, and an LOS law acting through the observation completing
 //! the default episode.
 
-use flagellum_core::env::{
-    PATH_INFO_KEYS, PATH_OBS_DIM, PathEnv, PathFollowingConfig, path_obs_bounds,
-};
+use flagellum_core::env::{PATH_INFO_KEYS, PathEnv, PathFollowingConfig, path_obs_bounds};
 use flagellum_core::guidance::RandomPathConfig;
 
 fn info(env: &PathEnv, key: &str) -> f64 {
@@ -12,15 +10,15 @@ fn info(env: &PathEnv, key: &str) -> f64 {
 }
 
 /// Runs `policy(obs) -> action` to the episode's end; returns (steps, return).
-fn run(env: &mut PathEnv, seed: u64, policy: impl Fn(&[f32]) -> [f32; 2]) -> (u64, f64) {
-    let mut obs = [0f32; PATH_OBS_DIM];
-    let (lo, hi) = path_obs_bounds();
+pub fn run(env: &mut PathEnv, seed: u64, policy: impl Fn(&[f32]) -> Vec<f32>) -> (u64, f64) {
+    let mut obs = vec![0f32; env.obs_dim()];
+    let (lo, hi) = path_obs_bounds(6, env.vessel().is_some());
     env.reset(Some(seed), &mut obs).unwrap();
     let mut ret = 0.0;
     loop {
         let out = env.step(&policy(&obs), &mut obs).unwrap();
         ret += out.reward;
-        for i in 0..PATH_OBS_DIM {
+        for i in 0..obs.len() {
             assert!(
                 obs[i].is_finite() && obs[i] >= lo[i] && obs[i] <= hi[i],
                 "obs[{i}] = {}",
@@ -34,9 +32,9 @@ fn run(env: &mut PathEnv, seed: u64, policy: impl Fn(&[f32]) -> [f32; 2]) -> (u6
 }
 
 /// The LOS law [4.53-4.54] acting on the observation: phi_t = -K (theta_bar - theta_LOS).
-fn los_policy(obs: &[f32]) -> [f32; 2] {
+fn los_policy(obs: &[f32]) -> Vec<f32> {
     let err = obs[4].atan2(obs[5]);
-    [-0.6, (-1.5 * err / 0.8).clamp(-1.0, 1.0)]
+    vec![-0.6, (-1.5 * err / 0.8).clamp(-1.0, 1.0)]
 }
 
 #[test]
@@ -71,7 +69,7 @@ fn straight_path_progress_adds_up_and_succeeds() {
         ..PathFollowingConfig::default()
     };
     let mut env = PathEnv::new(cfg).unwrap();
-    let mut obs = [0f32; PATH_OBS_DIM];
+    let mut obs = vec![0f32; env.obs_dim()];
     env.reset(Some(3), &mut obs).unwrap();
     assert_eq!(env.waypoints(), vec![[0.0, 0.0], [0.6, 0.0]]);
     let l = env.body_length();
@@ -101,7 +99,7 @@ fn straight_path_progress_adds_up_and_succeeds() {
 #[test]
 fn full_turn_leaves_the_corridor() {
     let mut env = PathEnv::new(PathFollowingConfig::default()).unwrap();
-    let (steps, ret) = run(&mut env, 1, |_| [-1.0, 1.0]);
+    let (steps, ret) = run(&mut env, 1, |_| vec![-1.0, 1.0]);
     assert_eq!(info(&env, "success"), 0.0);
     assert_eq!(info(&env, "reward_corridor"), -10.0, "after {steps} steps");
     assert!(info(&env, "cross_track").abs() > 0.5);
@@ -111,14 +109,14 @@ fn full_turn_leaves_the_corridor() {
 #[test]
 fn seeds_reproduce_paths_and_episodes() {
     let mut env = PathEnv::new(PathFollowingConfig::default()).unwrap();
-    let mut a = [0f32; PATH_OBS_DIM];
-    let mut b = [0f32; PATH_OBS_DIM];
+    let mut a = vec![0f32; env.obs_dim()];
+    let mut b = vec![0f32; env.obs_dim()];
     env.reset(Some(5), &mut a).unwrap();
     let p5 = env.waypoints();
     let o5: Vec<_> = (0..4)
         .map(|_| {
             env.step(&[0.0, 0.3], &mut a).unwrap();
-            a
+            a.clone()
         })
         .collect();
     env.reset(Some(5), &mut b).unwrap();
@@ -126,7 +124,7 @@ fn seeds_reproduce_paths_and_episodes() {
     let o5b: Vec<_> = (0..4)
         .map(|_| {
             env.step(&[0.0, 0.3], &mut b).unwrap();
-            b
+            b.clone()
         })
         .collect();
     assert_eq!(o5, o5b);

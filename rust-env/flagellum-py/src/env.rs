@@ -2,8 +2,8 @@
 //! Gymnasium and Stable-Baselines3 layers on these).
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, PATH_INFO_KEYS, PATH_OBS_DIM,
-    PathEnv, PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
+    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, PATH_INFO_KEYS, PathEnv,
+    PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
 };
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
@@ -301,7 +301,23 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     register_path(m)
 }
 
-/// One `PathFollowing` environment (JSON text of a `PathFollowingConfig`).
+/// A path-task config from JSON laid over the defaults of `task`
+/// ("path_following" or "vessel_navigation").
+pub(crate) fn parse_path(config_json: &str, task: &str) -> PyResult<PathFollowingConfig> {
+    let defaults = match task {
+        "path_following" => PathFollowingConfig::default(),
+        "vessel_navigation" => PathFollowingConfig::vessel_navigation(),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "invalid input `task`: must be \"path_following\" or \"vessel_navigation\", got {other:?}"
+            )));
+        }
+    };
+    PathFollowingConfig::from_json_over(config_json, &defaults).py()
+}
+
+/// One `PathFollowing` or `VesselNavigation` environment (JSON text of a
+/// `PathFollowingConfig` laid over the task's defaults).
 #[pyclass(name = "PathEnv", module = "flagellum._core")]
 pub struct PyPathEnv {
     inner: PathEnv,
@@ -311,11 +327,17 @@ pub struct PyPathEnv {
 impl PyPathEnv {
     /// Builds the environment; raises ValueError naming the bad field.
     #[new]
-    fn new(config_json: &str) -> PyResult<Self> {
-        let cfg = PathFollowingConfig::from_json(config_json).py()?;
+    #[pyo3(signature = (config_json, task="path_following"))]
+    fn new(config_json: &str, task: &str) -> PyResult<Self> {
+        let cfg = parse_path(config_json, task)?;
         Ok(PyPathEnv {
             inner: PathEnv::new(cfg).py()?,
         })
+    }
+
+    /// The full config in use, as JSON text.
+    fn config_json(&self) -> String {
+        serde_json::to_string(self.inner.config()).expect("config serializes")
     }
 
     /// Total chain length L (m).
@@ -324,15 +346,49 @@ impl PyPathEnv {
         self.inner.body_length()
     }
 
+    /// Observation values.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// Action values.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.action_dim()
+    }
+
+    /// Largest centre-line flow speed over a beat (m/s); 0 without a vessel.
+    #[getter]
+    fn peak_flow_speed(&self) -> f64 {
+        self.inner.peak_flow_speed()
+    }
+
+    /// The vessel as (axis_point, axis_direction, radius), or None.
+    fn vessel(&self) -> Option<([f64; 2], [f64; 2], f64)> {
+        self.inner.vessel().map(|v| {
+            let e = v.direction();
+            let a = v.axis_point();
+            ([a.x, a.y], [e.x, e.y], v.radius())
+        })
+    }
+
     /// The current episode's waypoints (m), the start first.
     fn waypoints(&self) -> Vec<[f64; 2]> {
         self.inner.waypoints()
     }
 
+    /// Every link's (theta, x, y) (rad, m), shape (N, 3).
+    fn link_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = self.inner.link_poses().py()?;
+        let rows: Vec<Vec<f64>> = p.iter().map(|r| r.to_vec()).collect();
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+
     /// Starts an episode (`seed=None` continues the random stream); returns `(obs, info_values)`.
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
-        let obs = PyArray1::<f32>::zeros(py, PATH_OBS_DIM, false);
+        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
         {
             let mut w = obs.readwrite();
             self.inner.reset(seed, w.as_slice_mut()?).py()?;
@@ -354,20 +410,13 @@ impl PyPathEnv {
         Bound<'py, PyArray1<f64>>,
         Option<String>,
     )> {
-        let obs = PyArray1::<f32>::zeros(py, PATH_OBS_DIM, false);
         let a = action.as_slice()?.to_vec();
-        let out = {
-            let mut w = obs.readwrite();
-            let o = w.as_slice_mut()?;
-            let inner = &mut self.inner;
-            let mut buf = [0f32; PATH_OBS_DIM];
-            let r = py.detach(|| inner.step(&a, &mut buf)).py()?;
-            o.copy_from_slice(&buf);
-            r
-        };
+        let mut buf = vec![0f32; self.inner.obs_dim()];
+        let inner = &mut self.inner;
+        let out = py.detach(|| inner.step(&a, &mut buf)).py()?;
         let msg = self.inner.failure_message().map(str::to_string);
         Ok((
-            obs,
+            PyArray1::from_vec(py, buf),
             out.reward,
             out.terminated,
             out.truncated,
@@ -383,18 +432,21 @@ fn path_info_keys() -> Vec<&'static str> {
     PATH_INFO_KEYS.to_vec()
 }
 
-/// Lower and upper observation bounds of PathFollowing (float32 arrays).
+/// Lower and upper observation bounds of a path task for an `n_joints`
+/// robot, with the vessel entries if `vessel` (float32 arrays).
 #[pyfunction]
-#[pyo3(name = "path_obs_bounds")]
-fn path_obs_bounds_py(py: Python<'_>) -> Bounds<'_> {
-    let (lo, hi) = path_obs_bounds();
-    (PyArray1::from_slice(py, &lo), PyArray1::from_slice(py, &hi))
+#[pyo3(name = "path_obs_bounds", signature = (n_joints, vessel=false))]
+fn path_obs_bounds_py(py: Python<'_>, n_joints: usize, vessel: bool) -> Bounds<'_> {
+    let (lo, hi) = path_obs_bounds(n_joints, vessel);
+    (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
 }
 
-/// The default `PathFollowingConfig` as JSON text.
+/// The default config of `task` ("path_following" or "vessel_navigation") as JSON text.
 #[pyfunction]
-fn path_default_config() -> String {
-    serde_json::to_string(&PathFollowingConfig::default()).expect("config serializes")
+#[pyo3(signature = (task="path_following"))]
+fn path_default_config(task: &str) -> PyResult<String> {
+    let cfg = parse_path("{}", task)?;
+    Ok(serde_json::to_string(&cfg).expect("config serializes"))
 }
 
 pub(crate) fn register_path(m: &Bound<'_, PyModule>) -> PyResult<()> {

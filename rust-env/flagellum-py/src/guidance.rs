@@ -4,8 +4,8 @@
 use crate::joint_control::{actuator, controller, parse};
 use flagellum_core::config::RobotConfig;
 use flagellum_core::guidance::{
-    ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, TrialConfig,
-    from_json, run_follow, run_follow_torque, run_trial,
+    ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, SpeedConfig,
+    SpeedPi, TrialConfig, from_json, run_follow, run_follow_torque, run_trial,
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -217,7 +217,43 @@ impl PyNestedController {
     }
 }
 
+/// The speed PI [4.47] with its anti-windup: beat-averaged forward speed in, alpha_w out.
+#[pyclass(name = "SpeedPi", module = "flagellum._core")]
+pub struct PySpeedPi {
+    inner: SpeedPi,
+}
+
+#[pymethods]
+impl PySpeedPi {
+    /// `config_json`: a SpeedConfig (JSON; `enabled` is ignored).
+    #[new]
+    fn new(config_json: &str) -> PyResult<Self> {
+        let cfg: SpeedConfig = from_json(config_json).py()?;
+        Ok(PySpeedPi {
+            inner: SpeedPi::new(&cfg).py()?,
+        })
+    }
+
+    /// One step: measured speed `v` (m/s) over sample time `h` (s); returns alpha_w.
+    fn update(&mut self, v: f64, h: f64) -> PyResult<f64> {
+        self.inner.update(v, h).py()
+    }
+
+    /// The last output alpha_w.
+    #[getter]
+    fn output(&self) -> f64 {
+        self.inner.output()
+    }
+
+    /// Integral of the speed error so far (m).
+    #[getter]
+    fn integral(&self) -> f64 {
+        self.inner.integral()
+    }
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySpeedPi>()?;
     m.add_function(wrap_pyfunction!(follow, m)?)?;
     m.add_function(wrap_pyfunction!(trial, m)?)?;
     m.add_function(wrap_pyfunction!(path_waypoints, m)?)?;

@@ -2,8 +2,8 @@
 //!
 //! * [`SwimEnv`]: the `Swim` task, joint torques in, "swim as fast as you can
 //!   along +x" out, configured like MuJoCo's Swimmer by default.
-//! * [`PathEnv`]: the `PathFollowing` task, waveform action mode (alpha_w,
-//!   phi_t) on the prescribed-shape joint level of the guidance module.
+//! * [`PathEnv`]: the `PathFollowing` and `VesselNavigation` tasks in the
+//!   `waveform`, `heading`, `joint` and `torque` action modes ([`Drive`]).
 //! * [`BatchEnv`]: M independent environments stepped in one call, in parallel
 //!   on a local rayon pool, writing into caller-provided flat buffers, with
 //!   autoreset handled here.
@@ -13,14 +13,15 @@
 //! exactly the results of M single environments with the same seeds.
 
 mod batch;
+mod drive;
+mod nav_config;
 mod path;
 mod swim;
 
 pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
-pub use path::{
-    PATH_INFO_KEYS, PATH_N_INFO, PATH_OBS_DIM, PathEnv, PathFollowingConfig, PathOutcome,
-    path_obs_bounds,
-};
+pub use drive::{Drive, JointServo, TorqueDrive};
+pub use nav_config::{ActionMode, PathFollowingConfig, TravelDirection, VesselTask};
+pub use path::{PATH_BASE_OBS, PATH_INFO_KEYS, PATH_N_INFO, PathEnv, PathOutcome, path_obs_bounds};
 pub use swim::{
     Failure, INFO_KEYS, N_INFO, StepOutcome, SwimConfig, SwimEnv, obs_bounds, obs_names,
 };

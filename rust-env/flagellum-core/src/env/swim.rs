@@ -103,13 +103,7 @@ impl Default for SwimConfig {
 impl SwimConfig {
     /// Parses a config from JSON text; errors name the field's dotted path.
     pub fn from_json(text: &str) -> Result<SwimConfig> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            let msg = e.into_inner().to_string();
-            let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
-            Error::config(path, msg)
-        })
+        crate::config::from_json_text(text)
     }
 
     /// Checks every field (the robot's included), naming the offender.
@@ -187,12 +181,12 @@ pub struct StepOutcome {
 }
 
 /// The torque-driven dynamics with the joint stops added to the action torque.
-struct LimitedTorque<'a> {
-    swimmer: &'a mut Swimmer,
-    action_torque: &'a [f64],
-    total: &'a mut [f64],
-    limit: f64,
-    stiffness: f64,
+pub(crate) struct LimitedTorque<'a> {
+    pub(crate) swimmer: &'a mut Swimmer,
+    pub(crate) action_torque: &'a [f64],
+    pub(crate) total: &'a mut [f64],
+    pub(crate) limit: f64,
+    pub(crate) stiffness: f64,
 }
 
 impl OdeSystem for LimitedTorque<'_> {

@@ -70,6 +70,8 @@ pub struct Vessel {
     profile: Profile,
     rate: FlowRate,
     phase: f64,
+    /// Factor on Q(t) (1 unless set by [`Vessel::with_flow_scale`]).
+    scale: f64,
 }
 
 impl Vessel {
@@ -116,12 +118,39 @@ impl Vessel {
             profile,
             rate,
             phase,
+            scale: 1.0,
         })
+    }
+
+    /// The same vessel with its flow rate multiplied by `scale` (finite, >= 0):
+    /// a weaker copy of a physiological beat, same waveform and phase.
+    pub fn with_flow_scale(mut self, scale: f64) -> Result<Vessel> {
+        crate::error::require_non_negative("flow_scale", scale)?;
+        self.scale *= scale;
+        Ok(self)
+    }
+
+    /// Time into the beat at t = 0 (s).
+    pub fn phase(&self) -> f64 {
+        self.phase
+    }
+
+    /// Period of the flow rate's beat (s); None for a steady flow.
+    pub fn beat_period(&self) -> Option<f64> {
+        match &self.rate {
+            FlowRate::Constant(_) => None,
+            FlowRate::Periodic(s) => Some(s.period()),
+        }
     }
 
     /// Lumen radius R (m).
     pub fn radius(&self) -> f64 {
         self.radius
+    }
+
+    /// The point on the axis (m).
+    pub fn axis_point(&self) -> Vector2<f64> {
+        self.point
     }
 
     /// Unit axis direction e (downstream).
@@ -137,7 +166,8 @@ impl Vessel {
     /// The flow rate Q (m^3/s) and dQ/dt at time t (s) (phase applied).
     #[inline]
     pub fn flow_rate(&self, t: f64) -> (f64, f64) {
-        self.rate.eval(t + self.phase)
+        let (q, dq) = self.rate.eval(t + self.phase);
+        (self.scale * q, self.scale * dq)
     }
 
     /// Mean velocity U = Q / (pi R^2) (m/s) and dU/dt at time t.

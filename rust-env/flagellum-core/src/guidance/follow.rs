@@ -416,11 +416,5 @@ impl Unwrapper {
 /// [`ControllerConfig`]) from JSON; unknown fields are rejected and errors
 /// name the field's dotted path.
 pub fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let msg = e.into_inner().to_string();
-        let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
-        Error::config(path, msg)
-    })
+    crate::config::from_json_text(text)
 }

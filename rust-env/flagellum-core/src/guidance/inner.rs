@@ -59,8 +59,11 @@ pub trait InnerLoop {
 /// s = (t - t0) / h, whose rate includes (A1 - A0) / h. A jump of the shape
 /// without its rate would move the tail without any reaction on the body and
 /// could propel the robot for free.
+#[derive(Debug, Clone)]
 pub struct PrescribedLoop {
     swimmer: Swimmer,
+    /// phi_t and alpha_w of the config, restored by [`PrescribedLoop::restart`].
+    initial: GaitCommand,
     reference: WaveformReference,
     /// The reference at the previous alpha_w (for blending a change).
     previous: WaveformReference,
@@ -130,21 +133,27 @@ impl PrescribedLoop {
     /// Builds the robot and its waveform from `cfg` (validated), starting at
     /// rest in pose (theta_head, q) at t = 0 with phi_t = `cfg.waveform.phi_t`.
     pub fn new(cfg: &RobotConfig, theta_head: f64, q: [f64; 2]) -> Result<PrescribedLoop> {
-        let swimmer = Swimmer::from_config(cfg)?;
-        if !(theta_head.is_finite() && q[0].is_finite() && q[1].is_finite()) {
-            return Err(Error::input("start", "initial pose must be finite"));
-        }
+        let mut lp = PrescribedLoop::with_swimmer(Swimmer::from_config(cfg)?, cfg)?;
+        lp.restart(theta_head, q, 0.0)?;
+        Ok(lp)
+    }
+
+    /// Builds the loop on an already built `swimmer` (its flow field, e.g. a
+    /// cardiovascular flow table, is kept as is) with the waveform and RK4 step
+    /// of `cfg`, at rest in the pose (0, [0, 0]) at t = 0; see [`PrescribedLoop::restart`].
+    pub fn with_swimmer(swimmer: Swimmer, cfg: &RobotConfig) -> Result<PrescribedLoop> {
         let mut wave = cfg.waveform.clone();
         let phi = wave.phi_t;
         wave.phi_t = 0.0;
         let reference = WaveformReference::new(&wave, &swimmer.links().length)?;
         let previous = reference.clone();
-        let mut body = vec![0.0; swimmer.body_state_dim()];
-        body[0] = theta_head;
-        body[1] = q[0];
-        body[2] = q[1];
+        let body = vec![0.0; swimmer.body_state_dim()];
         let nj = swimmer.n_joints();
         Ok(PrescribedLoop {
+            initial: GaitCommand {
+                phi_t: phi,
+                alpha_w: reference.alpha_w(),
+            },
             rk4: Rk4::new(body.len()),
             body,
             swimmer,
@@ -158,6 +167,47 @@ impl PrescribedLoop {
             alphaddot: vec![0.0; nj],
             blend: [vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]],
         })
+    }
+
+    /// Starts over at time `t0` (s) with the head in pose (theta_head, q), the
+    /// body at rest (medium Re) and the config's phi_t and alpha_w; the shape
+    /// is the waveform's at `t0`, so a nonzero `t0` starts mid-beat.
+    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        if !(theta_head.is_finite() && q[0].is_finite() && q[1].is_finite() && t0.is_finite()) {
+            return Err(Error::input(
+                "start",
+                "initial pose and time must be finite",
+            ));
+        }
+        self.body.fill(0.0);
+        self.body[0] = theta_head;
+        self.body[1] = q[0];
+        self.body[2] = q[1];
+        self.t = t0;
+        self.phi = self.initial.phi_t;
+        self.reference.set_alpha_w(self.initial.alpha_w);
+        self.previous.set_alpha_w(self.initial.alpha_w);
+        Ok(())
+    }
+
+    /// The robot (geometry, fluid, flow).
+    pub fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    /// Joint angles and rates (rad, rad/s) now, tail joint first.
+    pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        let t = self.t;
+        self.system(0.0, 1.0, false).shape(t);
+        (&self.alpha, &self.alphadot)
+    }
+
+    /// Generalized coordinates z (link angles, head position) now.
+    pub fn coordinates(&mut self) -> Result<Vec<f64>> {
+        let t = self.t;
+        self.system(0.0, 1.0, false).shape(t);
+        self.swimmer
+            .pose_to_z(self.body[0], [self.body[1], self.body[2]], &self.alpha)
     }
 
     /// The waveform's shape.
@@ -252,40 +302,53 @@ impl InnerLoop for PrescribedLoop {
 
     fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.t;
-        let body = self.body.clone();
-        let mut sys = self.system(0.0, 1.0, false);
-        sys.shape(t);
-        let (a, ad, add) = (
-            self.alpha.clone(),
-            self.alphadot.clone(),
-            self.alphaddot.clone(),
-        );
-        let sw = &mut self.swimmer;
-        let (z, zdot) = sw.prescribed_full_state(t, &body, &a, &ad, &add)?;
-        let zddot = if sw.model() == Model::MediumRe {
-            // Body accelerations from the dynamics, joint accelerations from the shape
-            // (the same reconstruction as sim::run_prescribed).
-            let n = sw.n_links();
-            let mut dbody = vec![0.0; body.len()];
-            sw.prescribed_rhs(t, &body, &a, &ad, &add, &mut dbody)?;
-            let mut zdd = vec![0.0; n + 2];
-            let mut acc = 0.0;
-            for i in (0..n).rev() {
-                zdd[i] = dbody[3] + acc;
-                if i > 0 {
-                    acc -= add[i - 1];
-                }
-            }
-            zdd[n] = dbody[4];
-            zdd[n + 1] = dbody[5];
-            Some(zdd)
-        } else {
-            None
-        };
-        let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
-        let p = sw.power(t, &z, &zdot, &u)?;
-        Ok((p.joint.iter().sum(), p.dissipated))
+        self.system(0.0, 1.0, false).shape(t);
+        prescribed_power(
+            &mut self.swimmer,
+            t,
+            &self.body,
+            &self.alpha,
+            &self.alphadot,
+            &self.alphaddot,
+        )
     }
+}
+
+/// (Total joint power, fluid dissipation) (W) of a prescribed-shape state:
+/// body state `body`, shape (alpha, alphadot, alphaddot) at time `t`. The
+/// joint torques are those that make the motion happen; at medium Re the body
+/// accelerations come from the dynamics and the joint accelerations from the
+/// shape (the reconstruction of `sim::run_prescribed`).
+pub(crate) fn prescribed_power(
+    sw: &mut Swimmer,
+    t: f64,
+    body: &[f64],
+    a: &[f64],
+    ad: &[f64],
+    add: &[f64],
+) -> Result<(f64, f64)> {
+    let (z, zdot) = sw.prescribed_full_state(t, body, a, ad, add)?;
+    let zddot = if sw.model() == Model::MediumRe {
+        let n = sw.n_links();
+        let mut dbody = vec![0.0; body.len()];
+        sw.prescribed_rhs(t, body, a, ad, add, &mut dbody)?;
+        let mut zdd = vec![0.0; n + 2];
+        let mut acc = 0.0;
+        for i in (0..n).rev() {
+            zdd[i] = dbody[3] + acc;
+            if i > 0 {
+                acc -= add[i - 1];
+            }
+        }
+        zdd[n] = dbody[4];
+        zdd[n + 1] = dbody[5];
+        Some(zdd)
+    } else {
+        None
+    };
+    let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+    let p = sw.power(t, &z, &zdot, &u)?;
+    Ok((p.joint.iter().sum(), p.dissipated))
 }
 
 #[cfg(test)]

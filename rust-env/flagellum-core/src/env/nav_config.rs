@@ -1,0 +1,363 @@
+//! Configuration of the path tasks (`PathFollowing`, `VesselNavigation`):
+//! one struct for both, the vessel task being the one with a [`VesselTask`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::cardio::{CvsParams, FlowSite};
+use crate::config::RobotConfig;
+use crate::error::{Error, Result, require_in_range, require_non_negative, require_positive};
+use crate::fluid::FlowConfig;
+use crate::fluid::{FlowRateConfig, PhysiologicalVessel, Profile};
+use crate::guidance::{RandomPathConfig, SpeedConfig};
+use crate::waveform::{Discretization, WaveShape};
+
+/// What the agent sets (ENVS.md, "Actions"); every action value is in [-1, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// (alpha_w, phi_t): the fractional order and the turning offset; the
+    /// joints follow the waveform exactly.
+    #[default]
+    Waveform,
+    /// A heading offset relative to the current segment's direction; the
+    /// heading law [4.54] and the speed PI [4.47] stay classical.
+    Heading,
+    /// Joint angle references, reached by ideal servos over each decision.
+    Joint,
+    /// Joint torques.
+    Torque,
+}
+
+/// Which way the vessel path goes relative to the flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TravelDirection {
+    /// Downstream or upstream with equal probability, per episode.
+    #[default]
+    Random,
+    /// With the flow.
+    Downstream,
+    /// Against the flow.
+    Upstream,
+}
+
+/// The `VesselNavigation` scene: a straight vessel along x through the
+/// origin with pulsatile flow toward +x, and waypoints along its lumen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VesselTask {
+    /// Lumen radius R (m), > 0. Default 0.25 (holds the 6-link robot's
+    /// 0.16 m beat excursion; docs/vessel.md).
+    pub radius: f64,
+    /// Velocity profile. Default Poiseuille.
+    pub profile: Profile,
+    /// Q(t). Default: the cardiovascular model's settled beat at the
+    /// descending aorta (R_p = 10 mm, blood), mapped to the platform keeping Re and Wo.
+    pub flow_rate: FlowRateConfig,
+    /// Factor on Q(t), in [0, 1]. Default 0.01: the similar flow's mean
+    /// centre-line speed is 0.42 m/s, 11 times the robot's best speed; at 1 %
+    /// it is 4.2 mm/s, with a 48 mm/s systolic peak, against the robot's ~28 mm/s.
+    pub flow_scale: f64,
+    /// Downstream, upstream or random per episode. Default random.
+    pub direction: TravelDirection,
+    /// Path length along the axis (m), > 0. Default 2.
+    pub length: f64,
+    /// Number of segments, 1..=100. Default 4.
+    pub n_segments: usize,
+    /// Largest lateral offset of a waypoint from the axis, as a fraction of R,
+    /// in [0, 0.9]. Default 0.2.
+    pub lateral: f64,
+    /// Start each episode at a uniformly random cardiac phase. Default true.
+    pub random_phase: bool,
+}
+
+impl Default for VesselTask {
+    fn default() -> Self {
+        VesselTask {
+            radius: 0.25,
+            profile: Profile::Poiseuille,
+            flow_rate: FlowRateConfig::Cardio {
+                model: Box::new(CvsParams::default()),
+                site: FlowSite::DescendingAorta,
+                vessel: PhysiologicalVessel {
+                    radius: 0.01,
+                    viscosity: 3.5e-3,
+                    density: 1060.0,
+                },
+            },
+            flow_scale: 0.01,
+            direction: TravelDirection::Random,
+            length: 2.0,
+            n_segments: 4,
+            lateral: 0.2,
+            random_phase: true,
+        }
+    }
+}
+
+impl VesselTask {
+    /// Checks every field (not the flow rate, checked when built), naming it as `vessel.{field}`.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("vessel.radius", self.radius)?;
+        require_in_range("vessel.flow_scale", self.flow_scale, 0.0, 1.0)?;
+        require_positive("vessel.length", self.length)?;
+        if !(1..=100).contains(&self.n_segments) {
+            return Err(Error::config(
+                "vessel.n_segments",
+                format!("must be in [1, 100], got {}", self.n_segments),
+            ));
+        }
+        require_in_range("vessel.lateral", self.lateral, 0.0, 0.9)
+    }
+
+    /// The flow field config (axis through the origin along +x, phase 0).
+    pub fn flow(&self) -> FlowConfig {
+        FlowConfig::Vessel {
+            radius: self.radius,
+            axis_point: [0.0, 0.0],
+            axis_direction: [1.0, 0.0],
+            profile: self.profile,
+            phase: 0.0,
+            flow_rate: self.flow_rate.clone(),
+        }
+    }
+}
+
+/// Configuration of a path-task environment; every field has a default,
+/// unknown fields are rejected. `vessel = None` is `PathFollowing`,
+/// `Some` is `VesselNavigation` (then `path` is unused).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PathFollowingConfig {
+    /// The robot. Default: the built-in `six_link` robot with the fractional
+    /// waveform and the projection discretization (20x cheaper than fitting).
+    pub robot: RobotConfig,
+    /// What the agent sets. Default waveform.
+    pub action_mode: ActionMode,
+    /// Duration of one decision (s), > 0. Default 0.5 (a quarter beat).
+    pub control_dt: f64,
+    /// Sub-step of a decision (s), in (0, control_dt]: the heading mode's
+    /// control sample time and the spacing of waypoint and wall checks; the
+    /// decision is split into round(control_dt / inner_dt) equal sub-steps. Default 0.05.
+    pub inner_dt: f64,
+    /// The random path generator; its `seed` is drawn per episode. Default:
+    /// 4 segments of 0.5-1.0 m turning by up to 45 deg.
+    pub path: RandomPathConfig,
+    /// The vessel scene (`VesselNavigation`); None for `PathFollowing`.
+    pub vessel: Option<VesselTask>,
+    /// Acceptance radius r_a of a waypoint (m), > 0. Default 0.1.
+    pub acceptance_radius: f64,
+    /// Also accept a waypoint past its half-plane (Algorithm 1). Default true.
+    pub half_plane: bool,
+    /// LOS lookahead Delta (m) of the observation's LOS heading, > 0. Default 0.3.
+    pub lookahead: f64,
+    /// Largest turning offset phi_max (rad), in (0, pi/2]. Default 0.8.
+    pub phi_max: f64,
+    /// Heading mode: largest heading offset (rad), in (0, pi]. Default pi/3.
+    pub heading_max: f64,
+    /// Heading mode: heading gain K_ph [4.54]; default 2 L (1.4 for the 6-link robot).
+    pub k_ph: Option<f64>,
+    /// Heading mode: the speed PI [4.47] (enabled by default, set-point 25 mm/s).
+    pub speed: SpeedConfig,
+    /// Joint mode: joint reference at action +-1 (rad), in (0, 3]. Default 1.
+    pub joint_max: f64,
+    /// Torque mode: joint torque at action +-1 (N m), > 0. Default 5e-4
+    /// (about 1.5 times the peak joint torque of the 6-link robot's harmonic beat).
+    pub max_torque: f64,
+    /// Torque mode: joint limit (rad) of the spring stops, in [1e-6, 3]. Default 100 deg.
+    pub joint_limit: f64,
+    /// Torque mode: stop stiffness (N m/rad), >= 0; default 10 max_torque per rad.
+    pub joint_limit_stiffness: Option<f64>,
+    /// Half-width of the corridor around the current segment (m), > 0.
+    /// Default 0.5 (PathFollowing), 1.0 (VesselNavigation, where the wall bounds first).
+    pub corridor: f64,
+    /// Weight of the progress term (per body length). Default 1.
+    pub progress_weight: f64,
+    /// Weight of the cross-track term (per body length per decision). Default 0.1.
+    pub cross_track_weight: f64,
+    /// Weight of the energy term (per J). Default 0.
+    pub energy_weight: f64,
+    /// Bonus per waypoint reached. Default 1.
+    pub waypoint_bonus: f64,
+    /// Penalty for leaving the corridor. Default 10.
+    pub corridor_penalty: f64,
+    /// Penalty for touching the vessel wall. Default 10.
+    pub wall_penalty: f64,
+    /// Half-width of the uniform noise on the start heading (rad), in [0, 1]. Default 0.1.
+    pub reset_noise_scale: f64,
+    /// Decisions before truncation; 0 disables it. Default 600 (300 s).
+    pub max_episode_steps: u64,
+}
+
+impl Default for PathFollowingConfig {
+    fn default() -> Self {
+        let mut robot = crate::config::builtin("six_link").expect("the built-in six_link parses");
+        robot.waveform.shape = WaveShape::Fractional;
+        robot.waveform.discretization = Discretization::Projection;
+        PathFollowingConfig {
+            robot,
+            action_mode: ActionMode::Waveform,
+            control_dt: 0.5,
+            inner_dt: 0.05,
+            path: RandomPathConfig::default(),
+            vessel: None,
+            acceptance_radius: 0.1,
+            half_plane: true,
+            lookahead: 0.3,
+            phi_max: 0.8,
+            heading_max: std::f64::consts::FRAC_PI_3,
+            k_ph: None,
+            speed: SpeedConfig {
+                enabled: true,
+                ..SpeedConfig::default()
+            },
+            joint_max: 1.0,
+            max_torque: 5e-4,
+            joint_limit: 100f64.to_radians(),
+            joint_limit_stiffness: None,
+            corridor: 0.5,
+            progress_weight: 1.0,
+            cross_track_weight: 0.1,
+            energy_weight: 0.0,
+            waypoint_bonus: 1.0,
+            corridor_penalty: 10.0,
+            wall_penalty: 10.0,
+            reset_noise_scale: 0.1,
+            max_episode_steps: 600,
+        }
+    }
+}
+
+/// Overlays `over` on `base` (objects merged key by key, recursively; an
+/// object with a different `kind` tag, or any other value, replaces).
+fn overlay(base: &mut serde_json::Value, over: serde_json::Value) {
+    use serde_json::Value;
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            let same_kind = match (b.get("kind"), o.get("kind")) {
+                (Some(x), Some(y)) => x == y,
+                _ => true,
+            };
+            if !same_kind {
+                *b = o;
+                return;
+            }
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => overlay(slot, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+impl PathFollowingConfig {
+    /// The `VesselNavigation` defaults: the `PathFollowing` ones with the
+    /// default [`VesselTask`] and a 1 m corridor.
+    pub fn vessel_navigation() -> PathFollowingConfig {
+        PathFollowingConfig {
+            vessel: Some(VesselTask::default()),
+            corridor: 1.0,
+            ..PathFollowingConfig::default()
+        }
+    }
+
+    /// Parses JSON text over the `PathFollowing` defaults; errors name the field's dotted path.
+    pub fn from_json(text: &str) -> Result<PathFollowingConfig> {
+        Self::from_json_over(text, &PathFollowingConfig::default())
+    }
+
+    /// Parses JSON text laid over `defaults` (nested tables merge key by key;
+    /// a tagged table of another `kind` replaces); errors name the field's path.
+    pub fn from_json_over(
+        text: &str,
+        defaults: &PathFollowingConfig,
+    ) -> Result<PathFollowingConfig> {
+        let over: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| Error::config("config", e.to_string()))?;
+        let mut base = serde_json::to_value(defaults).expect("configs serialize");
+        if over.get("vessel").is_some_and(|v| v.is_object()) && base["vessel"].is_null() {
+            base["vessel"] = serde_json::to_value(VesselTask::default()).expect("serializes");
+        }
+        overlay(&mut base, over);
+        crate::config::from_json_value(base)
+    }
+
+    /// Checks every field, naming the offender.
+    pub fn validate(&self) -> Result<()> {
+        let (_, joints) = self.robot.resolve()?;
+        match self.action_mode {
+            ActionMode::Waveform | ActionMode::Heading => {
+                if self.robot.waveform.shape != WaveShape::Fractional {
+                    return Err(Error::config(
+                        "robot.waveform.shape",
+                        "the waveform and heading action modes set alpha_w: the shape must be \"fractional\"",
+                    ));
+                }
+            }
+            ActionMode::Joint | ActionMode::Torque => {
+                if let Some(k) = joints.actuated.iter().position(|a| !a) {
+                    return Err(Error::config(
+                        format!("robot.joints.actuated[{k}]"),
+                        "the joint and torque action modes need every joint actuated",
+                    ));
+                }
+            }
+        }
+        require_positive("control_dt", self.control_dt)?;
+        require_in_range("inner_dt", self.inner_dt, 1e-6, self.control_dt)?;
+        if self.control_dt / self.inner_dt > 100_000.0 {
+            return Err(Error::config(
+                "inner_dt",
+                "control_dt / inner_dt must be at most 100000",
+            ));
+        }
+        match &self.vessel {
+            None => self.path.validate("path")?,
+            Some(v) => {
+                v.validate()?;
+                if self.robot.fluid.flow != FlowConfig::Rest {
+                    return Err(Error::config(
+                        "robot.fluid.flow",
+                        "VesselNavigation sets the flow itself: give it under `vessel`",
+                    ));
+                }
+            }
+        }
+        require_positive("acceptance_radius", self.acceptance_radius)?;
+        require_positive("lookahead", self.lookahead)?;
+        require_in_range("phi_max", self.phi_max, 1e-6, std::f64::consts::FRAC_PI_2)?;
+        require_in_range("heading_max", self.heading_max, 1e-6, std::f64::consts::PI)?;
+        if let Some(k) = self.k_ph {
+            require_positive("k_ph", k)?;
+        }
+        self.speed.validate("speed")?;
+        require_in_range("joint_max", self.joint_max, 1e-6, 3.0)?;
+        require_positive("max_torque", self.max_torque)?;
+        require_in_range("joint_limit", self.joint_limit, 1e-6, 3.0)?;
+        if let Some(k) = self.joint_limit_stiffness {
+            require_non_negative("joint_limit_stiffness", k)?;
+        }
+        require_positive("corridor", self.corridor)?;
+        require_non_negative("progress_weight", self.progress_weight)?;
+        require_non_negative("cross_track_weight", self.cross_track_weight)?;
+        require_non_negative("energy_weight", self.energy_weight)?;
+        require_non_negative("waypoint_bonus", self.waypoint_bonus)?;
+        require_non_negative("corridor_penalty", self.corridor_penalty)?;
+        require_non_negative("wall_penalty", self.wall_penalty)?;
+        require_in_range("reset_noise_scale", self.reset_noise_scale, 0.0, 1.0)
+    }
+
+    /// Action values per decision for an `n_joints` robot.
+    pub fn action_dim(&self, n_joints: usize) -> usize {
+        match self.action_mode {
+            ActionMode::Waveform => 2,
+            ActionMode::Heading => 1,
+            ActionMode::Joint | ActionMode::Torque => n_joints,
+        }
+    }
+}
