@@ -1,0 +1,489 @@
+"""Top-view rasterizer of the navigation tasks (pure numpy, no display needed).
+
+:func:`draw_navigation` draws, in a fixed world frame with equal aspect, a metric grid,
+the waypoint path (segments already passed dimmer), the waypoints (the target
+highlighted) with their acceptance circles, the head's trail, the robot (head red, tail
+blue, as :mod:`.render`), the vessel's walls with the lumen shaded, and in the top-right
+corner a flow panel: an arrow along the flow whose length is the centre-line speed over
+the beat's largest speed, the speed in text, and a bar filled to the cardiac phase. A
+scale bar (one grid step, labelled) sits bottom-left. Every primitive is a numpy mask over
+its pixel bounding box, or a stamp along a densely sampled polyline, so a 640x480 frame
+takes a few milliseconds. :class:`.render.HumanViewer` shows these frames as is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .render import BACKGROUND, GRID, HEAD, JOINT, TAIL
+
+LUMEN = np.array([222, 234, 248], dtype=np.uint8)
+WALL = np.array([150, 70, 70], dtype=np.uint8)
+PATH = np.array([70, 70, 70], dtype=np.uint8)
+PATH_DONE = np.array([190, 190, 185], dtype=np.uint8)
+WAYPOINT = np.array([30, 140, 60], dtype=np.uint8)
+WAYPOINT_DONE = np.array([160, 200, 170], dtype=np.uint8)
+TARGET = np.array([240, 150, 0], dtype=np.uint8)
+ACCEPTANCE = np.array([110, 185, 125], dtype=np.uint8)
+TRAIL = np.array([130, 90, 180], dtype=np.uint8)
+ARROW = np.array([0, 120, 170], dtype=np.uint8)
+PHASE = np.array([200, 60, 140], dtype=np.uint8)
+PANEL = np.array([255, 255, 255], dtype=np.uint8)
+PANEL_EDGE = np.array([160, 160, 160], dtype=np.uint8)
+TEXT = np.array([30, 30, 30], dtype=np.uint8)
+
+_PALETTE = np.stack([BACKGROUND, LUMEN, GRID, WALL])
+
+#: Smallest robot radius drawn, in pixels (the robot stays at least 2 px wide).
+MIN_ROBOT_RADIUS_PX = 1.25
+
+
+@dataclass(frozen=True)
+class PixelMap:
+    """World (m) to pixel mapping: column j at x = cx + (j - (W-1)/2) m_per_px, row i at
+    y = cy - (i - (H-1)/2) m_per_px (y up in the world, rows down in the image)."""
+
+    cx: float
+    cy: float
+    m_per_px: float
+    width: int
+    height: int
+
+    @classmethod
+    def from_view(cls, view: tuple[float, float, float, float], width: int, height: int):
+        """Equal-aspect map showing at least ``view`` = (xmin, xmax, ymin, ymax), centred on it."""
+        xmin, xmax, ymin, ymax = view
+        mpp = max((xmax - xmin) / width, (ymax - ymin) / height)
+        return cls(0.5 * (xmin + xmax), 0.5 * (ymin + ymax), mpp, width, height)
+
+    def to_px(self, xy: np.ndarray) -> np.ndarray:
+        """World points (..., 2) in m to (..., 2) float pixel coordinates (column, row)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        col = (xy[..., 0] - self.cx) / self.m_per_px + (self.width - 1) / 2
+        row = (self.height - 1) / 2 - (xy[..., 1] - self.cy) / self.m_per_px
+        return np.stack([col, row], axis=-1)
+
+    def xs(self) -> np.ndarray:
+        """World x (m) of every pixel column."""
+        return self.cx + (np.arange(self.width) - (self.width - 1) / 2) * self.m_per_px
+
+    def ys(self) -> np.ndarray:
+        """World y (m) of every pixel row."""
+        return self.cy - (np.arange(self.height) - (self.height - 1) / 2) * self.m_per_px
+
+
+# ---------------------------------------------------------------- input checks
+
+
+def _array(name: str, value, shape: tuple[int | None, ...]) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"invalid input `{name}`: not a numeric array ({exc})") from None
+    want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+    if a.ndim != len(shape) or any(
+        s is not None and s != d for s, d in zip(shape, a.shape, strict=True)
+    ):
+        raise ValueError(f"invalid input `{name}`: shape must be {want}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"invalid input `{name}`: every value must be finite")
+    return a
+
+
+def _scalar(name: str, value, lo: float | None = None, strict: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid input `{name}`: must be a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"invalid input `{name}`: must be finite, got {v}")
+    if lo is not None and (v < lo or (strict and v == lo)):
+        raise ValueError(f"invalid input `{name}`: must be {'>' if strict else '>='} {lo}, got {v}")
+    return v
+
+
+# ---------------------------------------------------------------- primitives
+
+
+def _fill(img: np.ndarray, r0: int, c0: int, mask: np.ndarray, colour: np.ndarray) -> None:
+    """Paints ``colour`` where ``mask`` (a window whose top-left pixel is (r0, c0)) is set."""
+    h, w = img.shape[:2]
+    rr0, cc0 = max(r0, 0), max(c0, 0)
+    rr1, cc1 = min(r0 + mask.shape[0], h), min(c0 + mask.shape[1], w)
+    if rr1 <= rr0 or cc1 <= cc0:
+        return
+    sub = mask[rr0 - r0 : rr1 - r0, cc0 - c0 : cc1 - c0]
+    img[rr0:rr1, cc0:cc1][sub] = colour
+
+
+def _capsule(img: np.ndarray, a: np.ndarray, b: np.ndarray, r: float, colour) -> None:
+    """Fills the pixels within ``r`` px of segment a-b (pixel coordinates (col, row))."""
+    lo = np.floor(np.minimum(a, b) - r).astype(int)
+    hi = np.ceil(np.maximum(a, b) + r).astype(int)
+    h, w = img.shape[:2]
+    if hi[0] < 0 or hi[1] < 0 or lo[0] >= w or lo[1] >= h:
+        return
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, [w - 1, h - 1])
+    cols = np.arange(lo[0], hi[0] + 1, dtype=np.float64)[None, :]
+    rows = np.arange(lo[1], hi[1] + 1, dtype=np.float64)[:, None]
+    ab = b - a
+    den = float(ab @ ab)
+    if den > 0:
+        s = np.clip(((cols - a[0]) * ab[0] + (rows - a[1]) * ab[1]) / den, 0.0, 1.0)
+    else:
+        s = np.zeros((1, 1))
+    d2 = (cols - a[0] - s * ab[0]) ** 2 + (rows - a[1] - s * ab[1]) ** 2
+    _fill(img, lo[1], lo[0], d2 <= r * r, colour)
+
+
+def _stamp(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    k = int(np.ceil(radius))
+    dr, dc = np.mgrid[-k : k + 1, -k : k + 1]
+    keep = dr**2 + dc**2 <= radius * radius + 1e-9
+    return dr[keep], dc[keep]
+
+
+def _stroke(img: np.ndarray, pts: np.ndarray, radius: float, colour) -> None:
+    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line: samples it
+    every half pixel and stamps a disc at every sample."""
+    pts = np.asarray(pts, dtype=np.float64)
+    if len(pts) == 0:
+        return
+    seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    n = max(int(np.ceil(s[-1] / 0.5)) + 1, 1)
+    q = np.linspace(0.0, s[-1], n)
+    c = np.rint(np.interp(q, s, pts[:, 0])).astype(np.int64)
+    r = np.rint(np.interp(q, s, pts[:, 1])).astype(np.int64)
+    dr, dc = _stamp(radius)
+    rr = (r[:, None] + dr[None, :]).ravel()
+    cc = (c[:, None] + dc[None, :]).ravel()
+    h, w = img.shape[:2]
+    ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+    img[rr[ok], cc[ok]] = colour
+
+
+def _ring(img, centre, r, radius, colour) -> None:
+    n = max(int(2 * np.pi * r / 2.0), 16)
+    t = np.linspace(0.0, 2 * np.pi, n + 1)
+    _stroke(img, centre + r * np.stack([np.cos(t), np.sin(t)], axis=1), radius, colour)
+
+
+def _triangle(img, p0, p1, p2, colour) -> None:
+    pts = np.array([p0, p1, p2], dtype=np.float64)
+    lo = np.floor(pts.min(axis=0)).astype(int)
+    hi = np.ceil(pts.max(axis=0)).astype(int)
+    cols = np.arange(lo[0], hi[0] + 1, dtype=np.float64)[None, :]
+    rows = np.arange(lo[1], hi[1] + 1, dtype=np.float64)[:, None]
+
+    def edge(a, b):
+        return (b[0] - a[0]) * (rows - a[1]) - (b[1] - a[1]) * (cols - a[0])
+
+    e = [edge(pts[0], pts[1]), edge(pts[1], pts[2]), edge(pts[2], pts[0])]
+    inside = ((e[0] >= 0) & (e[1] >= 0) & (e[2] >= 0)) | ((e[0] <= 0) & (e[1] <= 0) & (e[2] <= 0))
+    _fill(img, lo[1], lo[0], inside, colour)
+
+
+def _rect(img, r0: int, c0: int, h: int, w: int, colour) -> None:
+    _fill(img, r0, c0, np.ones((max(h, 0), max(w, 0)), dtype=bool), colour)
+
+
+# 5-row bitmap glyphs for the labels (digits, sign, units).
+_GLYPHS = {
+    "0": ["###", "#.#", "#.#", "#.#", "###"],
+    "1": [".#.", "##.", ".#.", ".#.", "###"],
+    "2": ["###", "..#", "###", "#..", "###"],
+    "3": ["###", "..#", "###", "..#", "###"],
+    "4": ["#.#", "#.#", "###", "..#", "..#"],
+    "5": ["###", "#..", "###", "..#", "###"],
+    "6": ["###", "#..", "###", "#.#", "###"],
+    "7": ["###", "..#", "..#", "..#", "..#"],
+    "8": ["###", "#.#", "###", "#.#", "###"],
+    "9": ["###", "#.#", "###", "..#", "###"],
+    ".": [".", ".", ".", ".", "#"],
+    "-": ["...", "...", "###", "...", "..."],
+    "+": ["...", ".#.", "###", ".#.", "..."],
+    " ": ["..", "..", "..", "..", ".."],
+    "/": ["..#", "..#", ".#.", "#..", "#.."],
+    "m": [".....", ".....", "##.#.", "#.#.#", "#.#.#"],
+    "s": ["...", ".##", "#..", "..#", "##."],
+    "a": ["...", "##.", "..#", "#.#", "###"],
+    "b": ["#..", "#..", "##.", "#.#", "##."],
+    "e": ["...", ".#.", "#.#", "##.", ".##"],
+    "f": [".##", "#..", "##.", "#..", "#.."],
+    "l": ["#", "#", "#", "#", "#"],
+    "o": ["...", ".#.", "#.#", "#.#", ".#."],
+    "t": [".#.", "###", ".#.", ".#.", "..#"],
+    "w": [".....", ".....", "#...#", "#.#.#", ".#.#."],
+}
+_GLYPH_MASKS = {k: np.array([[c == "#" for c in row] for row in v]) for k, v in _GLYPHS.items()}
+
+
+def _text(img, r0: int, c0: int, text: str, colour, scale: int = 1) -> int:
+    """Writes ``text`` with its top-left at (r0, c0); returns the width used (px)."""
+    gap = np.zeros((5, 1), dtype=bool)
+    mask = np.concatenate([m for ch in text for m in (_GLYPH_MASKS[ch], gap)], axis=1)
+    if scale > 1:
+        mask = np.kron(mask, np.ones((scale, scale), dtype=bool))
+    _fill(img, r0, c0, mask, colour)
+    return mask.shape[1]
+
+
+def _text_width(text: str, scale: int = 1) -> int:
+    return sum((_GLYPH_MASKS[ch].shape[1] + 1) * scale for ch in text)
+
+
+def nice_step(span: float) -> float:
+    """The grid step (m): the smallest 1, 2 or 5 times a power of ten >= ``span`` / 6."""
+    raw = span / 6.0
+    e = np.floor(np.log10(raw))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10**e >= raw * (1 - 1e-9):
+            return float(m * 10**e)
+    return float(10 ** (e + 1))  # pragma: no cover (the loop always returns)
+
+
+# ---------------------------------------------------------------- scene
+
+
+def default_view(
+    poses: np.ndarray,
+    lengths: np.ndarray,
+    waypoints: np.ndarray,
+    acceptance_radius: float,
+    trail: np.ndarray | None = None,
+    vessel: tuple[np.ndarray, np.ndarray, float] | None = None,
+) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) m fitting the waypoints, the robot, the trail and (when given)
+    the vessel's walls beside them, plus a margin of 15 % of the larger extent (at least
+    twice the acceptance radius and a fifth of a body length)."""
+    t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
+    half = 0.5 * lengths[:, None] * t
+    pts = [waypoints, poses[:, 1:3] - half, poses[:, 1:3] + half]
+    if trail is not None and len(trail):
+        pts.append(trail)
+    p = np.concatenate(pts)
+    if vessel is not None:
+        a, d, radius = vessel
+        n = np.array([-d[1], d[0]])
+        s = (p - a) @ d
+        for si in (s.min(), s.max()):
+            pts += [(a + si * d + radius * n)[None], (a + si * d - radius * n)[None]]
+        p = np.concatenate(pts)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    margin = max(0.15 * float((hi - lo).max()), 2 * acceptance_radius, 0.2 * lengths.sum())
+    return (lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin)
+
+
+def _flow_panel(img, direction_px, flow, cardiac_phase) -> None:
+    """The top-right panel: the flow arrow (anchored at the panel's arrow centre, length
+    ``arrow_max_px`` times speed / max speed), the speed text and the cardiac phase bar."""
+    h, w = img.shape[:2]
+    lmax = arrow_max_px(w, h)
+    pad = 6
+    pw = 2 * lmax + 2 * pad + 8
+    x0, y0 = w - pw - 8, 8
+    has_flow = flow is not None
+    bar_y = y0 + (2 * lmax + 2 * pad + 8 if has_flow else pad)
+    text_y = bar_y + 10
+    ph = (text_y + 5 + pad if has_flow else bar_y + 6 + pad) - y0
+    _rect(img, y0, x0, ph, pw, PANEL_EDGE)
+    _rect(img, y0 + 1, x0 + 1, ph - 2, pw - 2, PANEL)
+    if has_flow:
+        speed, vmax = flow
+        centre = arrow_anchor_px(w, h)
+        frac = 0.0 if vmax <= 0 else float(np.clip(speed / vmax, -1.0, 1.0))
+        length = frac * lmax
+        _capsule(img, centre, centre, 1.5, TEXT)
+        if abs(length) >= 1.0:
+            u = direction_px * np.sign(length)
+            tip = centre + abs(length) * u
+            head = min(8.0, abs(length))
+            base = tip - head * u
+            nrm = np.array([-u[1], u[0]])
+            _stroke(img, np.array([centre, base]), 1.0, ARROW)
+            _triangle(img, tip, base + 0.5 * head * nrm, base - 0.5 * head * nrm, ARROW)
+        label = f"{speed * 1e3:+.1f} mm/s" if max(vmax, abs(speed)) < 0.1 else f"{speed:+.3f} m/s"
+        _text(img, text_y, x0 + (pw - _text_width(label)) // 2, label, TEXT)
+        _text(img, y0 + pad - 2, x0 + pad - 2, "flow", TEXT)
+    if cardiac_phase is not None:
+        lw = _text(img, bar_y, x0 + pad, "beat", TEXT) + 3
+        bx, bw = x0 + pad + lw, pw - 2 * pad - lw
+        _rect(img, bar_y - 1, bx, 7, bw, PANEL_EDGE)
+        _rect(img, bar_y, bx + 1, 5, bw - 2, PANEL)
+        _rect(img, bar_y, bx + 1, 5, round(cardiac_phase * (bw - 2)), PHASE)
+
+
+def arrow_max_px(width: int, height: int) -> int:
+    """Length (px) of the flow arrow at the beat's largest speed."""
+    return max(12, min(width, height) // 10)
+
+
+def arrow_anchor_px(width: int, height: int) -> np.ndarray:
+    """(col, row) of the flow arrow's tail in a ``width`` x ``height`` frame."""
+    lmax = arrow_max_px(width, height)
+    pw = 2 * lmax + 2 * 6 + 8
+    return np.array([width - pw - 8 + pw / 2, 8 + 6 + lmax + 4], dtype=np.float64)
+
+
+def draw_navigation(
+    poses: np.ndarray,
+    lengths: np.ndarray,
+    radii: np.ndarray,
+    waypoints: np.ndarray,
+    target: int,
+    acceptance_radius: float,
+    trail: np.ndarray | None = None,
+    vessel: tuple[np.ndarray, np.ndarray, float] | None = None,
+    flow: tuple[float, float] | None = None,
+    cardiac_phase: float | None = None,
+    width: int = 640,
+    height: int = 480,
+    view: tuple[float, float, float, float] | None = None,
+) -> np.ndarray:
+    """Top view of a waypoint-navigation scene as an RGB ``uint8`` array (height, width, 3).
+
+    ``poses`` (N, 3) are the links' (theta rad, x m, y m), index 0 the tail tip, with
+    ``lengths`` and ``radii`` (N,) in m; ``waypoints`` (K+1, 2) m, the start first;
+    ``target`` the index of the current target (1..K, K+1 once all are reached);
+    ``acceptance_radius`` (m) is drawn around every waypoint not yet reached; ``trail``
+    (T, 2) past head positions (m); ``vessel`` = (axis point (2,), axis direction (2,),
+    radius m) draws both walls and shades the lumen; ``flow`` = (centre-line axial speed
+    now, signed, + along the axis direction; the beat's largest |speed|) in m/s draws the
+    arrow, ``cardiac_phase`` in [0, 1] the phase bar. ``view`` = (xmin, xmax, ymin, ymax) m
+    is widened on one axis to equal aspect (default :func:`default_view`). Bad input raises
+    ``ValueError`` naming the argument.
+    """
+    poses = _array("poses", poses, (None, 3))
+    n = len(poses)
+    if n == 0:
+        raise ValueError("invalid input `poses`: needs at least one link")
+    lengths = _array("lengths", lengths, (n,))
+    radii = _array("radii", radii, (n,))
+    if (lengths <= 0).any():
+        raise ValueError("invalid input `lengths`: every link length must be > 0")
+    if (radii < 0).any():
+        raise ValueError("invalid input `radii`: every radius must be >= 0")
+    waypoints = _array("waypoints", waypoints, (None, 2))
+    k1 = len(waypoints)
+    if k1 < 2:
+        raise ValueError(f"invalid input `waypoints`: needs the start and >= 1 waypoint, got {k1}")
+    if isinstance(target, bool) or not isinstance(target, (int, np.integer)):
+        raise ValueError(f"invalid input `target`: must be an int, got {target!r}")
+    target = int(target)
+    if not 1 <= target <= k1:
+        raise ValueError(f"invalid input `target`: must be in [1, {k1}], got {target}")
+    acceptance_radius = _scalar("acceptance_radius", acceptance_radius, 0.0)
+    if trail is not None:
+        trail = _array("trail", trail, (None, 2))
+    if vessel is not None:
+        try:
+            a, d, radius = vessel
+        except (TypeError, ValueError):
+            raise ValueError(
+                "invalid input `vessel`: must be (axis_point, axis_direction, radius)"
+            ) from None
+        a = _array("vessel", a, (2,))
+        d = _array("vessel", d, (2,))
+        nd = float(np.hypot(*d))
+        if abs(nd - 1.0) > 1e-6:
+            raise ValueError(
+                f"invalid input `vessel`: axis_direction must be a unit vector, got norm {nd}"
+            )
+        d = d / nd
+        radius = _scalar("vessel", radius, 0.0, strict=True)
+        vessel = (a, d, radius)
+    if flow is not None:
+        try:
+            speed, vmax = flow
+        except (TypeError, ValueError):
+            raise ValueError("invalid input `flow`: must be (speed, max_speed)") from None
+        flow = (_scalar("flow", speed), _scalar("flow", vmax, 0.0))
+    if cardiac_phase is not None:
+        cardiac_phase = _scalar("cardiac_phase", cardiac_phase, 0.0)
+        if cardiac_phase > 1.0:
+            raise ValueError(
+                f"invalid input `cardiac_phase`: must be in [0, 1], got {cardiac_phase}"
+            )
+    for name, v in (("width", width), ("height", height)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 16:
+            raise ValueError(f"invalid input `{name}`: must be an int >= 16, got {v!r}")
+    width, height = int(width), int(height)
+    if view is None:
+        view = default_view(poses, lengths, waypoints, acceptance_radius, trail, vessel)
+    else:
+        v4 = _array("view", view, (4,))
+        if not (v4[1] > v4[0] and v4[3] > v4[2]):
+            raise ValueError(f"invalid input `view`: needs xmax > xmin and ymax > ymin, got {view}")
+        view = tuple(v4.tolist())
+    pm = PixelMap.from_view(view, width, height)
+    mpp = pm.m_per_px
+    xs, ys = pm.xs(), pm.ys()
+
+    # The full-frame layers as one label image (0 background, 1 lumen, 2 grid, 3 wall),
+    # turned into colours by a single palette lookup.
+    wall_px = 3.0
+    if vessel is not None:
+        a, d, radius = vessel
+        nrm = np.array([-d[1], d[0]])
+        across = ((xs - a[0]) * nrm[0]).astype(np.float32)[None, :]
+        dist = np.abs(across + ((ys - a[1]) * nrm[1]).astype(np.float32)[:, None])
+        labels = (dist < radius).view(np.uint8)  # 1 in the lumen
+    else:
+        labels = np.zeros((height, width), dtype=np.uint8)
+    step = nice_step(width * mpp)
+    # One-pixel grid lines on the pixel nearest to every multiple of the step.
+    kx = np.arange(np.ceil(xs[0] / step), np.floor(xs[-1] / step) + 1) * step
+    ky = np.arange(np.ceil(ys[-1] / step), np.floor(ys[0] / step) + 1) * step
+    gcols = np.rint((kx - pm.cx) / mpp + (width - 1) / 2).astype(np.int64)
+    grows = np.rint((height - 1) / 2 - (ky - pm.cy) / mpp).astype(np.int64)
+    labels[:, gcols[(gcols >= 0) & (gcols < width)]] = 2
+    labels[grows[(grows >= 0) & (grows < height)], :] = 2
+    if vessel is not None:
+        labels[np.abs(dist - radius) <= wall_px * mpp] = 3
+    img = np.empty((height, width, 3), dtype=np.uint8)
+    np.take(_PALETTE, labels, axis=0, out=img)
+
+    wp_px = pm.to_px(waypoints)
+    for i in range(k1 - 1):
+        done = i + 1 < target
+        _stroke(img, wp_px[i : i + 2], 1.0, PATH_DONE if done else PATH)
+    for i in range(max(target, 1), k1):
+        _ring(img, wp_px[i], acceptance_radius / mpp, 0.6, ACCEPTANCE)
+    if trail is not None and len(trail):
+        _stroke(img, pm.to_px(trail), 0.6, TRAIL)
+    dot = max(3.0, min(width, height) / 160)
+    for i in range(k1):
+        if i == target:
+            continue
+        _capsule(img, wp_px[i], wp_px[i], dot, WAYPOINT_DONE if i < target else WAYPOINT)
+    if target < k1:
+        _capsule(img, wp_px[target], wp_px[target], 1.6 * dot, TARGET)
+
+    t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
+    ends_a = pm.to_px(poses[:, 1:3] - 0.5 * lengths[:, None] * t)
+    ends_b = pm.to_px(poses[:, 1:3] + 0.5 * lengths[:, None] * t)
+    r_px = np.maximum(radii / mpp, MIN_ROBOT_RADIUS_PX)
+    for i in range(n):
+        _capsule(img, ends_a[i], ends_b[i], r_px[i], HEAD if i == n - 1 else TAIL)
+    if n > 1 and r_px.min() >= 3.0:
+        for i in range(n - 1):
+            _capsule(img, ends_b[i], ends_b[i], 1.5, JOINT)
+
+    if flow is not None or cardiac_phase is not None:
+        dvec = vessel[1] if vessel is not None else np.array([1.0, 0.0])
+        _flow_panel(img, np.array([dvec[0], -dvec[1]]), flow, cardiac_phase)
+
+    # Scale bar: one grid step, bottom-left, labelled.
+    bar = step / mpp
+    label = f"{np.format_float_positional(step, trim='-')} m"
+    r_bar, c_bar = height - 12, 12
+    if bar + 24 < width:
+        _rect(img, r_bar - 1, c_bar, 3, round(bar), TEXT)
+        _rect(img, r_bar - 5, c_bar, 9, 2, TEXT)
+        _rect(img, r_bar - 5, c_bar + round(bar) - 2, 9, 2, TEXT)
+        _text(img, r_bar - 18, c_bar + (round(bar) - _text_width(label, 2)) // 2, label, TEXT, 2)
+    return img
