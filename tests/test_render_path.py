@@ -254,6 +254,29 @@ def test_default_view_contains_every_waypoint_and_the_robot():
         )  # the start may lie under the robot
 
 
+def test_segments_far_beyond_the_frame_are_clipped():
+    # A 2 km path segment across a 2 cm wide view: the line is exactly the row of y = 0.
+    view = (-0.01, 0.01, -0.0075, 0.0075)
+    wps = np.array([[-1000.0, 0.0], [1000.0, 0.0]])
+    poses, lengths, radii = chain((5.0, 5.0))
+    t0 = time.perf_counter()
+    img = draw_navigation(poses, lengths, radii, wps, 1, 0.1, view=view)
+    assert time.perf_counter() - t0 < 1.0
+    rows, cols = np.nonzero(colour_mask(img, rp.PATH))
+    r0 = to_px(0.0, 0.0, view=view)[1]  # 239.5: the 3 px line covers rows 239 +- 1 or 240 +- 1
+    assert np.abs(rows - r0).max() <= 1.5 + 0.5
+    assert set(cols.tolist()) == set(range(W))  # across the whole frame
+
+
+def test_default_view_shows_nearby_walls_but_not_a_huge_vessel():
+    poses, lengths, _radii = chain((0.5, 0.0))
+    wall_x = np.array([1.0, 0.0])
+    near = rp.default_view(poses, lengths, WAYPOINTS, 0.1, vessel=(np.zeros(2), wall_x, 1.5))
+    assert near[2] < -1.5 and near[3] > 1.5
+    far = rp.default_view(poses, lengths, WAYPOINTS, 0.1, vessel=(np.zeros(2), wall_x, 50.0))
+    assert far == rp.default_view(poses, lengths, WAYPOINTS, 0.1)
+
+
 def test_fast_enough():
     kw = dict(
         trail=np.column_stack([np.linspace(0, 2, 600), 0.2 * np.sin(np.linspace(0, 9, 600))]),

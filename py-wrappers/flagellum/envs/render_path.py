@@ -146,28 +146,57 @@ def _stamp(radius: float) -> tuple[np.ndarray, np.ndarray]:
     return dr[keep], dc[keep]
 
 
+def _clip_segments(p0: np.ndarray, p1: np.ndarray, lo: float, hi_c: float, hi_r: float):
+    """Liang-Barsky clipping of segments p0-p1 (M, 2) to the box [lo, hi_c] x [lo, hi_r];
+    returns the clipped ends and a mask of the segments with a visible part."""
+    d = p1 - p0
+    t0 = np.zeros(len(p0))
+    t1 = np.ones(len(p0))
+    keep = np.ones(len(p0), dtype=bool)
+    for axis, hi in ((0, hi_c), (1, hi_r)):
+        for p, q in ((-d[:, axis], p0[:, axis] - lo), (d[:, axis], hi - p0[:, axis])):
+            par = p == 0
+            keep &= ~(par & (q < 0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(par, 0.0, q / np.where(par, 1.0, p))
+            t0 = np.where(~par & (p < 0), np.maximum(t0, t), t0)
+            t1 = np.where(~par & (p > 0), np.minimum(t1, t), t1)
+    keep &= t0 <= t1
+    return p0 + t0[:, None] * d, p0 + t1[:, None] * d, keep
+
+
 def _stroke(img: np.ndarray, pts: np.ndarray, radius: float, colour) -> None:
-    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line: samples it
-    every half pixel and stamps a disc at every sample."""
+    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line: clips every
+    segment to the frame, samples it every half pixel and stamps a disc at every sample."""
     pts = np.asarray(pts, dtype=np.float64)
     if len(pts) == 0:
         return
-    seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(int(np.ceil(s[-1] / 0.5)) + 1, 1)
-    q = np.linspace(0.0, s[-1], n)
-    c = np.rint(np.interp(q, s, pts[:, 0])).astype(np.int64)
-    r = np.rint(np.interp(q, s, pts[:, 1])).astype(np.int64)
+    if len(pts) == 1:
+        pts = np.concatenate([pts, pts])
+    h, w = img.shape[:2]
+    m = radius + 1.0
+    a, b, keep = _clip_segments(pts[:-1], pts[1:], -m, w - 1 + m, h - 1 + m)
+    a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return
+    counts = np.ceil(np.hypot(*(b - a).T) / 0.5).astype(np.int64) + 1
+    seg = np.repeat(np.arange(len(a)), counts)
+    first = np.cumsum(counts) - counts
+    f = (np.arange(counts.sum()) - first[seg]) / np.maximum(counts[seg] - 1, 1)
+    q = a[seg] + f[:, None] * (b - a)[seg]
+    c = np.rint(q[:, 0]).astype(np.int64)
+    r = np.rint(q[:, 1]).astype(np.int64)
     dr, dc = _stamp(radius)
     rr = (r[:, None] + dr[None, :]).ravel()
     cc = (c[:, None] + dc[None, :]).ravel()
-    h, w = img.shape[:2]
     ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
     img[rr[ok], cc[ok]] = colour
 
 
 def _ring(img, centre, r, radius, colour) -> None:
-    n = max(int(2 * np.pi * r / 2.0), 16)
+    if r < 1.0:
+        return
+    n = int(np.clip(2 * np.pi * r / 2.0, 16, 4096))
     t = np.linspace(0.0, 2 * np.pi, n + 1)
     _stroke(img, centre + r * np.stack([np.cos(t), np.sin(t)], axis=1), radius, colour)
 
@@ -257,16 +286,17 @@ def default_view(
     trail: np.ndarray | None = None,
     vessel: tuple[np.ndarray, np.ndarray, float] | None = None,
 ) -> tuple[float, float, float, float]:
-    """(xmin, xmax, ymin, ymax) m fitting the waypoints, the robot, the trail and (when given)
-    the vessel's walls beside them, plus a margin of 15 % of the larger extent (at least
-    twice the acceptance radius and a fifth of a body length)."""
+    """(xmin, xmax, ymin, ymax) m fitting the waypoints, the robot, the trail and the vessel's
+    walls beside them (when the vessel's radius is at most their extent; a wider vessel
+    would shrink the scene), plus a margin of 15 % of the larger extent (at least twice
+    the acceptance radius and a fifth of a body length)."""
     t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
     half = 0.5 * lengths[:, None] * t
     pts = [waypoints, poses[:, 1:3] - half, poses[:, 1:3] + half]
     if trail is not None and len(trail):
         pts.append(trail)
     p = np.concatenate(pts)
-    if vessel is not None:
+    if vessel is not None and vessel[2] <= float(np.ptp(p, axis=0).max()):
         a, d, radius = vessel
         n = np.array([-d[1], d[0]])
         s = (p - a) @ d
