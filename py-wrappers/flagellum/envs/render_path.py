@@ -13,6 +13,7 @@ takes a few milliseconds. :class:`.render.HumanViewer` shows these frames as is.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +140,7 @@ def _capsule(img: np.ndarray, a: np.ndarray, b: np.ndarray, r: float, colour) ->
     _fill(img, lo[1], lo[0], d2 <= r * r, colour)
 
 
+@functools.lru_cache(maxsize=16)
 def _stamp(radius: float) -> tuple[np.ndarray, np.ndarray]:
     k = int(np.ceil(radius))
     dr, dc = np.mgrid[-k : k + 1, -k : k + 1]
@@ -166,16 +168,21 @@ def _clip_segments(p0: np.ndarray, p1: np.ndarray, lo: float, hi_c: float, hi_r:
 
 
 def _stroke(img: np.ndarray, pts: np.ndarray, radius: float, colour) -> None:
-    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line: clips every
-    segment to the frame, samples it every half pixel and stamps a disc at every sample."""
+    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line."""
     pts = np.asarray(pts, dtype=np.float64)
     if len(pts) == 0:
         return
     if len(pts) == 1:
         pts = np.concatenate([pts, pts])
+    _segments(img, pts[:-1], pts[1:], radius, colour)
+
+
+def _segments(img: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float, colour) -> None:
+    """Draws the segments a-b (M, 2) px ~(2 radius + 1) px wide: clips them to the frame,
+    samples them every half pixel and stamps a disc at every sample."""
     h, w = img.shape[:2]
     m = radius + 1.0
-    a, b, keep = _clip_segments(pts[:-1], pts[1:], -m, w - 1 + m, h - 1 + m)
+    a, b, keep = _clip_segments(a, b, -m, w - 1 + m, h - 1 + m)
     a, b = a[keep], b[keep]
     if len(a) == 0:
         return
@@ -193,12 +200,15 @@ def _stroke(img: np.ndarray, pts: np.ndarray, radius: float, colour) -> None:
     img[rr[ok], cc[ok]] = colour
 
 
-def _ring(img, centre, r, radius, colour) -> None:
-    if r < 1.0:
+def _rings(img, centres: np.ndarray, r: float, radius: float, colour) -> None:
+    """Circles of ``r`` px around every centre (M, 2) px, as one batch of chords."""
+    if r < 1.0 or len(centres) == 0:
         return
     n = int(np.clip(2 * np.pi * r / 2.0, 16, 4096))
     t = np.linspace(0.0, 2 * np.pi, n + 1)
-    _stroke(img, centre + r * np.stack([np.cos(t), np.sin(t)], axis=1), radius, colour)
+    circle = r * np.stack([np.cos(t), np.sin(t)], axis=1)
+    pts = centres[:, None, :] + circle[None, :, :]
+    _segments(img, pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2), radius, colour)
 
 
 def _triangle(img, p0, p1, p2, colour) -> None:
@@ -312,10 +322,7 @@ def _flow_panel(img, direction_px, flow, cardiac_phase) -> None:
     """The top-right panel: the flow arrow (anchored at the panel's arrow centre, length
     ``arrow_max_px`` times speed / max speed), the speed text and the cardiac phase bar."""
     h, w = img.shape[:2]
-    lmax = arrow_max_px(w, h)
-    pad = 6
-    pw = 2 * lmax + 2 * pad + 8
-    x0, y0 = w - pw - 8, 8
+    x0, y0, pw, lmax, pad = _panel_geometry(w, h)
     has_flow = flow is not None
     bar_y = y0 + (2 * lmax + 2 * pad + 8 if has_flow else pad)
     text_y = bar_y + 10
@@ -352,11 +359,17 @@ def arrow_max_px(width: int, height: int) -> int:
     return max(12, min(width, height) // 10)
 
 
+def _panel_geometry(width: int, height: int) -> tuple[int, int, int, int, int]:
+    """The flow panel's left column, top row, width, arrow length and padding (px)."""
+    lmax, pad = arrow_max_px(width, height), 6
+    pw = 2 * lmax + 2 * pad + 8
+    return width - pw - 8, 8, pw, lmax, pad
+
+
 def arrow_anchor_px(width: int, height: int) -> np.ndarray:
     """(col, row) of the flow arrow's tail in a ``width`` x ``height`` frame."""
-    lmax = arrow_max_px(width, height)
-    pw = 2 * lmax + 2 * 6 + 8
-    return np.array([width - pw - 8 + pw / 2, 8 + 6 + lmax + 4], dtype=np.float64)
+    x0, y0, pw, lmax, pad = _panel_geometry(width, height)
+    return np.array([x0 + pw / 2, y0 + pad + lmax + 4], dtype=np.float64)
 
 
 def draw_navigation(
@@ -478,11 +491,10 @@ def draw_navigation(
     np.take(_PALETTE, labels, axis=0, out=img)
 
     wp_px = pm.to_px(waypoints)
-    for i in range(k1 - 1):
-        done = i + 1 < target
-        _stroke(img, wp_px[i : i + 2], 1.0, PATH_DONE if done else PATH)
-    for i in range(max(target, 1), k1):
-        _ring(img, wp_px[i], acceptance_radius / mpp, 0.6, ACCEPTANCE)
+    done = np.arange(1, k1) < target  # segment i ends at waypoint i + 1
+    _segments(img, wp_px[:-1][done], wp_px[1:][done], 1.0, PATH_DONE)
+    _segments(img, wp_px[:-1][~done], wp_px[1:][~done], 1.0, PATH)
+    _rings(img, wp_px[target:], acceptance_radius / mpp, 0.6, ACCEPTANCE)
     if trail is not None and len(trail):
         _stroke(img, pm.to_px(trail), 0.6, TRAIL)
     dot = max(3.0, min(width, height) / 160)
