@@ -291,9 +291,9 @@ def test_fast_enough():
 
 
 def _timed(fn):
-    t0 = time.perf_counter()
+    t0 = time.thread_time()  # CPU time: robust to other jobs on a shared machine
     fn()
-    return time.perf_counter() - t0
+    return time.thread_time() - t0
 
 
 POSES, LENGTHS, RADII = chain((0.5, 0.0))

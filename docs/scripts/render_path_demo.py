@@ -3,7 +3,8 @@
 A straight 7-link chain (the thesis's 6-link robot: six 0.1 m tail links and a 0.1 m head)
 heading to the second waypoint of a 4-segment path inside a tilted vessel of radius
 0.25 m (the scaled platform vessel of docs/vessel.md), with a made-up trail and the flow
-at 60 % of its peak, a third into the beat. Also prints the mean time per frame.
+at 60 % of its peak, a third into the beat. Also prints the time per frame (wall clock and
+the thread's CPU time, which a loaded machine inflates less).
 
 Run: .venv/bin/python docs/scripts/render_path_demo.py   (writes docs/img/render_path.png)
 """
@@ -56,11 +57,13 @@ def scene() -> dict:
 def main() -> None:
     kw = scene()
     frame = draw_navigation(**kw)
-    reps = 50
-    t0 = time.perf_counter()
+    reps = 100
+    wall, cpu = [], []
     for _ in range(reps):
+        t0, c0 = time.perf_counter(), time.thread_time()
         draw_navigation(**kw)
-    ms = (time.perf_counter() - t0) / reps * 1e3
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,7 +71,11 @@ def main() -> None:
 
     OUT.parent.mkdir(parents=True, exist_ok=True)
     plt.imsave(OUT, frame)
-    print(f"wrote {OUT} ({frame.shape[1]}x{frame.shape[0]}), {ms:.2f} ms per frame")
+    print(
+        f"wrote {OUT} ({frame.shape[1]}x{frame.shape[0]}); per frame: wall median "
+        f"{np.median(wall) * 1e3:.2f} ms (best {min(wall) * 1e3:.2f}), CPU median "
+        f"{np.median(cpu) * 1e3:.2f} ms (best {min(cpu) * 1e3:.2f})"
+    )
 
 
 if __name__ == "__main__":
