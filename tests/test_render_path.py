@@ -379,3 +379,58 @@ def test_human_viewer_and_record_video_take_the_frames(tmp_path):
         env.step(env.action_space.sample())
     env.close()
     assert list((tmp_path / "videos").glob("*.mp4"))
+
+
+@pytest.mark.parametrize(("w", "h"), [(16, 16), (37, 101), (160, 120), (1000, 200)])
+def test_any_frame_size_with_everything_on(w, h):
+    poses, lengths, radii = chain((50.0, 50.0))  # off-screen robot
+    img = draw_navigation(
+        poses,
+        lengths,
+        radii,
+        WAYPOINTS,
+        2,
+        0.0,  # no acceptance circles
+        trail=np.array([[0.3, 0.2]]),  # a single point
+        vessel=(np.zeros(2), np.array([0.0, 1.0]), 0.4),  # vertical axis
+        flow=(-0.2, 0.1),
+        cardiac_phase=1.0,
+        width=w,
+        height=h,
+        view=VIEW,
+    )
+    assert img.shape == (h, w, 3) and img.dtype == np.uint8
+    assert not colour_mask(img, rp.HEAD).any()
+
+
+def test_navigation_renderer_trail_and_fixed_view():
+    poses, lengths, radii = chain((0.2, 0.0))
+    nr = rp.NavigationRenderer(lengths, radii, width=W, height=H, trail_length=3)
+    with pytest.raises(RuntimeError, match="reset"):
+        nr.frame(poses, 1)
+    nr.reset(poses, WAYPOINTS, 0.1)
+    view0 = nr.view
+    assert view0 == rp.default_view(poses, lengths, WAYPOINTS, 0.1)
+    heads = []
+    for k in range(4):
+        p = poses.copy()
+        p[:, 1] += 0.1 * k
+        heads.append(p[-1, 1:3])
+        img = nr.frame(p, 1, flow=(0.01, 0.02), cardiac_phase=0.5)
+    assert nr.view == view0  # the robot stayed inside: no zooming
+    assert np.allclose(nr.trail, heads[-3:])  # the last trail_length head positions
+    kw = dict(trail=nr.trail, flow=(0.01, 0.02), cardiac_phase=0.5, view=view0)
+    expected = draw_navigation(p, lengths, radii, WAYPOINTS, 1, 0.1, **kw)
+    assert np.array_equal(img, expected)
+    # Leaving the view refits it around the robot.
+    far = poses.copy()
+    far[:, 1] += 10.0
+    nr.frame(far, 1)
+    xmin, xmax = nr.view[:2]
+    assert xmax > far[:, 1].max() + 0.05 and xmin < WAYPOINTS[:, 0].min()
+    nr.reset(poses, WAYPOINTS, 0.1)
+    assert len(nr.trail) == 0 and nr.view == view0
+    with pytest.raises(ValueError, match="`vessel`"):
+        nr.reset(poses, WAYPOINTS, 0.1, vessel=(np.zeros(2), np.array([0.5, 0.0]), 0.3))
+    with pytest.raises(ValueError, match="`trail_length`"):
+        rp.NavigationRenderer(lengths, radii, trail_length=-1)

@@ -105,6 +105,26 @@ def _scalar(name: str, value, lo: float | None = None, strict: bool = False) -> 
     return v
 
 
+def _check_vessel(vessel):
+    """``vessel`` as (axis point (2,), unit axis direction (2,), radius > 0), or None."""
+    if vessel is None:
+        return None
+    try:
+        a, d, radius = vessel
+    except (TypeError, ValueError):
+        raise ValueError(
+            "invalid input `vessel`: must be (axis_point, axis_direction, radius)"
+        ) from None
+    a = _array("vessel", a, (2,))
+    d = _array("vessel", d, (2,))
+    nd = float(np.hypot(*d))
+    if abs(nd - 1.0) > 1e-6:
+        raise ValueError(
+            f"invalid input `vessel`: axis_direction must be a unit vector, got norm {nd}"
+        )
+    return (a, d / nd, _scalar("vessel", radius, 0.0, strict=True))
+
+
 # ---------------------------------------------------------------- primitives
 
 
@@ -422,23 +442,7 @@ def draw_navigation(
     acceptance_radius = _scalar("acceptance_radius", acceptance_radius, 0.0)
     if trail is not None:
         trail = _array("trail", trail, (None, 2))
-    if vessel is not None:
-        try:
-            a, d, radius = vessel
-        except (TypeError, ValueError):
-            raise ValueError(
-                "invalid input `vessel`: must be (axis_point, axis_direction, radius)"
-            ) from None
-        a = _array("vessel", a, (2,))
-        d = _array("vessel", d, (2,))
-        nd = float(np.hypot(*d))
-        if abs(nd - 1.0) > 1e-6:
-            raise ValueError(
-                f"invalid input `vessel`: axis_direction must be a unit vector, got norm {nd}"
-            )
-        d = d / nd
-        radius = _scalar("vessel", radius, 0.0, strict=True)
-        vessel = (a, d, radius)
+    vessel = _check_vessel(vessel)
     if flow is not None:
         try:
             speed, vmax = flow
@@ -529,3 +533,93 @@ def draw_navigation(
         _rect(img, r_bar - 5, c_bar + round(bar) - 2, 9, 2, TEXT)
         _text(img, r_bar - 18, c_bar + (round(bar) - _text_width(label, 2)) // 2, label, TEXT, 2)
     return img
+
+
+class NavigationRenderer:
+    """Per-episode drawing state for an env: the head's trail and a view fixed per episode.
+
+    ``reset`` clears the trail and fits the view to the start (waypoints, robot, vessel);
+    every ``frame`` appends the head link's centre to the trail (the last ``trail_length``
+    kept) and refits the view only when the robot leaves it, so a video does not zoom from
+    frame to frame. ``lengths`` and ``radii`` (N,) are the links' (m).
+    """
+
+    def __init__(
+        self,
+        lengths: np.ndarray,
+        radii: np.ndarray,
+        width: int = 640,
+        height: int = 480,
+        trail_length: int = 1000,
+    ) -> None:
+        self.lengths = _array("lengths", lengths, (None,))
+        self.radii = _array("radii", radii, (len(self.lengths),))
+        if isinstance(trail_length, bool) or not isinstance(trail_length, (int, np.integer)):
+            raise ValueError(f"invalid input `trail_length`: must be an int, got {trail_length!r}")
+        if trail_length < 0:
+            raise ValueError(f"invalid input `trail_length`: must be >= 0, got {trail_length}")
+        self.size = (width, height)
+        self.trail_length = int(trail_length)
+        self.view: tuple[float, float, float, float] | None = None
+        self._trail: list[np.ndarray] = []
+        self._scene: dict = {}
+
+    @property
+    def trail(self) -> np.ndarray:
+        """The head positions recorded since ``reset`` (T, 2) m, oldest first."""
+        return np.array(self._trail, dtype=np.float64).reshape(-1, 2)
+
+    def reset(
+        self,
+        poses: np.ndarray,
+        waypoints: np.ndarray,
+        acceptance_radius: float,
+        vessel: tuple[np.ndarray, np.ndarray, float] | None = None,
+    ) -> None:
+        """Starts an episode: clears the trail and fits the view to the start."""
+        poses = _array("poses", poses, (len(self.lengths), 3))
+        waypoints = _array("waypoints", waypoints, (None, 2))
+        acceptance_radius = _scalar("acceptance_radius", acceptance_radius, 0.0)
+        vessel = _check_vessel(vessel)
+        self._trail = []
+        self._scene = dict(waypoints=waypoints, acceptance_radius=acceptance_radius, vessel=vessel)
+        self.view = default_view(poses, self.lengths, waypoints, acceptance_radius, None, vessel)
+
+    def frame(
+        self,
+        poses: np.ndarray,
+        target: int,
+        flow: tuple[float, float] | None = None,
+        cardiac_phase: float | None = None,
+    ) -> np.ndarray:
+        """Records the head and draws the frame (see :func:`draw_navigation`)."""
+        if self.view is None:
+            raise RuntimeError("NavigationRenderer.frame() called before reset()")
+        poses = _array("poses", poses, (len(self.lengths), 3))
+        if self.trail_length:
+            self._trail.append(poses[-1, 1:3].copy())
+            del self._trail[: -self.trail_length]
+        xmin, xmax, ymin, ymax = self.view
+        t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
+        half = 0.5 * self.lengths[:, None] * t
+        ends = np.concatenate([poses[:, 1:3] - half, poses[:, 1:3] + half])
+        inside = (ends >= [xmin, ymin]) & (ends <= [xmax, ymax])
+        if not inside.all():
+            s = self._scene
+            self.view = default_view(
+                poses, self.lengths, s["waypoints"], s["acceptance_radius"], self.trail, s["vessel"]
+            )
+        w, h = self.size
+        return draw_navigation(
+            poses,
+            self.lengths,
+            self.radii,
+            target=target,
+            trail=self.trail if len(self._trail) > 1 else None,
+            flow=flow,
+            cardiac_phase=cardiac_phase,
+            width=w,
+            height=h,
+            view=self.view,
+            **self._scene,
+        )
