@@ -408,6 +408,8 @@ def test_navigation_renderer_trail_and_fixed_view():
     nr = rp.NavigationRenderer(lengths, radii, width=W, height=H, trail_length=3)
     with pytest.raises(RuntimeError, match="reset"):
         nr.frame(poses, 1)
+    with pytest.raises(RuntimeError, match="reset"):
+        nr.record(poses)
     nr.reset(poses, WAYPOINTS, 0.1)
     view0 = nr.view
     assert view0 == rp.default_view(poses, lengths, WAYPOINTS, 0.1)
@@ -419,6 +421,8 @@ def test_navigation_renderer_trail_and_fixed_view():
         img = nr.frame(p, 1, flow=(0.01, 0.02), cardiac_phase=0.5)
     assert nr.view == view0  # the robot stayed inside: no zooming
     assert np.allclose(nr.trail, heads[-3:])  # the last trail_length head positions
+    nr.record(p)  # the same pose again: not a new trail point
+    assert np.allclose(nr.trail, heads[-3:])
     kw = dict(trail=nr.trail, flow=(0.01, 0.02), cardiac_phase=0.5, view=view0)
     expected = draw_navigation(p, lengths, radii, WAYPOINTS, 1, 0.1, **kw)
     assert np.array_equal(img, expected)
@@ -430,6 +434,12 @@ def test_navigation_renderer_trail_and_fixed_view():
     assert xmax > far[:, 1].max() + 0.05 and xmin < WAYPOINTS[:, 0].min()
     nr.reset(poses, WAYPOINTS, 0.1)
     assert len(nr.trail) == 0 and nr.view == view0
+    for k in range(5):  # recorded every step, drawn once: the trail has every step
+        p = poses.copy()
+        p[:, 2] += 0.01 * k
+        nr.record(p)
+    nr.frame(p, 1)
+    assert np.allclose(nr.trail[:, 1], [0.02, 0.03, 0.04])
     with pytest.raises(ValueError, match="`vessel`"):
         nr.reset(poses, WAYPOINTS, 0.1, vessel=(np.zeros(2), np.array([0.5, 0.0]), 0.3))
     with pytest.raises(ValueError, match="`trail_length`"):

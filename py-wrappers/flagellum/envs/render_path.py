@@ -539,9 +539,10 @@ class NavigationRenderer:
     """Per-episode drawing state for an env: the head's trail and a view fixed per episode.
 
     ``reset`` clears the trail and fits the view to the start (waypoints, robot, vessel);
-    every ``frame`` appends the head link's centre to the trail (the last ``trail_length``
-    kept) and refits the view only when the robot leaves it, so a video does not zoom from
-    frame to frame. ``lengths`` and ``radii`` (N,) are the links' (m).
+    ``record`` (e.g. every step) and every ``frame`` append the head link's centre to the
+    trail (the last ``trail_length`` kept); ``frame`` refits the view only when the robot
+    leaves it, so a video does not zoom from frame to frame. ``lengths`` and ``radii`` (N,)
+    are the links' (m).
     """
 
     def __init__(
@@ -585,6 +586,18 @@ class NavigationRenderer:
         self._scene = dict(waypoints=waypoints, acceptance_radius=acceptance_radius, vessel=vessel)
         self.view = default_view(poses, self.lengths, waypoints, acceptance_radius, None, vessel)
 
+    def record(self, poses: np.ndarray) -> np.ndarray:
+        """Appends the head link's centre to the trail unless it is already the last point
+        (an env may call this every step and render only some); returns ``poses`` checked."""
+        if self.view is None:
+            raise RuntimeError("NavigationRenderer used before reset()")
+        poses = _array("poses", poses, (len(self.lengths), 3))
+        head = poses[-1, 1:3].copy()
+        if self.trail_length and not (self._trail and np.array_equal(self._trail[-1], head)):
+            self._trail.append(head)
+            del self._trail[: -self.trail_length]
+        return poses
+
     def frame(
         self,
         poses: np.ndarray,
@@ -593,12 +606,7 @@ class NavigationRenderer:
         cardiac_phase: float | None = None,
     ) -> np.ndarray:
         """Records the head and draws the frame (see :func:`draw_navigation`)."""
-        if self.view is None:
-            raise RuntimeError("NavigationRenderer.frame() called before reset()")
-        poses = _array("poses", poses, (len(self.lengths), 3))
-        if self.trail_length:
-            self._trail.append(poses[-1, 1:3].copy())
-            del self._trail[: -self.trail_length]
+        poses = self.record(poses)
         xmin, xmax, ymin, ymax = self.view
         t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
         half = 0.5 * self.lengths[:, None] * t
