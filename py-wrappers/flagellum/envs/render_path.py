@@ -7,8 +7,9 @@ blue, as :mod:`.render`), the vessel's walls with the lumen shaded, and in the t
 corner a flow panel: an arrow along the flow whose length is the centre-line speed over
 the beat's largest speed, the speed in text, and a bar filled to the cardiac phase. A
 scale bar (one grid step, labelled) sits bottom-left. Every primitive is a numpy mask over
-its pixel bounding box, or a stamp along a densely sampled polyline, so a 640x480 frame
-takes a few milliseconds. :class:`.render.HumanViewer` shows these frames as is.
+its pixel bounding box, or a stamp along a densely sampled, frame-clipped polyline, so a
+640x480 frame takes ~5-10 ms (docs/render_path.md). :class:`.render.HumanViewer` shows these
+frames as is; :class:`NavigationRenderer` keeps an env's trail and view between frames.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from .render import BACKGROUND, GRID, HEAD, JOINT, TAIL
 
+#: The scene's RGB colours (the robot's HEAD and TAIL and the GRID come from :mod:`.render`).
 LUMEN = np.array([222, 234, 248], dtype=np.uint8)
 WALL = np.array([150, 70, 70], dtype=np.uint8)
 PATH = np.array([70, 70, 70], dtype=np.uint8)
@@ -83,7 +85,12 @@ def _array(name: str, value, shape: tuple[int | None, ...]) -> np.ndarray:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"invalid input `{name}`: not a numeric array ({exc})") from None
-    want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+    want = (
+        "("
+        + ", ".join("n" if s is None else str(s) for s in shape)
+        + ("," * (len(shape) == 1))
+        + ")"
+    )
     if a.ndim != len(shape) or any(
         s is not None and s != d for s, d in zip(shape, a.shape, strict=True)
     ):
