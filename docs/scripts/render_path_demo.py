@@ -27,17 +27,20 @@ def scene() -> dict:
     lengths = np.full(n, 0.1)
     radii = np.full(n, 0.012)
     heading = 0.4
-    head_centre = np.array([1.0, 0.2])
     t = np.array([np.cos(heading), np.sin(heading)])
+    tail_tip = np.array([0.35, -0.02])
+    head_centre = tail_tip + (n - 0.5) * 0.1 * t
     # Link i's centre sits (n - 1 - i) link lengths behind the head's centre.
     centres = head_centre - np.outer(np.arange(n - 1, -1, -1) * 0.1, t)
     poses = np.column_stack([np.full(n, heading), centres])
     waypoints = np.array([[0.0, 0.0], [0.6, 0.0], [1.3, 0.35], [1.9, 0.3], [2.5, 0.55]])
-    # The head's past positions: from its start (0.05 m ahead of the origin), wiggling.
-    s = np.linspace(0.0, 1.0, 60)
-    head_tip = head_centre + 0.05 * t
-    trail = np.column_stack(
-        [0.05 + s * (head_tip[0] - 0.05), s * head_tip[1] + 0.03 * np.sin(4 * np.pi * s)]
+    # The head's past positions: wiggling from its start (0.05 m ahead of the origin) to
+    # where the tail tip is now, then along the body (the head went where the body is).
+    s = np.linspace(0.0, 1.0, 40)[:, None]
+    start = np.array([0.05, 0.0])
+    wiggle = 0.02 * np.sin(3 * np.pi * s) * np.array([0.0, 1.0])
+    trail = np.concatenate(
+        [start + s * (tail_tip - start) + wiggle, tail_tip + s * (head_centre - tail_tip)]
     )
     axis_dir = np.array([np.cos(0.2), np.sin(0.2)])
     return dict(
