@@ -14,6 +14,7 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, path_config, path_defaults
+from .render_path import NavigationRenderer
 
 INFO_KEYS: tuple[str, ...] = tuple(_core.path_info_keys())
 INT_KEYS = frozenset({"waypoint", "waypoints_reached", "elapsed_steps"})
@@ -100,9 +101,12 @@ class _PathTaskEnv(gym.Env):
             else (np.asarray(vessel[0]), np.asarray(vessel[1]), float(vessel[2]))
         )
         self._peak_flow = float(self._env.peak_flow_speed)
-        self._size = (int(width), int(height))
+        self._renderer = (
+            None
+            if render_mode is None
+            else NavigationRenderer(self._lengths, self._radii, int(width), int(height))
+        )
         self._viewer: Any = None
-        self._trail: list[tuple[float, float]] = []
         self._info: dict[str, Any] = {}
         self._seeded = False
 
@@ -134,7 +138,13 @@ class _PathTaskEnv(gym.Env):
         self._seeded = True
         obs, values = self._env.reset(native)
         self._info = info_dict(values)
-        self._trail = [(self._info["x_position"], self._info["y_position"])]
+        if self._renderer is not None:
+            self._renderer.reset(
+                self._env.link_poses(),
+                self.waypoints,
+                float(self.task_config["acceptance_radius"]),
+                self._vessel,
+            )
         if self.render_mode == "human":
             self.render()
         return obs, dict(self._info)
@@ -144,7 +154,8 @@ class _PathTaskEnv(gym.Env):
         a = np.ascontiguousarray(action, dtype=np.float32).reshape(-1)
         obs, reward, terminated, truncated, values, msg = self._env.step(a)
         self._info = info_dict(values, msg)
-        self._trail.append((self._info["x_position"], self._info["y_position"]))
+        if self._renderer is not None:
+            self._renderer.record(self._env.link_poses())
         if self.render_mode == "human":
             self.render()
         return obs, float(reward), bool(terminated), bool(truncated), dict(self._info)
@@ -154,27 +165,15 @@ class _PathTaskEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
-        from .render_path import draw_navigation
-
-        w, h = self._size
+        if self._renderer is None or self._renderer.view is None:
+            raise RuntimeError("call reset() before render()")
         flow = None
         phase = None
         if self._vessel is not None:
-            flow = (float(self._info.get("flow_speed", 0.0)), max(self._peak_flow, 1e-12))
-            phase = float(self._info.get("cardiac_phase", 0.0))
-        frame = draw_navigation(
-            self._env.link_poses(),
-            self._lengths,
-            self._radii,
-            self.waypoints,
-            int(self._info.get("waypoint", 1)),
-            float(self.task_config["acceptance_radius"]),
-            trail=np.asarray(self._trail, dtype=np.float64),
-            vessel=self._vessel,
-            flow=flow,
-            cardiac_phase=phase,
-            width=w,
-            height=h,
+            flow = (float(self._info["flow_speed"]), max(self._peak_flow, 1e-12))
+            phase = float(self._info["cardiac_phase"])
+        frame = self._renderer.frame(
+            self._env.link_poses(), int(self._info["waypoint"]), flow, phase
         )
         if self.render_mode == "rgb_array":
             return frame
