@@ -20,7 +20,10 @@ except ModuleNotFoundError:  # Python 3.10
 
 SWIM_ID = "flagellum/Swim-v0"
 PATH_ID = "flagellum/PathFollowing-v1"
-ENV_IDS = (SWIM_ID, PATH_ID)
+VESSEL_ID = "flagellum/VesselNavigation-v0"
+#: The path tasks (waypoints, cross-track error, success).
+PATH_TASKS = (PATH_ID, VESSEL_ID)
+ENV_IDS = (SWIM_ID, PATH_ID, VESSEL_ID)
 ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
 _FIELDS = {
     "env_id",
@@ -177,7 +180,7 @@ def make_vec_env(cfg: AgentConfig, monitor_file: str | Path | None = None) -> An
     else:
         venv = DummyVecEnv([lambda: make_single_env(cfg) for _ in range(cfg.n_envs)])
     venv.seed(cfg.seed)
-    info_keywords = ("success", "waypoints_reached") if cfg.env_id == PATH_ID else ()
+    info_keywords = ("success", "waypoints_reached") if cfg.env_id in PATH_TASKS else ()
     return VecMonitor(
         venv, str(monitor_file) if monitor_file else None, info_keywords=info_keywords
     )

@@ -1,6 +1,6 @@
 """Evaluate a trained model against the baselines: ``python -m agents.evaluate RUN_DIR``.
 
-Every policy (the saved model, then the baselines: LOS on PathFollowing; a random and an
+Every policy (the saved model, then the baselines: LOS + speed PI on the path tasks; a random and an
 open-loop travelling-wave torque policy on Swim) runs the same seeded episodes through ONE
 loop (:func:`run_episodes`) on the run's env config. Prints a table and saves a figure
 (learning curve from ``monitor.csv``, example trajectories, returns per episode).
@@ -18,7 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from .common import PATH_ID, AgentConfig, algorithm_class, load_config, make_single_env
+from .common import (
+    PATH_TASKS,
+    VESSEL_ID,
+    AgentConfig,
+    algorithm_class,
+    load_config,
+    make_single_env,
+)
 
 
 @dataclass
@@ -45,7 +52,7 @@ def run_episodes(policy: Any, cfg: AgentConfig, seeds: Sequence[int]) -> list[Ep
     for seed in seeds:
         obs, info = env.reset(seed=int(seed))
         xy = [(info["x_position"], info["y_position"])]
-        wps = np.array(env.unwrapped.waypoints) if cfg.env_id == PATH_ID else None
+        wps = np.array(env.unwrapped.waypoints) if cfg.env_id in PATH_TASKS else None
         state, start = None, np.ones(1, dtype=bool)
         ret, n, cross, energy, done = 0.0, 0, [], 0.0, False
         terminated = success = False
@@ -57,7 +64,7 @@ def run_episodes(policy: Any, cfg: AgentConfig, seeds: Sequence[int]) -> list[Ep
             ret += float(r)
             n += 1
             xy.append((info["x_position"], info["y_position"]))
-            if cfg.env_id == PATH_ID:
+            if cfg.env_id in PATH_TASKS:
                 cross.append(abs(info["cross_track"]))
                 energy += info["dissipated_power"] * dt
                 success = bool(info["success"])
@@ -86,10 +93,11 @@ def control_dt(cfg: AgentConfig) -> float:
     """The decision time (s) of the config's env (its kwarg or the task's default)."""
     if cfg.env_kwargs.get("control_dt") is not None:
         return float(cfg.env_kwargs["control_dt"])
-    if cfg.env_id == PATH_ID:
-        from flagellum.envs.path import PATH_DEFAULTS
+    if cfg.env_id in PATH_TASKS:
+        from flagellum.envs.path import PATH_DEFAULTS, VESSEL_DEFAULTS
 
-        return float(PATH_DEFAULTS["control_dt"])
+        defaults = VESSEL_DEFAULTS if cfg.env_id == VESSEL_ID else PATH_DEFAULTS
+        return float(defaults["control_dt"])
     from flagellum.envs._config import SWIM_DEFAULTS
 
     return float(SWIM_DEFAULTS["control_dt"])
@@ -97,10 +105,12 @@ def control_dt(cfg: AgentConfig) -> float:
 
 def baselines(cfg: AgentConfig, seed: int = 0) -> dict[str, Any]:
     """The baseline policies of the config's task, by name."""
-    if cfg.env_id == PATH_ID:
+    if cfg.env_id in PATH_TASKS:
         from flagellum.envs.baseline import LOSPolicy
 
-        return {"LOS (k_ph 3, alpha_w 0.2)": LOSPolicy(phi_max=cfg.env_kwargs.get("phi_max", 0.8))}
+        dt = control_dt(cfg)
+        los = LOSPolicy(phi_max=cfg.env_kwargs.get("phi_max", 0.8), control_dt=dt)
+        return {"LOS + speed PI (k_ph 3, 25 mm/s)": los}
     from .policies import RandomPolicy, TravellingWavePolicy
 
     env = make_single_env(cfg)
@@ -147,7 +157,7 @@ def summarize(name: str, eps: Sequence[Episode], dt: float) -> Row:
 
 def table(rows: Sequence[Row], env_id: str) -> str:
     """A Markdown table of the rows (columns fitting the task)."""
-    if env_id == PATH_ID:
+    if env_id in PATH_TASKS:
         head = "| policy | episodes | success | mean return | mean \\|e_w\\| (cm) | time to finish (s) | energy (mJ) |"
         lines = [head, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in rows:
@@ -203,14 +213,14 @@ def plot(results: dict[str, list[Episode]], env_id: str, monitor: Path | None, p
     ax = axes[k]
     for i, (name, eps) in enumerate(results.items()):
         e = eps[0]
-        if env_id == PATH_ID and i == 0 and e.waypoints is not None:
+        if env_id in PATH_TASKS and i == 0 and e.waypoints is not None:
             ax.plot(e.waypoints[:, 0], e.waypoints[:, 1], "k--o", ms=3, lw=1, label="path")
-        if env_id == PATH_ID:
+        if env_id in PATH_TASKS:
             ax.plot(e.xy[:, 0], e.xy[:, 1], label=name)
         else:
             t = np.arange(len(e.xy))
             ax.plot(t, 1e3 * (e.xy[:, 0] - e.xy[0, 0]), label=name)
-    if env_id == PATH_ID:
+    if env_id in PATH_TASKS:
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal", adjustable="datalim")

@@ -3,6 +3,7 @@ checkers; VesselNavigation's seeding, bounds, wall and LOS baseline; extreme act
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import gymnasium as gym
@@ -43,7 +44,7 @@ def test_vessel_seeding_reproduces_path_phase_and_episode():
             obs, *_ = env.step(np.array([-0.6, 0.2], dtype=np.float32))
             trace.append(obs)
         runs.append((env.waypoints, info["cardiac_phase"], np.array(trace)))
-    (w1, p1, t1), (w2, p2, t2), (w3, p3, t3) = runs
+    (w1, p1, t1), (w2, p2, t2), (w3, p3, _t3) = runs
     np.testing.assert_array_equal(w1, w2)
     np.testing.assert_array_equal(t1, t2)
     assert p1 == p2
@@ -58,7 +59,7 @@ def test_vessel_rollouts_stay_in_bounds_and_report_flow():
     peak = env.unwrapped._peak_flow
     assert 0.03 < peak < 0.07  # the scaled aortic beat's systolic centre-line speed (m/s)
     for _ in range(40):
-        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        obs, _r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
         assert space.contains(obs), obs
         assert abs(info["flow_speed"]) <= peak + 1e-9
         assert 0.0 <= info["cardiac_phase"] < 1.0
@@ -71,7 +72,7 @@ def test_wall_hit_terminates_with_its_penalty():
     env = VesselNavigationEnv(vessel={"radius": 0.2, "direction": "downstream"})
     env.reset(seed=0)
     for _ in range(600):
-        _, r, term, trunc, info = env.step(np.array([-0.6, 1.0], dtype=np.float32))
+        _, r, term, _trunc, info = env.step(np.array([-0.6, 1.0], dtype=np.float32))
         if term:
             break
     assert term and info["wall_hit"] and not info["success"]
@@ -148,3 +149,17 @@ def test_render_shows_the_scene_and_records_video(env_id, tmp_path):
         env.step(env.action_space.sample())
     env.close()
     assert list((tmp_path / "v").glob("*.mp4"))
+
+
+def test_baseline_command_reports_the_los_episodes(capsys, tmp_path):
+    from flagellum.cli import main
+
+    png = tmp_path / "tracks.png"
+    assert main(["baseline", "--task", "vessel", "--episodes", "2", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "| flagellum/VesselNavigation-v0" in out and "success" in out
+    assert png.stat().st_size > 10_000
+    assert main(["baseline", "--task", "path", "--episodes", "1", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rows[0]["task"] == PATH_ID and rows[0]["end"] == "success"
+    assert main(["baseline", "--episodes", "0"]) == 2

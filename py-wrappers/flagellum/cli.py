@@ -17,6 +17,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from .commands import baseline as _baseline
 from .commands import bench as _bench
 from .commands import cvs as _cvs
 from .commands import follow as _follow
@@ -70,6 +71,7 @@ _PLUGINS: list[Callable[[Any], None]] = [
     _cvs.register,
     _platform.register,
     _vessel.register,
+    _baseline.register,
 ]
 
 

@@ -51,8 +51,8 @@ register_envs()
 
 __all__ = [
     "PATH_ID",
-    "VESSEL_ID",
     "SWIM_ID",
+    "VESSEL_ID",
     "PathFollowingEnv",
     "SwimEnv",
     "SwimVectorEnv",

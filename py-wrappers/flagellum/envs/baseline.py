@@ -31,8 +31,10 @@ from .. import _core
 class LOSPolicy:
     """LOS heading law + speed PI on path-task observations (single or batched).
 
-    ``k_ph``: heading gain (rad of phi_t per rad of heading error), > 0 (the thesis's
-    2 L = 1.4 for the 6-link robot); ``alpha_w``: the fractional order held without the
+    ``k_ph``: heading gain (rad of phi_t per rad of heading error), > 0. Default 3: the
+    thesis's 2 L = 1.4 turns the 6-link robot too slowly at the speed loop's gait
+    (``flagellum baseline``: 18/20 default paths, mean |e_w| 9.5 cm, against 19/20 and
+    6.5 cm at 3); ``alpha_w``: the fractional order held without the
     speed loop and the PI's bias, in [0, 1]; ``phi_max``: the env's phi_max (rad, 0.8);
     ``speed``: use the speed PI; ``v_ref`` (m/s), ``kp``, ``ki``: its set-point and gains;
     ``body_length`` (m, 0.7) and ``control_dt`` (s, 0.5): the env's, to turn observation
@@ -41,7 +43,7 @@ class LOSPolicy:
 
     def __init__(
         self,
-        k_ph: float = 1.4,
+        k_ph: float = 3.0,
         alpha_w: float = 0.2,
         phi_max: float = 0.8,
         speed: bool = True,
