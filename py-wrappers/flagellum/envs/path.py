@@ -212,7 +212,7 @@ _COMMON_DOC = """
       alpha_w.
     * ``"joint"`` (d = J = 6): joint references ``a * joint_max`` (rad, 1.0), reached by
       ideal servos along a smoothstep over the decision (use a short ``control_dt``).
-    * ``"torque"`` (d = J): joint torques ``a * max_torque`` (N m, 5e-4) on the
+    * ``"torque"`` (d = J): joint torques ``a * max_torque`` (N m, 3e-3) on the
       torque-driven dynamics, with spring stops at +-100 deg (use a short ``control_dt``).
 
     ## Observation Space

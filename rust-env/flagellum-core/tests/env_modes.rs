@@ -346,3 +346,37 @@ fn mode_config_errors_are_named() {
     let e = env.step(&[0.0], &mut obs).unwrap_err();
     assert!(e.to_string().contains("action"), "{e}");
 }
+
+#[test]
+fn medium_re_gait_changes_do_not_propel_the_robot_for_free() {
+    // Random (alpha_w, phi_t) every decision at medium Re. The command moves
+    // along a smoothstep, so joint rates stay continuous; a linear ramp made
+    // them jump at every decision end, an impulse the body dynamics (with
+    // velocities as states) cannot see, and this robot then drifted at
+    // ~0.3 m/s, 8 times its fastest steady gait (~0.036 m/s at alpha_w 0.5).
+    // Bound: no faster than twice the fastest steady gait.
+    let mut cfg = PathFollowingConfig {
+        corridor: 100.0,
+        max_episode_steps: 0,
+        ..PathFollowingConfig::default()
+    };
+    cfg.robot.model = flagellum_core::config::Model::MediumRe;
+    let mut env = PathEnv::new(cfg).unwrap();
+    let mut obs = vec![0.0; env.obs_dim()];
+    env.reset(Some(0), &mut obs).unwrap();
+    let mut x = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut rand = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f32 / (1u64 << 53) as f32 * 2.0 - 1.0
+    };
+    for _ in 0..24 {
+        let a = [rand(), rand()];
+        let out = env.step(&a, &mut obs).unwrap();
+        assert!(!out.terminated, "{:?}", env.failure_message());
+    }
+    let p = pose(&env);
+    let speed = p[1].hypot(p[2]) / 12.0;
+    assert!(speed < 2.0 * 0.036, "drifted at {speed} m/s");
+}

@@ -15,7 +15,7 @@
 
 use crate::config::{Model, RobotConfig};
 use crate::error::{Error, Result};
-use crate::guidance::{GaitCommand, InnerLoop, PrescribedLoop, prescribed_power};
+use crate::guidance::{GaitCommand, InnerLoop, PrescribedLoop, prescribed_power, smoothstep};
 use crate::integrate::{OdeSystem, Rk4};
 use crate::swimmer::Swimmer;
 
@@ -53,10 +53,7 @@ struct Smoothstep<'a> {
 
 impl Smoothstep<'_> {
     fn shape(&mut self, t: f64) {
-        let tau = ((t - self.t0) / self.h).clamp(0.0, 1.0);
-        let s = tau * tau * (3.0 - 2.0 * tau);
-        let ds = 6.0 * tau * (1.0 - tau) / self.h;
-        let dds = (6.0 - 12.0 * tau) / (self.h * self.h);
+        let (s, ds, dds) = smoothstep(t - self.t0, self.h);
         for k in 0..self.alpha.len() {
             let d = self.to[k] - self.from[k];
             self.alpha[k] = self.from[k] + d * s;

@@ -161,8 +161,9 @@ pub struct PathFollowingConfig {
     pub speed: SpeedConfig,
     /// Joint mode: joint reference at action +-1 (rad), in (0, 3]. Default 1.
     pub joint_max: f64,
-    /// Torque mode: joint torque at action +-1 (N m), > 0. Default 5e-4
-    /// (about 1.5 times the peak joint torque of the 6-link robot's harmonic beat).
+    /// Torque mode: joint torque at action +-1 (N m), > 0. Default 3e-3
+    /// (1.4 times the largest joint torque of the 6-link robot's harmonic
+    /// beat, 2.17e-3 N m at its third joint, projection discretization).
     pub max_torque: f64,
     /// Torque mode: joint limit (rad) of the spring stops, in [1e-6, 3]. Default 100 deg.
     pub joint_limit: f64,
@@ -212,7 +213,7 @@ impl Default for PathFollowingConfig {
                 ..SpeedConfig::default()
             },
             joint_max: 1.0,
-            max_torque: 5e-4,
+            max_torque: 3e-3,
             joint_limit: 100f64.to_radians(),
             joint_limit_stiffness: None,
             corridor: 0.5,

@@ -38,7 +38,7 @@ pub trait InnerLoop {
     /// Total chain length (m).
     fn body_length(&self) -> f64;
     /// Advances by `h` s while the command moves linearly from the last one to
-    /// `cmd` (both move linearly over the interval, with consistent joint rates).
+    /// `cmd` (along a smoothstep over the interval, with consistent joint rates).
     fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()>;
     /// (Total joint power sum_k u_k alphadot_k, fluid dissipation) now (W).
     fn power(&mut self) -> Result<(f64, f64)>;
@@ -52,13 +52,17 @@ pub trait InnerLoop {
 /// exactly [4.13/4.16] with phi_t added to the joint next to the head; the
 /// body coordinates obey the unactuated balances (RK4, step `sim.dt`).
 ///
-/// Within a control interval the command moves linearly from its previous to
-/// its new value, with consistent joint rates: phi_t ramps (its rate enters
-/// the head joint's rate), and a change of alpha_w blends the joint angles of
-/// the old and the new wave, alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1),
-/// s = (t - t0) / h, whose rate includes (A1 - A0) / h. A jump of the shape
-/// without its rate would move the tail without any reaction on the body and
-/// could propel the robot for free.
+/// Within a control interval the command moves from its previous to its new
+/// value along a smoothstep s = S((t - t0) / h), S = 3 tau^2 - 2 tau^3, with
+/// consistent joint rates and accelerations: phi_t = phi0 + s (phi1 - phi0)
+/// (its rate and acceleration enter the head joint's), and a change of alpha_w
+/// blends the joint angles of the old and the new wave,
+/// alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1), whose rate includes
+/// s' (A1 - A0). A jump of the shape without its rate would move the tail
+/// without any reaction on the body and could propel the robot for free; a
+/// linear ramp (s' = 1/h) would still make the joint rates jump at the
+/// interval's ends, an impulse the medium-Re body dynamics (velocities as
+/// states) would miss, so the smoothstep keeps the rates continuous.
 #[derive(Debug, Clone)]
 pub struct PrescribedLoop {
     swimmer: Swimmer,
@@ -79,7 +83,7 @@ pub struct PrescribedLoop {
 }
 
 /// The body ODE over one control interval starting at `t0` of length `h`:
-/// phi_t ramps from `phi0` at rate `rate`; with `previous` set the shape
+/// phi_t moves from `phi0` by `rate * h` along the smoothstep; with `previous` set the shape
 /// blends from it into `reference`.
 struct RampedSystem<'a> {
     swimmer: &'a mut Swimmer,
@@ -99,22 +103,38 @@ impl RampedSystem<'_> {
     fn shape(&mut self, t: f64) {
         self.reference
             .eval(t, self.alpha, self.alphadot, self.alphaddot);
+        let (s, ds, dds) = smoothstep(t - self.t0, self.h);
         if let Some(prev) = self.previous {
             let [b, bd, bdd] = self.blend;
             prev.eval(t, b, bd, bdd);
-            let s = ((t - self.t0) / self.h).clamp(0.0, 1.0);
             for k in 0..self.alpha.len() {
-                let (a1, ad1) = (self.alpha[k], self.alphadot[k]);
+                let (a1, ad1, add1) = (self.alpha[k], self.alphadot[k], self.alphaddot[k]);
                 self.alpha[k] = (1.0 - s) * b[k] + s * a1;
-                self.alphadot[k] = (1.0 - s) * bd[k] + s * ad1 + (a1 - b[k]) / self.h;
+                self.alphadot[k] = (1.0 - s) * bd[k] + s * ad1 + ds * (a1 - b[k]);
                 self.alphaddot[k] =
-                    (1.0 - s) * bdd[k] + s * self.alphaddot[k] + 2.0 * (ad1 - bd[k]) / self.h;
+                    (1.0 - s) * bdd[k] + s * add1 + 2.0 * ds * (ad1 - bd[k]) + dds * (a1 - b[k]);
             }
         }
         let last = self.alpha.len() - 1;
-        self.alpha[last] += self.phi0 + self.rate * (t - self.t0);
-        self.alphadot[last] += self.rate;
+        self.alpha[last] += self.phi0 + self.rate * self.h * s;
+        self.alphadot[last] += self.rate * self.h * ds;
+        self.alphaddot[last] += self.rate * self.h * dds;
     }
+}
+
+/// The smoothstep S(tau) = 3 tau^2 - 2 tau^3, tau = clamp(dt / h, 0, 1), and
+/// its first and second time derivatives: 0 -> 1 over h with zero rate at both ends.
+pub(crate) fn smoothstep(dt: f64, h: f64) -> (f64, f64, f64) {
+    let tau = (dt / h).clamp(0.0, 1.0);
+    (
+        tau * tau * (3.0 - 2.0 * tau),
+        6.0 * tau * (1.0 - tau) / h,
+        if dt < 0.0 || dt > h {
+            0.0
+        } else {
+            (6.0 - 12.0 * tau) / (h * h)
+        },
+    )
 }
 
 impl OdeSystem for RampedSystem<'_> {

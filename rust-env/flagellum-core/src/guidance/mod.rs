@@ -32,8 +32,8 @@ pub use follow::{
     FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
     follow_with, from_json, run_follow, run_follow_torque, run_trial,
 };
-pub(crate) use inner::prescribed_power;
 pub use inner::{GaitCommand, InnerLoop, PrescribedLoop};
+pub(crate) use inner::{prescribed_power, smoothstep};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};
 pub use path::{BUILTIN_PATHS, Path, PathSpec, RandomPathConfig, THESIS_PATH, WaypointManager};
 pub use speed::{SpeedConfig, SpeedPi};
