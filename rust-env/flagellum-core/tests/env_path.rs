@@ -92,8 +92,11 @@ fn straight_path_progress_adds_up_and_succeeds() {
         progress * l > last_along && progress * l > 0.6 - 0.1 - 1e-9,
         "{progress}"
     );
-    // Straight stroke, no turning offset: the head stays near the line.
-    assert!(info(&env, "cross_track").abs() < 0.05);
+    // Straight stroke, no turning offset: the head stays near the line, up to
+    // the gait's recoil veer (docs/vessel.md) and the start transient of alpha_w
+    // 0.5 -> 0 over the first decision (measured 7.3 cm after 0.6 m).
+    let e = info(&env, "cross_track");
+    assert!(e.abs() < 0.1, "cross-track {e}");
 }
 
 #[test]
