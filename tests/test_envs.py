@@ -296,16 +296,19 @@ def test_bench_command_measures_every_case(capsys):
             "--seconds",
             "0.02",
             "--no-mujoco",
+            "--path-batch",
+            "2",
             "--json",
         ]
     )
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts
-    # + PathFollowing
-    assert len(rows) == 1 + 4 + 2 + 1
+    # + PathFollowing single + its batch of 2 x 2 thread counts
+    assert len(rows) == 1 + 4 + 2 + 1 + 2
     assert all(r["steps_per_s"] > 0 for r in rows)
     assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
+    assert [(r["batch"], r["threads"]) for r in rows[8:]] == [(2, 1), (2, 2)]
     assert main(["bench", "--seconds", "-1"]) == 2
 
 

@@ -1,5 +1,6 @@
 """``flagellum bench``: env-steps per second of the Swim task, single and batched, against
-MuJoCo's Swimmer-v5 (when ``gymnasium[mujoco]`` is installed)."""
+MuJoCo's Swimmer-v5 (when ``gymnasium[mujoco]`` is installed), and of PathFollowing, single
+and batched."""
 
 from __future__ import annotations
 
@@ -24,6 +25,9 @@ def register(sub: Any) -> None:
     p = sub.add_parser("bench", help="env-steps/s of Swim (single, native batch) vs Swimmer-v5")
     p.add_argument("--batch", default="1,16,64,256,1024", help="batch sizes (%(default)s)")
     p.add_argument("--threads", default="1,2", help="thread counts (%(default)s)")
+    p.add_argument(
+        "--path-batch", default="1,16,64", help="PathFollowing batch sizes (%(default)s)"
+    )
     p.add_argument("--seconds", type=float, default=1.0, help="wall time per case (%(default)s s)")
     p.add_argument("--no-mujoco", action="store_true", help="skip Swimmer-v5 even if installed")
     p.add_argument("--json", action="store_true", help="print JSON rows instead of the table")
@@ -38,7 +42,11 @@ def run(args: argparse.Namespace) -> int:
     from ..envs.bench import table
 
     rows = run_bench(
-        _ints(args.batch), _ints(args.threads), args.seconds, mujoco=not args.no_mujoco
+        _ints(args.batch),
+        _ints(args.threads),
+        args.seconds,
+        mujoco=not args.no_mujoco,
+        path_batch_sizes=_ints(args.path_batch),
     )
     if args.json:
         print(json.dumps([asdict(r) for r in rows]))

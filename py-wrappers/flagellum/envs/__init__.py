@@ -6,7 +6,9 @@ num_envs=M)`` the native batch (:class:`SwimVectorEnv`: M robots stepped in Rust
 parallel). :class:`flagellum.envs.sb3.SwimSB3VecEnv` is the same batch for
 Stable-Baselines3 (import it from ``flagellum.envs.sb3``; it needs stable-baselines3).
 ``gymnasium.make("flagellum/PathFollowing-v0")`` (:class:`PathFollowingEnv`) follows a
-random waypoint path in the waveform action mode (alpha_w, phi_t).
+random waypoint path in the waveform action mode (alpha_w, phi_t); ``gymnasium.make_vec``
+gives its native batch (:class:`PathFollowingVectorEnv`) and
+:class:`flagellum.envs.sb3.PathFollowingSB3VecEnv` the same batch for Stable-Baselines3.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 from .path import PathFollowingEnv
+from .path_vector import PathFollowingVectorEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
 
@@ -34,6 +37,7 @@ def register_envs() -> None:
         gym.register(
             id=PATH_ID,
             entry_point="flagellum.envs.path:PathFollowingEnv",
+            vector_entry_point="flagellum.envs.path_vector:PathFollowingVectorEnv",
             max_episode_steps=600,
         )
 
@@ -44,6 +48,7 @@ __all__ = [
     "PATH_ID",
     "SWIM_ID",
     "PathFollowingEnv",
+    "PathFollowingVectorEnv",
     "SwimEnv",
     "SwimVectorEnv",
     "register_envs",

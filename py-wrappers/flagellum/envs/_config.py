@@ -1,4 +1,5 @@
-"""Building the native ``SwimConfig`` (JSON) from Gymnasium keyword arguments.
+"""Building the native ``SwimConfig`` and ``PathFollowingConfig`` (JSON) from Gymnasium
+keyword arguments.
 
 Validation happens in Rust: a bad value raises ``ValueError`` naming the field
 (``robot.body.n_links``, ``control_dt``, ...) and its allowed range.
@@ -11,12 +12,46 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from .. import _core
-from ..config import ConfigLike, load_config, resolve_parameters
+from ..config import ConfigLike, load_config, parse_overrides, resolve_parameters
 
 #: The task fields a ``Swim`` environment accepts as keyword arguments, with their defaults.
 SWIM_DEFAULTS: dict[str, Any] = {
     k: v for k, v in json.loads(_core.swim_default_config()).items() if k != "robot"
 }
+
+#: The task fields PathFollowing accepts as keyword arguments, with their defaults.
+PATH_DEFAULTS: dict[str, Any] = {
+    k: v for k, v in json.loads(_core.path_default_config()).items() if k != "robot"
+}
+
+
+def _task_config(
+    task_name: str,
+    defaults: Mapping[str, Any],
+    robot: ConfigLike,
+    overrides: dict[str, Any],
+    robot_overrides: Iterable[str] | Mapping[str, Any],
+    model: str | None,
+    task: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The config dict of a task: the robot loaded with ``overrides`` (the task's own,
+    then ``robot_overrides``, then ``model``) and the non-None ``task`` fields, which must
+    be keys of ``defaults``."""
+    unknown = sorted(set(task) - set(defaults))
+    if unknown:
+        raise ValueError(
+            f"invalid config field `{unknown[0]}`: unknown {task_name} argument; known: "
+            f"robot, robot_overrides, model, {', '.join(defaults)}"
+        )
+    if isinstance(robot_overrides, Mapping):
+        overrides.update(robot_overrides)
+    else:
+        overrides.update(parse_overrides(robot_overrides))
+    if model is not None:
+        overrides["model"] = model
+    cfg: dict[str, Any] = {"robot": load_config(robot, overrides)}
+    cfg.update({k: v for k, v in task.items() if v is not None})
+    return cfg
 
 
 def swim_config(
@@ -32,25 +67,33 @@ def swim_config(
     overrides the robot's dynamics; the other keywords are the task fields of
     :data:`SWIM_DEFAULTS` (``None`` keeps the default).
     """
-    unknown = sorted(set(task) - set(SWIM_DEFAULTS))
-    if unknown:
-        raise ValueError(
-            f"invalid config field `{unknown[0]}`: unknown Swim argument; known: "
-            f"robot, robot_overrides, model, {', '.join(SWIM_DEFAULTS)}"
-        )
-    overrides: dict[str, Any] = {}
-    if isinstance(robot_overrides, Mapping):
-        overrides.update(robot_overrides)
-    else:
-        from ..config import parse_overrides
+    cfg = _task_config("Swim", SWIM_DEFAULTS, robot, {}, robot_overrides, model, task)
+    return json.dumps(cfg, allow_nan=True), cfg["robot"]
 
-        overrides.update(parse_overrides(robot_overrides))
-    if model is not None:
-        overrides["model"] = model
-    robot_cfg = load_config(robot, overrides)
-    cfg: dict[str, Any] = {"robot": robot_cfg}
-    cfg.update({k: v for k, v in task.items() if v is not None})
-    return json.dumps(cfg, allow_nan=True), robot_cfg
+
+def path_config(
+    robot: ConfigLike = "six_link",
+    robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+    model: str | None = None,
+    max_episode_steps: int | None = None,
+    **task: Any,
+) -> tuple[str, dict[str, Any]]:
+    """Returns ``(config_json, robot_config)`` for a ``PathFollowing`` environment.
+
+    The arguments are those of :func:`swim_config`, with the task fields of
+    :data:`PATH_DEFAULTS`; the robot's waveform is made fractional with the projection
+    discretization unless ``robot_overrides`` says otherwise. ``max_episode_steps`` None
+    or 0 disables the native time limit.
+    """
+    overrides: dict[str, Any] = {
+        "waveform.shape": "fractional",
+        "waveform.discretization": "projection",
+    }
+    cfg = _task_config(
+        "PathFollowing", PATH_DEFAULTS, robot, overrides, robot_overrides, model, task
+    )
+    cfg["max_episode_steps"] = int(max_episode_steps or 0)
+    return json.dumps(cfg, allow_nan=True), cfg["robot"]
 
 
 def link_radii(robot_cfg: Mapping[str, Any]) -> list[float]:

@@ -1,5 +1,6 @@
 """Throughput of the ``Swim`` task: env-steps per second, single and batched, side by side
-with Gymnasium's MuJoCo ``Swimmer-v5`` when ``gymnasium[mujoco]`` is installed.
+with Gymnasium's MuJoCo ``Swimmer-v5`` when ``gymnasium[mujoco]`` is installed; and of
+``PathFollowing`` (one env-step = one 0.5 s decision), single and through its native batch.
 
 Every case steps with actions drawn in advance (uniform in [-1, 1]) and resets finished
 episodes as its API does (``TimeLimit`` at 1000 steps for the single envs, autoreset for
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from .. import _core
 from . import PATH_ID, SWIM_ID
 from .vector import NativeBatch
 
@@ -81,7 +83,7 @@ def bench_native(
     config_json: str, m: int, threads: int, seconds: float, seed: int = 0
 ) -> tuple[float, float]:
     """The Rust batch alone (no Gymnasium layer): the env-step cost in Rust."""
-    b = NativeBatch(config_json, m, threads, "next_step")
+    b = NativeBatch(_core.SwimBatch, config_json, m, threads, "next_step")
     b.reset(list(range(seed, seed + m)))
     rng = np.random.default_rng(seed)
     acts = rng.uniform(-1, 1, size=(16, m, b.action_dim)).astype(np.float32)
@@ -93,8 +95,11 @@ def run(
     threads: Sequence[int] = (1, 2),
     seconds: float = 1.0,
     mujoco: bool = True,
+    path_batch_sizes: Sequence[int] = (1, 16, 64),
 ) -> list[BenchRow]:
-    """Measures every case; Swimmer-v5 rows only if ``mujoco`` and it is installed."""
+    """Measures every case; Swimmer-v5 rows only if ``mujoco`` and it is installed.
+    ``PathFollowing`` runs its native batch at ``path_batch_sizes`` on every thread count
+    (one env-step costs milliseconds there, so its batches stay small)."""
     from ._config import swim_config
 
     rows = [BenchRow("Swim, gym.make (single env)", 1, None, *bench_single(SWIM_ID, seconds))]
@@ -115,6 +120,17 @@ def run(
             "PathFollowing-v0 (0.5 s decisions), gym.make", 1, None, *bench_single(PATH_ID, seconds)
         )
     )
+    for t in threads:
+        for m in path_batch_sizes:
+            venv = gym.make_vec(PATH_ID, num_envs=m, threads=t)
+            rows.append(
+                BenchRow(
+                    "PathFollowing-v0, gym.make_vec (native batch)",
+                    m,
+                    t,
+                    *bench_vector(venv, seconds),
+                )
+            )
     if mujoco and importlib.util.find_spec("mujoco") is not None:
         rows.append(
             BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, *bench_single("Swimmer-v5", seconds))

@@ -11,7 +11,8 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import _core
-from ..config import ConfigLike, load_config, parse_overrides
+from ..config import ConfigLike
+from ._config import path_config
 
 INFO_KEYS: tuple[str, ...] = tuple(_core.path_info_keys())
 _INT_KEYS = {"waypoint", "waypoints_reached", "elapsed_steps"}
@@ -136,27 +137,10 @@ class PathFollowingEnv(gym.Env):
             raise ValueError(
                 f"invalid input `render_mode`: PathFollowing-v0 does not render yet, got {render_mode!r}"
             )
-        unknown = sorted(set(task) - set(PATH_DEFAULTS))
-        if unknown:
-            raise ValueError(
-                f"invalid config field `{unknown[0]}`: unknown PathFollowing argument; known: "
-                f"robot, robot_overrides, model, {', '.join(PATH_DEFAULTS)}"
-            )
-        overrides: dict[str, Any] = {
-            "waveform.shape": "fractional",
-            "waveform.discretization": "projection",
-        }
-        if isinstance(robot_overrides, Mapping):
-            overrides.update(robot_overrides)
-        else:
-            overrides.update(parse_overrides(robot_overrides))
-        if model is not None:
-            overrides["model"] = model
-        cfg: dict[str, Any] = {"robot": load_config(robot, overrides)}
-        cfg.update({k: v for k, v in task.items() if v is not None})
-        cfg["max_episode_steps"] = int(max_episode_steps or 0)
-        self._env = _core.PathEnv(json.dumps(cfg, allow_nan=True))
-        self.config = cfg["robot"]
+        config_json, self.config = path_config(
+            robot, robot_overrides, model, max_episode_steps, **task
+        )
+        self._env = _core.PathEnv(config_json)
         lo, hi = _core.path_obs_bounds()
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)

@@ -1,4 +1,5 @@
-"""The native batch as a Stable-Baselines3 ``VecEnv`` (PPO, SAC, ... train on it directly).
+"""The native batches as Stable-Baselines3 ``VecEnv`` adapters (PPO, SAC, ... train on them
+directly): :class:`SwimSB3VecEnv` and :class:`PathFollowingSB3VecEnv`.
 
 SB3's conventions: ``reset()`` returns only the observations; a finished environment
 is reset in the same step, its last observation is in ``infos[i]["terminal_observation"]``
@@ -8,7 +9,7 @@ it; rewards are float32, ``dones`` bool.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -20,39 +21,40 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from .. import _core
 from ..config import ConfigLike
-from ._config import swim_config
+from ._config import path_config, swim_config
+from .path import _info as path_info
 from .swim import info_dict, observation_space
-from .vector import NativeBatch, default_threads
+from .vector import NativeBatch, NativeFactory, default_threads
 
 
-class SwimSB3VecEnv(VecEnv):
-    """M ``Swim`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
-
-    Takes the keyword arguments of :class:`flagellum.envs.SwimEnv` plus ``num_envs``,
-    ``max_episode_steps`` (default 1000, enforced in Rust) and ``threads``.
+class NativeSB3VecEnv(VecEnv):
+    """A native batch (same-step autoreset) seen by SB3 as a ``VecEnv``; the layer the
+    tasks' adapters share. ``info_dict(values)`` turns one env's native info row into
+    the single env's ``info`` dict.
     """
 
     def __init__(
         self,
-        num_envs: int = 1,
-        robot: ConfigLike = "purcell",
-        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
-        model: str | None = None,
-        max_episode_steps: int | None = 1000,
-        threads: int | None = None,
-        **task: Any,
+        native: NativeFactory,
+        config_json: str,
+        num_envs: int,
+        threads: int | None,
+        observation_space: spaces.Box,
+        info_dict: Callable[[np.ndarray], dict[str, Any]],
     ) -> None:
-        task["max_episode_steps"] = int(max_episode_steps or 0)
-        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
         self.render_mode = None
-        self.config = robot_cfg
+        self._info_dict = info_dict
         self._batch = NativeBatch(
-            config_json, num_envs, default_threads() if threads is None else threads, "same_step"
+            native,
+            config_json,
+            num_envs,
+            default_threads() if threads is None else threads,
+            "same_step",
         )
-        obs_space = observation_space(robot_cfg["body"]["n_links"])
         act_space = spaces.Box(-1.0, 1.0, shape=(self._batch.action_dim,), dtype=np.float32)
-        super().__init__(self._batch.num_envs, obs_space, act_space)
+        super().__init__(self._batch.num_envs, observation_space, act_space)
         self._actions: np.ndarray | None = None
         self._started = False
 
@@ -67,11 +69,11 @@ class SwimSB3VecEnv(VecEnv):
         self._started = True
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = [info_dict(row) for row in self._batch.info]
+        self.reset_infos = [self._info_dict(row) for row in self._batch.info]
         return self._batch.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
-        """Stores the actions (M, J) for :meth:`step_wait`."""
+        """Stores the actions (M, action_dim) for :meth:`step_wait`."""
         self._actions = np.asarray(actions, dtype=np.float32)
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -87,12 +89,12 @@ class SwimSB3VecEnv(VecEnv):
         infos: list[dict[str, Any]] = []
         for i in range(self.num_envs):
             if b.final_mask[i]:
-                info = info_dict(b.final_info[i])
+                info = self._info_dict(b.final_info[i])
                 info["terminal_observation"] = b.final_obs[i].copy()
                 info["TimeLimit.truncated"] = bool(b.truncated[i] and not b.terminated[i])
-                self.reset_infos[i] = info_dict(b.info[i])
+                self.reset_infos[i] = self._info_dict(b.info[i])
             else:
-                info = info_dict(b.info[i])
+                info = self._info_dict(b.info[i])
             infos.append(info)
         return b.obs.copy(), b.reward.astype(np.float32), dones, infos
 
@@ -122,3 +124,60 @@ class SwimSB3VecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         """No rendering through the SB3 adapter (use the Gymnasium envs)."""
         return [None for _ in range(self.num_envs)]
+
+
+class SwimSB3VecEnv(NativeSB3VecEnv):
+    """M ``Swim`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
+
+    Takes the keyword arguments of :class:`flagellum.envs.SwimEnv` plus ``num_envs``,
+    ``max_episode_steps`` (default 1000, enforced in Rust) and ``threads``.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        robot: ConfigLike = "purcell",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        max_episode_steps: int | None = 1000,
+        threads: int | None = None,
+        **task: Any,
+    ) -> None:
+        task["max_episode_steps"] = int(max_episode_steps or 0)
+        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
+        self.config = robot_cfg
+        obs_space = observation_space(robot_cfg["body"]["n_links"])
+        super().__init__(_core.SwimBatch, config_json, num_envs, threads, obs_space, info_dict)
+
+
+class PathFollowingSB3VecEnv(NativeSB3VecEnv):
+    """M ``PathFollowing`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
+
+    Takes the keyword arguments of :class:`flagellum.envs.PathFollowingEnv` plus
+    ``num_envs``, ``max_episode_steps`` (default 600, enforced in Rust) and ``threads``.
+    Infos are the single env's (without ``failure_message``).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        robot: ConfigLike = "six_link",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        max_episode_steps: int | None = 600,
+        threads: int | None = None,
+        **task: Any,
+    ) -> None:
+        config_json, robot_cfg = path_config(
+            robot, robot_overrides, model, max_episode_steps, **task
+        )
+        self.config = robot_cfg
+        lo, hi = _core.path_obs_bounds()
+        obs_space = spaces.Box(lo, hi, dtype=np.float32)
+        super().__init__(
+            _core.PathBatch, config_json, num_envs, threads, obs_space, _path_info_dict
+        )
+
+
+def _path_info_dict(values: np.ndarray) -> dict[str, Any]:
+    return path_info(values, None)

@@ -1,9 +1,11 @@
-"""The native batch as a ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec``)."""
+"""The native batches as ``gymnasium.vector.VectorEnv`` objects (``gymnasium.make_vec``):
+the layer every task shares (:class:`NativeBatch`, :class:`NativeVectorEnv`) and the
+``Swim`` vector env (:class:`SwimVectorEnv`)."""
 
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -16,12 +18,16 @@ from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
 from .render import draw_swimmer
-from .swim import FAILURES, INFO_KEYS, observation_space
+from .swim import _BOOL_KEYS, _INT_KEYS, FAILURES, INFO_KEYS, observation_space
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
     AutoresetMode.SAME_STEP: "same_step",
 }
+
+#: A native batch class (``_core.SwimBatch``, ``_core.PathBatch``) or a factory of one:
+#: ``native(config_json, num_envs, threads, autoreset)``.
+NativeFactory = Callable[[str, int, int, str], Any]
 
 
 def default_threads() -> int:
@@ -33,18 +39,22 @@ def default_threads() -> int:
 
 
 class NativeBatch:
-    """The Rust batch with its numpy buffers (written in place by every call).
+    """A Rust batch with its numpy buffers (written in place by every call).
 
-    Used by :class:`SwimVectorEnv` and the Stable-Baselines3 adapter. ``obs``,
-    ``reward``, ``terminated``, ``truncated``, ``info`` (M x len(INFO_KEYS)),
-    ``final_obs``, ``final_info`` and ``final_mask`` hold the last call's results.
+    ``native`` is the native class (``_core.SwimBatch``, ``_core.PathBatch``) or a factory
+    of one (:data:`NativeFactory`). Used by the vector envs and the Stable-Baselines3
+    adapters. ``obs``, ``reward``, ``terminated``, ``truncated``, ``info`` (M x the native
+    ``n_info``), ``final_obs``, ``final_info`` and ``final_mask`` hold the last call's
+    results.
     """
 
-    def __init__(self, config_json: str, num_envs: int, threads: int, autoreset: str) -> None:
-        self.native = _core.SwimBatch(config_json, int(num_envs), int(threads), autoreset)
+    def __init__(
+        self, native: NativeFactory, config_json: str, num_envs: int, threads: int, autoreset: str
+    ) -> None:
+        self.native = native(config_json, int(num_envs), int(threads), autoreset)
         m, d = self.native.num_envs, self.native.obs_dim
         self.num_envs, self.obs_dim, self.action_dim = m, d, self.native.action_dim
-        k = len(INFO_KEYS)
+        k = self.native.n_info
         self.obs = np.zeros((m, d), dtype=np.float32)
         self.reward = np.zeros(m, dtype=np.float64)
         self.terminated = np.zeros(m, dtype=np.bool_)
@@ -75,23 +85,29 @@ class NativeBatch:
         self.native.step(a, self._buffers)
 
 
-_FAILURE_NAMES = np.array(FAILURES, dtype=object)
-
-
-def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
-    """Dict-of-arrays info (with Gymnasium's ``_key`` masks) from the native info matrix."""
+def typed_info_arrays(
+    values: np.ndarray,
+    keys: Sequence[str],
+    int_keys: Collection[str],
+    bool_keys: Collection[str],
+    failures: Sequence[str],
+) -> dict[str, np.ndarray]:
+    """Dict-of-arrays info (with Gymnasium's ``_key`` masks) from a native info matrix
+    (M x len(keys)), typed like a single env's info: ``int_keys`` int64, ``bool_keys``
+    bool, ``failure`` the names ``failures[code]`` (object), every other key float64."""
     m = values.shape[0]
     cols = values.T.copy()
-    masks = np.ones((len(INFO_KEYS), m), dtype=np.bool_)  # one allocation, a row per key
+    masks = np.ones((len(keys), m), dtype=np.bool_)  # one allocation, a row per key
+    names = np.array(failures, dtype=object)
     out: dict[str, np.ndarray] = {}
-    for j, key in enumerate(INFO_KEYS):
+    for j, key in enumerate(keys):
         col = cols[j]
-        if key == "elapsed_steps":
+        if key in int_keys:
             arr: np.ndarray = col.astype(np.int64)
-        elif key == "obs_clipped":
+        elif key in bool_keys:
             arr = col != 0.0
         elif key == "failure":
-            arr = _FAILURE_NAMES[col.astype(np.intp)]
+            arr = names[col.astype(np.intp)]
         else:
             arr = col
         out[key] = arr
@@ -99,68 +115,55 @@ def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-class SwimVectorEnv(gym.vector.VectorEnv):
-    """M ``flagellum/Swim-v0`` robots stepped together in Rust (``gymnasium.make_vec``).
+def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
+    """Dict-of-arrays info of a ``Swim`` batch, typed like :class:`SwimEnv`'s info."""
+    return typed_info_arrays(values, INFO_KEYS, _INT_KEYS, _BOOL_KEYS, FAILURES)
 
-    Same robots, observations, rewards and infos as :class:`flagellum.envs.SwimEnv`; all
-    M step in one native call, in parallel on ``threads`` worker threads without the GIL,
-    and reset themselves (``autoreset_mode``: ``AutoresetMode.NEXT_STEP``, the default, or
-    ``SAME_STEP``, with ``final_obs``/``final_info`` in the infos). ``max_episode_steps``
-    (1000 by default through the registry) is enforced in Rust. ``reset(seed=s)`` seeds env
-    i with ``s + i`` (or give a list of M seeds), exactly like M single environments.
-    With ``copy=True`` (default) every call returns fresh arrays; ``copy=False`` returns
-    the native buffers, overwritten by the next call.
+
+class NativeVectorEnv(gym.vector.VectorEnv):
+    """The Gymnasium layer every native batch shares: seeding, autoreset, infos, copies.
+
+    A task's subclass builds its config and observation space, calls :meth:`_start`, and
+    types the infos (:meth:`_info_arrays`). ``autoreset_mode`` is
+    ``AutoresetMode.NEXT_STEP`` (default) or ``SAME_STEP`` (with ``final_obs`` and
+    ``final_info`` in the infos); ``reset(seed=s)`` seeds env i with ``s + i`` (or give a
+    list of M seeds), exactly like M single environments; ``copy=True`` returns fresh
+    arrays from every call, ``copy=False`` the native buffers, overwritten by the next.
     """
 
-    def __init__(
+    def _start(
         self,
-        num_envs: int = 1,
-        robot: ConfigLike = "purcell",
-        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
-        model: str | None = None,
-        max_episode_steps: int | None = 1000,
-        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        threads: int | None = None,
-        copy: bool = True,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-        **task: Any,
+        native: NativeFactory,
+        config_json: str,
+        num_envs: int,
+        threads: int | None,
+        autoreset_mode: AutoresetMode | str,
+        copy: bool,
+        single_observation_space: spaces.Box,
+        metadata: Mapping[str, Any],
     ) -> None:
+        """Builds the batch, the spaces and the metadata (from the subclass's ``__init__``)."""
         mode = AutoresetMode(autoreset_mode)
         if mode not in _MODES:
             raise ValueError(
                 f"invalid input `autoreset_mode`: must be NEXT_STEP or SAME_STEP, got {mode!r}"
             )
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(
-                f"invalid input `render_mode`: must be None or 'rgb_array', got {render_mode!r}"
-            )
-        task["max_episode_steps"] = int(max_episode_steps or 0)
-        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
         self.threads = default_threads() if threads is None else int(threads)
-        self._batch = NativeBatch(config_json, num_envs, self.threads, _MODES[mode])
+        self._batch = NativeBatch(native, config_json, num_envs, self.threads, _MODES[mode])
         self.num_envs = self._batch.num_envs
-        self.config = robot_cfg
-        self.metadata = {
-            "autoreset_mode": mode,
-            "render_modes": ["rgb_array"],
-            "render_fps": 25,
-        }
-        self.render_mode = render_mode
+        self.metadata = {"autoreset_mode": mode, **metadata}
         self.copy = bool(copy)
-        self.single_observation_space = observation_space(robot_cfg["body"]["n_links"])
+        self.single_observation_space = single_observation_space
         self.single_action_space = spaces.Box(
             -1.0, 1.0, shape=(self._batch.action_dim,), dtype=np.float32
         )
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._lengths = np.asarray(
-            _core.SwimEnv(config_json).link_lengths
-        )  # the per-env geometry is shared
-        self._radii = np.asarray(link_radii(robot_cfg))
-        self._size = (int(width), int(height))
         self._started = False
+
+    def _info_arrays(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        """The task's dict-of-arrays info from a native info matrix."""
+        raise NotImplementedError
 
     @property
     def autoreset_mode(self) -> AutoresetMode:
@@ -193,23 +196,23 @@ class SwimVectorEnv(gym.vector.VectorEnv):
                 )
         self._batch.reset(seeds)
         self._started = True
-        return self._out(self._batch.obs), info_arrays(self._batch.info)
+        return self._out(self._batch.obs), self._info_arrays(self._batch.info)
 
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Steps every environment (actions (M, J) in [-1, 1]) with autoreset."""
+        """Steps every environment (actions (M, action_dim) in [-1, 1]) with autoreset."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
         b = self._batch
         b.step(np.asarray(actions, dtype=np.float32))
-        infos = info_arrays(b.info)
+        infos = self._info_arrays(b.info)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and b.final_mask.any():
             idx = np.flatnonzero(b.final_mask)
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in idx:
                 final_obs[i] = b.final_obs[i].copy()
-            final_info = info_arrays(b.final_info)
+            final_info = self._info_arrays(b.final_info)
             for key in list(final_info):
                 if key.startswith("_"):
                     final_info[key] = b.final_mask.copy()
@@ -225,6 +228,65 @@ class SwimVectorEnv(gym.vector.VectorEnv):
             infos,
         )
 
+    def close_extras(self, **kwargs: Any) -> None:
+        """Nothing to release: the native batch is freed with the object."""
+
+
+class SwimVectorEnv(NativeVectorEnv):
+    """M ``flagellum/Swim-v0`` robots stepped together in Rust (``gymnasium.make_vec``).
+
+    Same robots, observations, rewards and infos as :class:`flagellum.envs.SwimEnv`; all
+    M step in one native call, in parallel on ``threads`` worker threads without the GIL,
+    and reset themselves (``autoreset_mode``: ``AutoresetMode.NEXT_STEP``, the default, or
+    ``SAME_STEP``, with ``final_obs``/``final_info`` in the infos). ``max_episode_steps``
+    (1000 by default through the registry) is enforced in Rust. ``reset(seed=s)`` seeds env
+    i with ``s + i`` (or give a list of M seeds), exactly like M single environments.
+    With ``copy=True`` (default) every call returns fresh arrays; ``copy=False`` returns
+    the native buffers, overwritten by the next call.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        robot: ConfigLike = "purcell",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        max_episode_steps: int | None = 1000,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        threads: int | None = None,
+        copy: bool = True,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        **task: Any,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(
+                f"invalid input `render_mode`: must be None or 'rgb_array', got {render_mode!r}"
+            )
+        task["max_episode_steps"] = int(max_episode_steps or 0)
+        config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
+        self._start(
+            _core.SwimBatch,
+            config_json,
+            num_envs,
+            threads,
+            autoreset_mode,
+            copy,
+            observation_space(robot_cfg["body"]["n_links"]),
+            {"render_modes": ["rgb_array"], "render_fps": 25},
+        )
+        self.config = robot_cfg
+        self.render_mode = render_mode
+        self._lengths = np.asarray(
+            _core.SwimEnv(config_json).link_lengths
+        )  # the per-env geometry is shared
+        self._radii = np.asarray(link_radii(robot_cfg))
+        self._size = (int(width), int(height))
+
+    def _info_arrays(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        return info_arrays(values)
+
     def render(self) -> tuple[np.ndarray, ...] | None:
         """``rgb_array``: one top view per environment."""
         if self.render_mode is None:
@@ -235,6 +297,3 @@ class SwimVectorEnv(gym.vector.VectorEnv):
             draw_swimmer(self._batch.native.link_poses(i), self._lengths, self._radii, w, h)
             for i in range(self.num_envs)
         )
-
-    def close_extras(self, **kwargs: Any) -> None:
-        """Nothing to release: the native batch is freed with the object."""

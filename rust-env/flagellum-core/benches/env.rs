@@ -1,6 +1,7 @@
 //! Cost of one `Swim` decision (4 RK4 steps of 0.01 s with the joint stops,
 //! the observation, reward and info) against the bare 4 RK4 steps of the
-//! torque-driven dynamics it wraps, and of a batch of 256 on 1 and 2 threads.
+//! torque-driven dynamics it wraps, and of batches of 256 and 1024 on 1 and 2
+//! threads.
 //!
 //! Run with `cargo bench -p flagellum-core --bench env`.
 
@@ -69,9 +70,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("swim_batch");
     g.warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    let m = 256;
-    g.throughput(Throughput::Elements(m as u64 * 10));
-    for threads in [1, 2] {
+    for (m, threads) in [(256, 1), (256, 2), (1024, 1), (1024, 2)] {
+        g.throughput(Throughput::Elements(m as u64 * 10));
         let mut batch = BatchEnv::new(&cfg, m, threads, AutoresetMode::NextStep).unwrap();
         let d = batch.obs_dim();
         let (mut o, mut r, mut te, mut tr) = (
@@ -98,7 +98,8 @@ fn bench(c: &mut Criterion) {
         };
         batch.reset(None, &mut bufs).unwrap();
         let acts: Vec<f32> = (0..m as u64).flat_map(actions).collect();
-        g.bench_with_input(BenchmarkId::new("step_256", threads), &threads, |b, _| {
+        let id = BenchmarkId::new(format!("step_{m}"), threads);
+        g.bench_with_input(id, &threads, |b, _| {
             b.iter(|| {
                 for _ in 0..10 {
                     batch.step(&acts, &mut bufs).unwrap();

@@ -2,55 +2,19 @@
 //! environments, determinism, seeding, bounds, failure handling, and physics
 //! checks of the task (joint-stop equilibrium, mirror symmetry, stroke reversal).
 
+mod common;
+
+use common::Bufs;
 use flagellum_core::Error;
 use flagellum_core::config::Model;
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, SwimConfig, SwimEnv, obs_bounds,
+    AutoresetMode, BatchEnv, INFO_KEYS, N_INFO, SwimConfig, SwimEnv, obs_bounds,
 };
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 
 fn info(key: &str) -> usize {
     INFO_KEYS.iter().position(|k| *k == key).unwrap()
-}
-
-/// Owned buffers for a batch of `m` envs.
-struct Bufs {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    term: Vec<bool>,
-    trunc: Vec<bool>,
-    info: Vec<f64>,
-    fobs: Vec<f32>,
-    finfo: Vec<f64>,
-    fmask: Vec<bool>,
-}
-
-impl Bufs {
-    fn new(m: usize, d: usize) -> Bufs {
-        Bufs {
-            obs: vec![0.0; m * d],
-            reward: vec![0.0; m],
-            term: vec![false; m],
-            trunc: vec![false; m],
-            info: vec![0.0; m * N_INFO],
-            fobs: vec![0.0; m * d],
-            finfo: vec![0.0; m * N_INFO],
-            fmask: vec![false; m],
-        }
-    }
-    fn view(&mut self) -> BatchBuffers<'_> {
-        BatchBuffers {
-            obs: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.term,
-            truncated: &mut self.trunc,
-            info: &mut self.info,
-            final_obs: &mut self.fobs,
-            final_info: &mut self.finfo,
-            final_mask: &mut self.fmask,
-        }
-    }
 }
 
 fn random_actions(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<f32> {
@@ -71,7 +35,7 @@ fn check_parity(cfg: &SwimConfig, mode: AutoresetMode, threads: usize, k: usize)
     let seeds: Vec<u64> = (0..m as u64).map(|i| 100 + 7 * i).collect();
     let mut batch = BatchEnv::new(cfg, m, threads, mode).unwrap();
     let (d, a) = (batch.obs_dim(), batch.action_dim());
-    let mut b = Bufs::new(m, d);
+    let mut b = Bufs::new(m, d, N_INFO);
     batch.reset(Some(&seeds), &mut b.view()).unwrap();
     let mut singles: Vec<SwimEnv> = (0..m).map(|_| SwimEnv::new(cfg.clone()).unwrap()).collect();
     let mut obs = vec![vec![0f32; d]; m];
@@ -141,7 +105,7 @@ fn results_do_not_depend_on_thread_count() {
     let mut runs = Vec::new();
     for threads in [1, 2, 3] {
         let mut batch = BatchEnv::new(&cfg, m, threads, AutoresetMode::NextStep).unwrap();
-        let mut b = Bufs::new(m, batch.obs_dim());
+        let mut b = Bufs::new(m, batch.obs_dim(), N_INFO);
         batch.reset(Some(&seeds), &mut b.view()).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         let mut trace = Vec::new();
@@ -399,7 +363,7 @@ fn bad_config_and_inputs_are_named() {
     assert!(env.step(&[f32::NAN, 0.0], &mut obs).is_err());
     assert!(env.step(&[0.0], &mut obs).is_err());
     let mut batch = BatchEnv::new(&SwimConfig::default(), 3, 2, AutoresetMode::NextStep).unwrap();
-    let mut b = Bufs::new(3, batch.obs_dim());
+    let mut b = Bufs::new(3, batch.obs_dim(), N_INFO);
     batch.reset(None, &mut b.view()).unwrap();
     let e = batch.step(&[0.0; 5], &mut b.view()).unwrap_err();
     assert!(e.to_string().contains("actions"), "{e}");

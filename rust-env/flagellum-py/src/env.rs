@@ -1,9 +1,10 @@
-//! The `Swim` environment and its native batch (`flagellum.envs` builds the
-//! Gymnasium and Stable-Baselines3 layers on these).
+//! The `Swim` and `PathFollowing` environments and their native batches
+//! (`flagellum.envs` builds the Gymnasium and Stable-Baselines3 layers on these).
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, INFO_KEYS, N_INFO, PATH_INFO_KEYS, PATH_OBS_DIM,
-    PathEnv, PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
+    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, INFO_KEYS, N_INFO, PATH_INFO_KEYS,
+    PATH_OBS_DIM, PathEnv, PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names,
+    path_obs_bounds,
 };
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
@@ -137,13 +138,6 @@ impl PySwimEnv {
     }
 }
 
-/// M `Swim` environments stepped in parallel in Rust, writing into numpy
-/// buffers in place with the GIL released.
-#[pyclass(name = "SwimBatch", module = "flagellum._core")]
-pub struct PySwimBatch {
-    inner: BatchEnv,
-}
-
 /// The caller's numpy buffers, a tuple `(obs, reward, terminated, truncated,
 /// info, final_obs, final_info, final_mask)` borrowed for one call; every one
 /// must be C-contiguous.
@@ -177,83 +171,160 @@ macro_rules! with_buffers {
     }};
 }
 
-#[pymethods]
-impl PySwimBatch {
-    /// `num_envs` environments of one config on `threads` threads;
-    /// `autoreset` is "next_step" or "same_step".
-    #[new]
-    #[pyo3(signature = (config_json, num_envs, threads=1, autoreset="next_step"))]
-    fn new(config_json: &str, num_envs: usize, threads: usize, autoreset: &str) -> PyResult<Self> {
-        let mode = match autoreset {
-            "next_step" => AutoresetMode::NextStep,
-            "same_step" => AutoresetMode::SameStep,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "invalid input `autoreset`: must be \"next_step\" or \"same_step\", got {other:?}"
-                )));
-            }
-        };
-        let cfg = parse(config_json)?;
-        Ok(PySwimBatch {
-            inner: BatchEnv::new(&cfg, num_envs, threads, mode).py()?,
-        })
-    }
-
-    /// Number of environments M.
-    #[getter]
-    fn num_envs(&self) -> usize {
-        self.inner.num_envs()
-    }
-
-    /// Observation values per environment.
-    #[getter]
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_dim()
-    }
-
-    /// Action values per environment.
-    #[getter]
-    fn action_dim(&self) -> usize {
-        self.inner.action_dim()
-    }
-
-    /// Link poses (N, 3) of environment `i`.
-    fn link_poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let env = self
-            .inner
-            .env(i)
-            .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))?;
-        poses(py, env)
-    }
-
-    /// Resets every environment (`seeds`: one uint64 per env, or None to
-    /// continue each stream), writing into the buffers
-    /// `(obs, reward, terminated, truncated, info, final_obs, final_info, final_mask)`.
-    #[pyo3(signature = (buffers, seeds=None))]
-    fn reset(
-        &mut self,
-        py: Python<'_>,
-        buffers: Buffers<'_>,
-        seeds: Option<PyReadonlyArray1<'_, u64>>,
-    ) -> PyResult<()> {
-        let seeds = seeds.as_ref().map(|s| s.as_slice()).transpose()?;
-        let inner = &mut self.inner;
-        with_buffers!(buffers, b, py.detach(|| inner.reset(seeds, &mut b)).py())
-    }
-
-    /// Steps every environment with `actions` (M, action_dim) float32, with
-    /// autoreset, writing into the buffers; releases the GIL.
-    fn step(
-        &mut self,
-        py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f32>,
-        buffers: Buffers<'_>,
-    ) -> PyResult<()> {
-        let a = actions.as_slice()?;
-        let inner = &mut self.inner;
-        with_buffers!(buffers, b, py.detach(|| inner.step(a, &mut b)).py())
-    }
+/// A batch of `num_envs` clones of `env` on `threads` threads; `autoreset`
+/// is "next_step" or "same_step".
+fn new_batch<E: BatchTask>(
+    env: E,
+    num_envs: usize,
+    threads: usize,
+    autoreset: &str,
+) -> PyResult<BatchEnv<E>> {
+    let mode = match autoreset {
+        "next_step" => AutoresetMode::NextStep,
+        "same_step" => AutoresetMode::SameStep,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "invalid input `autoreset`: must be \"next_step\" or \"same_step\", got {other:?}"
+            )));
+        }
+    };
+    BatchEnv::from_env(env, num_envs, threads, mode).py()
 }
+
+/// Environment `i` of a batch, or IndexError.
+fn batch_env<E: BatchTask>(batch: &BatchEnv<E>, i: usize) -> PyResult<&E> {
+    batch
+        .env(i)
+        .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))
+}
+
+/// A native batch pyclass `$py` (Python name `$name`) over `BatchEnv<$env>`:
+/// a constructor from the JSON text of the task's config (`$build` turns it
+/// into one environment), the dimensions, `reset` and `step` writing into
+/// the caller's buffers with the GIL released, and the task's `$extra` methods.
+macro_rules! batch_class {
+    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, $build:expr, { $($extra:tt)* }) => {
+        $(#[$doc])*
+        #[pyclass(name = $name, module = "flagellum._core")]
+        pub struct $py {
+            inner: BatchEnv<$env>,
+        }
+
+        #[pymethods]
+        impl $py {
+            /// `num_envs` environments of one config (JSON text) on `threads`
+            /// threads; `autoreset` is "next_step" or "same_step".
+            #[new]
+            #[pyo3(signature = (config_json, num_envs, threads=1, autoreset="next_step"))]
+            fn new(
+                config_json: &str,
+                num_envs: usize,
+                threads: usize,
+                autoreset: &str,
+            ) -> PyResult<Self> {
+                let build: fn(&str) -> PyResult<$env> = $build;
+                Ok($py {
+                    inner: new_batch(build(config_json)?, num_envs, threads, autoreset)?,
+                })
+            }
+
+            /// Number of environments M.
+            #[getter]
+            fn num_envs(&self) -> usize {
+                self.inner.num_envs()
+            }
+
+            /// Observation values per environment.
+            #[getter]
+            fn obs_dim(&self) -> usize {
+                self.inner.obs_dim()
+            }
+
+            /// Action values per environment.
+            #[getter]
+            fn action_dim(&self) -> usize {
+                self.inner.action_dim()
+            }
+
+            /// Info values per environment (columns of the info buffers).
+            #[getter]
+            fn n_info(&self) -> usize {
+                self.inner.n_info()
+            }
+
+            /// Resets every environment (`seeds`: one uint64 per env, or None to
+            /// continue each stream), writing into the buffers
+            /// `(obs, reward, terminated, truncated, info, final_obs, final_info,
+            /// final_mask)`; releases the GIL.
+            #[pyo3(signature = (buffers, seeds=None))]
+            fn reset(
+                &mut self,
+                py: Python<'_>,
+                buffers: Buffers<'_>,
+                seeds: Option<PyReadonlyArray1<'_, u64>>,
+            ) -> PyResult<()> {
+                let seeds = seeds.as_ref().map(|s| s.as_slice()).transpose()?;
+                let inner = &mut self.inner;
+                with_buffers!(buffers, b, py.detach(|| inner.reset(seeds, &mut b)).py())
+            }
+
+            /// Steps every environment with `actions` (M, action_dim) float32,
+            /// with autoreset, writing into the buffers; releases the GIL.
+            fn step(
+                &mut self,
+                py: Python<'_>,
+                actions: PyReadonlyArray2<'_, f32>,
+                buffers: Buffers<'_>,
+            ) -> PyResult<()> {
+                let a = actions.as_slice()?;
+                let inner = &mut self.inner;
+                with_buffers!(buffers, b, py.detach(|| inner.step(a, &mut b)).py())
+            }
+
+            $($extra)*
+        }
+    };
+}
+
+batch_class!(
+    /// M `Swim` environments stepped in parallel in Rust, writing into numpy
+    /// buffers in place with the GIL released.
+    PySwimBatch,
+    "SwimBatch",
+    SwimEnv,
+    |json| SwimEnv::new(parse(json)?).py(),
+    {
+        /// Link poses (N, 3) of environment `i`.
+        fn link_poses<'py>(
+            &self,
+            py: Python<'py>,
+            i: usize,
+        ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+            poses(py, batch_env(&self.inner, i)?)
+        }
+    }
+);
+
+batch_class!(
+    /// M `PathFollowing` environments stepped in parallel in Rust, writing
+    /// into numpy buffers in place with the GIL released.
+    PyPathBatch,
+    "PathBatch",
+    PathEnv,
+    |json| PathEnv::new(PathFollowingConfig::from_json(json).py()?).py(),
+    {
+        /// Total chain length L (m), shared by every environment.
+        #[getter]
+        fn body_length(&self) -> PyResult<f64> {
+            Ok(batch_env(&self.inner, 0)?.body_length())
+        }
+
+        /// The current episode's waypoints (m) of environment `i`, the start first.
+        fn waypoints(&self, i: usize) -> PyResult<Vec<[f64; 2]>> {
+            Ok(batch_env(&self.inner, i)?.waypoints())
+        }
+    }
+);
 
 /// Names of the info values returned by the environments, in order.
 #[pyfunction]
@@ -399,6 +470,7 @@ fn path_default_config() -> String {
 
 pub(crate) fn register_path(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPathEnv>()?;
+    m.add_class::<PyPathBatch>()?;
     m.add_function(wrap_pyfunction!(path_info_keys, m)?)?;
     m.add_function(wrap_pyfunction!(path_obs_bounds_py, m)?)?;
     m.add_function(wrap_pyfunction!(path_default_config, m)?)?;

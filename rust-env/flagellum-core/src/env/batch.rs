@@ -1,5 +1,6 @@
 //! M environments stepped in one call, in parallel on a local rayon pool,
-//! with autoreset in Rust and no allocation per step.
+//! with autoreset in Rust and no allocation per step. Any [`BatchTask`]
+//! (`Swim`, `PathFollowing`) batches: the M environments are clones of one.
 //!
 //! Autoreset follows Gymnasium 1.x (`gymnasium.vector.AutoresetMode`):
 //!
@@ -18,7 +19,8 @@
 
 use rayon::prelude::*;
 
-use super::swim::{N_INFO, SwimConfig, SwimEnv};
+use super::swim::{SwimConfig, SwimEnv};
+use super::task::BatchTask;
 
 /// Fewest environments a parallel task steps (tens of microseconds of work):
 /// smaller batches step in the caller's thread, larger ones are split into
@@ -47,11 +49,12 @@ pub struct BatchBuffers<'a> {
     pub terminated: &'a mut [bool],
     /// Truncated flags, M.
     pub truncated: &'a mut [bool],
-    /// Info values, M x [`N_INFO`] (named by [`super::INFO_KEYS`]).
+    /// Info values, M x n_info (the task's [`BatchTask::n_info`], e.g. named
+    /// by [`super::INFO_KEYS`] for `Swim`).
     pub info: &'a mut [f64],
     /// Same-step mode: final observations of the episodes that ended, M x obs_dim.
     pub final_obs: &'a mut [f32],
-    /// Same-step mode: their final info values, M x [`N_INFO`].
+    /// Same-step mode: their final info values, M x n_info.
     pub final_info: &'a mut [f64],
     /// Same-step mode: which rows of `final_obs`/`final_info` are set, M.
     pub final_mask: &'a mut [bool],
@@ -60,18 +63,20 @@ pub struct BatchBuffers<'a> {
 /// One environment of the batch with its autoreset bookkeeping and the
 /// scalar results of its last step.
 #[derive(Debug, Clone)]
-struct Slot {
-    env: SwimEnv,
+struct Slot<E> {
+    env: E,
     pending_reset: bool,
     reward: f64,
     terminated: bool,
     truncated: bool,
     final_set: bool,
-    final_info: [f64; N_INFO],
+    /// The final info of the episode that ended in this step (same-step
+    /// mode), n_info values allocated once.
+    final_info: Vec<f64>,
     error: Option<Error>,
 }
 
-impl Slot {
+impl<E: BatchTask> Slot<E> {
     fn step(&mut self, mode: AutoresetMode, action: &[f32], obs: &mut [f32], fin: &mut [f32]) {
         self.final_set = false;
         self.error = None;
@@ -93,7 +98,7 @@ impl Slot {
                         AutoresetMode::NextStep => self.pending_reset = true,
                         AutoresetMode::SameStep => {
                             fin.copy_from_slice(obs);
-                            self.final_info = *self.env.info();
+                            self.final_info.copy_from_slice(self.env.info());
                             self.final_set = true;
                             self.error = self.env.reset(None, obs).err();
                         }
@@ -105,24 +110,40 @@ impl Slot {
     }
 }
 
-/// A batch of M [`SwimEnv`]s with per-robot seeds.
-pub struct BatchEnv {
-    slots: Vec<Slot>,
+/// A batch of M environments of one task with per-robot seeds (by default
+/// [`SwimEnv`]s).
+pub struct BatchEnv<E: BatchTask = SwimEnv> {
+    slots: Vec<Slot<E>>,
     pool: Option<rayon::ThreadPool>,
     mode: AutoresetMode,
     obs_dim: usize,
     act_dim: usize,
+    n_info: usize,
 }
 
-impl BatchEnv {
-    /// `num_envs` copies of the environment of `cfg`, stepped on `threads`
-    /// worker threads (1: in the caller's thread, no pool).
+impl BatchEnv<SwimEnv> {
+    /// `num_envs` copies of the `Swim` environment of `cfg`, stepped on
+    /// `threads` worker threads (1: in the caller's thread, no pool).
     pub fn new(
         cfg: &SwimConfig,
         num_envs: usize,
         threads: usize,
         mode: AutoresetMode,
-    ) -> Result<BatchEnv> {
+    ) -> Result<BatchEnv<SwimEnv>> {
+        BatchEnv::from_env(SwimEnv::new(cfg.clone())?, num_envs, threads, mode)
+    }
+}
+
+impl<E: BatchTask> BatchEnv<E> {
+    /// `num_envs` clones of the built environment `env`, stepped on `threads`
+    /// worker threads (1: in the caller's thread, no pool). Dimensions come
+    /// from `env`.
+    pub fn from_env(
+        env: E,
+        num_envs: usize,
+        threads: usize,
+        mode: AutoresetMode,
+    ) -> Result<BatchEnv<E>> {
         if num_envs == 0 || num_envs > 1 << 20 {
             return Err(Error::config(
                 "num_envs",
@@ -135,8 +156,7 @@ impl BatchEnv {
                 format!("must be in [1, 1024], got {threads}"),
             ));
         }
-        let env = SwimEnv::new(cfg.clone())?;
-        let (obs_dim, act_dim) = (env.obs_dim(), env.action_dim());
+        let (obs_dim, act_dim, n_info) = (env.obs_dim(), env.action_dim(), env.n_info());
         let slot = Slot {
             env,
             pending_reset: false,
@@ -144,7 +164,7 @@ impl BatchEnv {
             terminated: false,
             truncated: false,
             final_set: false,
-            final_info: [0.0; N_INFO],
+            final_info: vec![0.0; n_info],
             error: None,
         };
         let pool = if threads > 1 {
@@ -163,6 +183,7 @@ impl BatchEnv {
             mode,
             obs_dim,
             act_dim,
+            n_info,
         })
     }
 
@@ -181,13 +202,18 @@ impl BatchEnv {
         self.act_dim
     }
 
+    /// Info values per environment.
+    pub fn n_info(&self) -> usize {
+        self.n_info
+    }
+
     /// The autoreset mode.
     pub fn autoreset_mode(&self) -> AutoresetMode {
         self.mode
     }
 
     /// Environment `i` (for rendering and inspection).
-    pub fn env(&self, i: usize) -> Option<&SwimEnv> {
+    pub fn env(&self, i: usize) -> Option<&E> {
         self.slots.get(i).map(|s| &s.env)
     }
 
@@ -211,9 +237,9 @@ impl BatchEnv {
         self.check("reward", b.reward.len(), 1)?;
         self.check("terminated", b.terminated.len(), 1)?;
         self.check("truncated", b.truncated.len(), 1)?;
-        self.check("info", b.info.len(), N_INFO)?;
+        self.check("info", b.info.len(), self.n_info)?;
         self.check("final_obs", b.final_obs.len(), self.obs_dim)?;
-        self.check("final_info", b.final_info.len(), N_INFO)?;
+        self.check("final_info", b.final_info.len(), self.n_info)?;
         self.check("final_mask", b.final_mask.len(), 1)
     }
 
@@ -225,11 +251,17 @@ impl BatchEnv {
         if let Some(s) = seeds {
             self.check("seeds", s.len(), 1)?;
         }
-        let d = self.obs_dim;
-        for (i, (slot, obs)) in self.slots.iter_mut().zip(b.obs.chunks_mut(d)).enumerate() {
+        let (d, k) = (self.obs_dim, self.n_info);
+        for (i, ((slot, obs), info)) in self
+            .slots
+            .iter_mut()
+            .zip(b.obs.chunks_mut(d))
+            .zip(b.info.chunks_mut(k))
+            .enumerate()
+        {
             slot.env.reset(seeds.map(|s| s[i]), obs)?;
             slot.pending_reset = false;
-            b.info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(slot.env.info());
+            info.copy_from_slice(slot.env.info());
         }
         b.reward.fill(0.0);
         b.terminated.fill(false);
@@ -278,15 +310,16 @@ impl BatchEnv {
                 }
             }
         }
+        let k = self.n_info;
         let mut first_error = None;
         for (i, slot) in self.slots.iter_mut().enumerate() {
             b.reward[i] = slot.reward;
             b.terminated[i] = slot.terminated;
             b.truncated[i] = slot.truncated;
             b.final_mask[i] = slot.final_set;
-            b.info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(slot.env.info());
+            b.info[i * k..(i + 1) * k].copy_from_slice(slot.env.info());
             if slot.final_set {
-                b.final_info[i * N_INFO..(i + 1) * N_INFO].copy_from_slice(&slot.final_info);
+                b.final_info[i * k..(i + 1) * k].copy_from_slice(&slot.final_info);
             }
             if first_error.is_none()
                 && let Some(e) = slot.error.take()

@@ -189,6 +189,7 @@ pub struct PathOutcome {
 }
 
 /// The running episode.
+#[derive(Clone)]
 struct Episode {
     inner: PrescribedLoop,
     wm: WaypointManager,
@@ -202,6 +203,7 @@ struct Episode {
 }
 
 /// One `PathFollowing` environment.
+#[derive(Clone)]
 pub struct PathEnv {
     cfg: PathFollowingConfig,
     rng: Xoshiro256PlusPlus,
@@ -476,6 +478,16 @@ impl PathEnv {
         for (o, v) in obs.iter_mut().zip(vals) {
             *o = v as f32;
         }
+    }
+
+    /// Observation values per step.
+    pub fn obs_dim(&self) -> usize {
+        PATH_OBS_DIM
+    }
+
+    /// Action values per step.
+    pub fn action_dim(&self) -> usize {
+        2
     }
 }
 

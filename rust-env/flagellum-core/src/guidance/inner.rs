@@ -59,6 +59,7 @@ pub trait InnerLoop {
 /// s = (t - t0) / h, whose rate includes (A1 - A0) / h. A jump of the shape
 /// without its rate would move the tail without any reaction on the body and
 /// could propel the robot for free.
+#[derive(Clone)]
 pub struct PrescribedLoop {
     swimmer: Swimmer,
     reference: WaveformReference,

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use flagellum_core::config::{JointParams, LinkParams, Model, RobotConfig};
+use flagellum_core::env::BatchBuffers;
 use flagellum_core::fluid::Flow;
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::PrescribedSystem;
@@ -89,4 +90,43 @@ pub fn bessel_j0(x: f64) -> f64 {
         sum += term;
     }
     sum
+}
+
+/// Owned buffers for a batch of `m` envs of `d` observations and `k` infos.
+pub struct Bufs {
+    pub obs: Vec<f32>,
+    pub reward: Vec<f64>,
+    pub term: Vec<bool>,
+    pub trunc: Vec<bool>,
+    pub info: Vec<f64>,
+    pub fobs: Vec<f32>,
+    pub finfo: Vec<f64>,
+    pub fmask: Vec<bool>,
+}
+
+impl Bufs {
+    pub fn new(m: usize, d: usize, k: usize) -> Bufs {
+        Bufs {
+            obs: vec![0.0; m * d],
+            reward: vec![0.0; m],
+            term: vec![false; m],
+            trunc: vec![false; m],
+            info: vec![0.0; m * k],
+            fobs: vec![0.0; m * d],
+            finfo: vec![0.0; m * k],
+            fmask: vec![false; m],
+        }
+    }
+    pub fn view(&mut self) -> BatchBuffers<'_> {
+        BatchBuffers {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            terminated: &mut self.term,
+            truncated: &mut self.trunc,
+            info: &mut self.info,
+            final_obs: &mut self.fobs,
+            final_info: &mut self.finfo,
+            final_mask: &mut self.fmask,
+        }
+    }
 }

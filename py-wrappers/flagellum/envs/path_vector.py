@@ -1,0 +1,91 @@
+"""The native ``PathFollowing`` batch as a ``gymnasium.vector.VectorEnv``
+(``gymnasium.make_vec("flagellum/PathFollowing-v0", num_envs=M)``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+
+from .. import _core
+from ..config import ConfigLike
+from ._config import path_config
+from .path import _FAILURES, _INT_KEYS, INFO_KEYS
+from .vector import NativeVectorEnv, typed_info_arrays
+
+#: The PathFollowing info keys that are flags (``PathFollowingEnv``'s info types them bool).
+_BOOL_KEYS = frozenset({"success"})
+
+
+def path_info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
+    """Dict-of-arrays info of a ``PathFollowing`` batch, typed like
+    :class:`PathFollowingEnv`'s info (ints, the ``success`` flag, failure names)."""
+    return typed_info_arrays(values, INFO_KEYS, _INT_KEYS, _BOOL_KEYS, _FAILURES)
+
+
+class PathFollowingVectorEnv(NativeVectorEnv):
+    """M ``flagellum/PathFollowing-v0`` robots stepped together in Rust (``gymnasium.make_vec``).
+
+    Same robots, paths, observations, rewards and infos as
+    :class:`flagellum.envs.PathFollowingEnv` (which documents them); all M step in one
+    native call, in parallel on ``threads`` worker threads (default: the cores this process
+    may use) without the GIL, and reset themselves in Rust (``autoreset_mode``:
+    ``AutoresetMode.NEXT_STEP``, the default, or ``SAME_STEP`` with ``final_obs`` and
+    ``final_info`` in the infos). ``max_episode_steps`` (600 decisions by default through
+    the registry) is enforced in Rust. ``reset(seed=s)`` seeds env i with ``s + i`` (or give
+    a list of M seeds), exactly like M single environments. ``copy=True`` (default) returns
+    fresh arrays from every call, ``copy=False`` the native buffers, overwritten by the next.
+    Infos are dicts of arrays with Gymnasium's ``_key`` masks; the single env's
+    ``failure_message`` text is not carried (``info["failure"]`` still says "numerical").
+    No rendering.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        robot: ConfigLike = "six_link",
+        robot_overrides: Iterable[str] | Mapping[str, Any] = (),
+        model: str | None = None,
+        max_episode_steps: int | None = 600,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        threads: int | None = None,
+        copy: bool = True,
+        render_mode: str | None = None,
+        **task: Any,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(
+                "invalid input `render_mode`: the PathFollowing vector env does not render, "
+                f"got {render_mode!r}"
+            )
+        config_json, robot_cfg = path_config(
+            robot, robot_overrides, model, max_episode_steps, **task
+        )
+        lo, hi = _core.path_obs_bounds()
+        self._start(
+            _core.PathBatch,
+            config_json,
+            num_envs,
+            threads,
+            autoreset_mode,
+            copy,
+            spaces.Box(lo, hi, dtype=np.float32),
+            {"render_modes": []},
+        )
+        self.config = robot_cfg
+        self.render_mode = None
+
+    def _info_arrays(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        return path_info_arrays(values)
+
+    @property
+    def body_length(self) -> float:
+        """Total chain length L (m) of the robots."""
+        return float(self._batch.native.body_length)
+
+    def waypoints(self, i: int) -> np.ndarray:
+        """Environment ``i``'s current waypoints (m), shape (K+1, 2), the start first."""
+        return np.asarray(self._batch.native.waypoints(int(i)), dtype=np.float64)

@@ -1,0 +1,190 @@
+//! The batch generic over its task: a `PathFollowing` batch reproduces M
+//! single `PathEnv`s with the same seeds step for step in both autoreset
+//! modes and on 1 and 2 threads, the dimensions come from the task, and a
+//! step allocates nothing (counted by `allocation-counter`'s allocator).
+
+mod common;
+
+use common::Bufs;
+use flagellum_core::env::{
+    AutoresetMode, BatchEnv, BatchTask, PathEnv, PathFollowingConfig, SwimConfig, SwimEnv,
+};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+
+/// Runs a batch of `m` clones of `env` for `k` steps and checks every row
+/// against a single env driven with NEXT_STEP or SAME_STEP semantics by hand;
+/// returns how many episodes ended.
+fn check_parity<E: BatchTask>(
+    env: &E,
+    mode: AutoresetMode,
+    threads: usize,
+    m: usize,
+    k: usize,
+) -> usize {
+    let seeds: Vec<u64> = (0..m as u64).map(|i| 40 + 3 * i).collect();
+    let mut batch = BatchEnv::from_env(env.clone(), m, threads, mode).unwrap();
+    let (d, a, n) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
+    assert_eq!((d, a, n), (env.obs_dim(), env.action_dim(), env.n_info()));
+    let mut b = Bufs::new(m, d, n);
+    batch.reset(Some(&seeds), &mut b.view()).unwrap();
+    let mut singles = vec![env.clone(); m];
+    let mut obs = vec![vec![0f32; d]; m];
+    let mut pending = vec![false; m];
+    for i in 0..m {
+        singles[i].reset(Some(seeds[i]), &mut obs[i]).unwrap();
+        assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..]);
+        assert_eq!(&b.info[i * n..(i + 1) * n], singles[i].info());
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    let mut ended = 0;
+    for _ in 0..k {
+        let acts: Vec<f32> = (0..m * a)
+            .map(|_| rng.random_range(-1.0f32..=1.0))
+            .collect();
+        batch.step(&acts, &mut b.view()).unwrap();
+        for i in 0..m {
+            let env = &mut singles[i];
+            let (mut r, mut te, mut tr, mut fin) = (0.0, false, false, None);
+            if pending[i] {
+                env.reset(None, &mut obs[i]).unwrap();
+                pending[i] = false;
+            } else {
+                let out = env.step(&acts[i * a..(i + 1) * a], &mut obs[i]).unwrap();
+                (r, te, tr) = (out.reward, out.terminated, out.truncated);
+                if te || tr {
+                    ended += 1;
+                    match mode {
+                        AutoresetMode::NextStep => pending[i] = true,
+                        AutoresetMode::SameStep => {
+                            fin = Some((obs[i].clone(), env.info().to_vec()));
+                            env.reset(None, &mut obs[i]).unwrap();
+                        }
+                    }
+                }
+            }
+            assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..], "obs of env {i}");
+            assert_eq!(b.reward[i].to_bits(), r.to_bits());
+            assert_eq!((b.term[i], b.trunc[i]), (te, tr));
+            assert_eq!(&b.info[i * n..(i + 1) * n], env.info());
+            assert_eq!(b.fmask[i], fin.is_some());
+            if let Some((fo, fi)) = fin {
+                assert_eq!(&b.fobs[i * d..(i + 1) * d], &fo[..]);
+                assert_eq!(&b.finfo[i * n..(i + 1) * n], &fi[..]);
+            }
+        }
+    }
+    ended
+}
+
+fn short_path(steps: u64) -> PathEnv {
+    PathEnv::new(PathFollowingConfig {
+        max_episode_steps: steps,
+        ..PathFollowingConfig::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn path_batch_equals_single_envs_in_both_modes_and_thread_counts() {
+    let env = short_path(3);
+    for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
+        for threads in [1, 2] {
+            // 9 envs: more than one parallel chunk, so 2 threads really split the work.
+            let ended = check_parity(&env, mode, threads, 9, 8);
+            assert!(
+                ended >= 9 * 2,
+                "{mode:?}, {threads} threads: {ended} episodes ended"
+            );
+        }
+    }
+}
+
+#[test]
+fn path_batch_dimensions_and_errors_come_from_the_task() {
+    let env = short_path(0);
+    let mut batch = BatchEnv::from_env(env.clone(), 2, 1, AutoresetMode::NextStep).unwrap();
+    assert_eq!(batch.num_envs(), 2);
+    assert_eq!(batch.env(1).unwrap().body_length(), env.body_length());
+    assert!(batch.env(2).is_none());
+    let (d, a, n) = (env.obs_dim(), env.action_dim(), env.n_info());
+    let mut b = Bufs::new(2, d, n);
+    batch.reset(None, &mut b.view()).unwrap();
+    // Two envs' waypoints are the same config's but each env is its own copy.
+    assert!(!batch.env(0).unwrap().waypoints().is_empty());
+    let short = vec![0.0; 2 * a - 1];
+    assert!(batch.step(&short, &mut b.view()).is_err());
+    let mut wrong = Bufs::new(2, d, n + 1);
+    let err = batch
+        .reset(None, &mut wrong.view())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("info"), "{err}");
+    assert!(BatchEnv::from_env(env, 0, 1, AutoresetMode::NextStep).is_err());
+}
+
+/// Allocations made by `steps` steps of a batch of `m` clones of `env` (in
+/// the caller's thread: 1 thread) after a warm-up, across episode ends.
+fn step_allocations<E: BatchTask>(env: &E, mode: AutoresetMode, m: usize, steps: usize) -> u64 {
+    let mut batch = BatchEnv::from_env(env.clone(), m, 1, mode).unwrap();
+    let (d, a, n) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
+    let mut b = Bufs::new(m, d, n);
+    let acts: Vec<f32> = (0..m * a).map(|j| ((j % 7) as f32 - 3.0) / 3.0).collect();
+    batch.reset(None, &mut b.view()).unwrap();
+    batch.step(&acts, &mut b.view()).unwrap();
+    let mut view = b.view();
+    let info = allocation_counter::measure(|| {
+        for _ in 0..steps {
+            batch.step(&acts, &mut view).unwrap();
+        }
+    });
+    info.count_total
+}
+
+/// Allocations made by `steps` steps of `m` single clones of `env`, driven
+/// like the batch of [`step_allocations`] (no episode may end).
+fn single_allocations<E: BatchTask>(env: &E, m: usize, steps: usize) -> u64 {
+    let (d, a) = (env.obs_dim(), env.action_dim());
+    let mut singles = vec![env.clone(); m];
+    let mut obs = vec![0f32; d];
+    let acts: Vec<f32> = (0..m * a).map(|j| ((j % 7) as f32 - 3.0) / 3.0).collect();
+    for e in &mut singles {
+        e.reset(None, &mut obs).unwrap();
+    }
+    let mut step_all = |singles: &mut [E]| {
+        for (e, act) in singles.iter_mut().zip(acts.chunks(a)) {
+            let out = e.step(act, &mut obs).unwrap();
+            assert!(!(out.terminated || out.truncated));
+        }
+    };
+    step_all(&mut singles);
+    allocation_counter::measure(|| {
+        for _ in 0..steps {
+            step_all(&mut singles);
+        }
+    })
+    .count_total
+}
+
+#[test]
+fn batch_steps_allocate_nothing() {
+    let swim = SwimEnv::new(SwimConfig {
+        max_episode_steps: 7,
+        ..SwimConfig::default()
+    })
+    .unwrap();
+    for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
+        // 50 steps cross 7 episode ends of every env, the resets included.
+        assert_eq!(step_allocations(&swim, mode, 16, 50), 0, "Swim, {mode:?}");
+    }
+    // PathEnv's own step allocates; the batch around it adds nothing.
+    let path = short_path(0);
+    let own = single_allocations(&path, 3, 2);
+    for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
+        assert_eq!(
+            step_allocations(&path, mode, 3, 2),
+            own,
+            "PathFollowing, {mode:?}"
+        );
+    }
+}
