@@ -87,15 +87,13 @@ fn short_path(steps: u64) -> PathEnv {
 
 #[test]
 fn path_batch_equals_single_envs_in_both_modes_and_thread_counts() {
-    let env = short_path(3);
+    let env = short_path(2);
     for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
         for threads in [1, 2] {
-            // 9 envs: more than one parallel chunk, so 2 threads really split the work.
-            let ended = check_parity(&env, mode, threads, 9, 8);
-            assert!(
-                ended >= 9 * 2,
-                "{mode:?}, {threads} threads: {ended} episodes ended"
-            );
+            // 16 envs: two parallel chunks of >= 8, so 2 threads really split the
+            // work; 2-decision episodes end twice per env in 5 steps in either mode.
+            let ended = check_parity(&env, mode, threads, 16, 5);
+            assert_eq!(ended, 32, "{mode:?}, {threads} threads");
         }
     }
 }
