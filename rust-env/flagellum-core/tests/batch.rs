@@ -5,77 +5,10 @@
 
 mod common;
 
-use common::Bufs;
+use common::{Bufs, check_parity};
 use flagellum_core::env::{
     AutoresetMode, BatchEnv, BatchTask, PathEnv, PathFollowingConfig, SwimConfig, SwimEnv,
 };
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::{RngExt, SeedableRng};
-
-/// Runs a batch of `m` clones of `env` for `k` steps and checks every row
-/// against a single env driven with NEXT_STEP or SAME_STEP semantics by hand;
-/// returns how many episodes ended.
-fn check_parity<E: BatchTask>(
-    env: &E,
-    mode: AutoresetMode,
-    threads: usize,
-    m: usize,
-    k: usize,
-) -> usize {
-    let seeds: Vec<u64> = (0..m as u64).map(|i| 40 + 3 * i).collect();
-    let mut batch = BatchEnv::from_env(env.clone(), m, threads, mode).unwrap();
-    let (d, a, n) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
-    assert_eq!((d, a, n), (env.obs_dim(), env.action_dim(), env.n_info()));
-    let mut b = Bufs::new(m, d, n);
-    batch.reset(Some(&seeds), &mut b.view()).unwrap();
-    let mut singles = vec![env.clone(); m];
-    let mut obs = vec![vec![0f32; d]; m];
-    let mut pending = vec![false; m];
-    for i in 0..m {
-        singles[i].reset(Some(seeds[i]), &mut obs[i]).unwrap();
-        assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..]);
-        assert_eq!(&b.info[i * n..(i + 1) * n], singles[i].info());
-    }
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-    let mut ended = 0;
-    for _ in 0..k {
-        let acts: Vec<f32> = (0..m * a)
-            .map(|_| rng.random_range(-1.0f32..=1.0))
-            .collect();
-        batch.step(&acts, &mut b.view()).unwrap();
-        for i in 0..m {
-            let env = &mut singles[i];
-            let (mut r, mut te, mut tr, mut fin) = (0.0, false, false, None);
-            if pending[i] {
-                env.reset(None, &mut obs[i]).unwrap();
-                pending[i] = false;
-            } else {
-                let out = env.step(&acts[i * a..(i + 1) * a], &mut obs[i]).unwrap();
-                (r, te, tr) = (out.reward, out.terminated, out.truncated);
-                if te || tr {
-                    ended += 1;
-                    match mode {
-                        AutoresetMode::NextStep => pending[i] = true,
-                        AutoresetMode::SameStep => {
-                            fin = Some((obs[i].clone(), env.info().to_vec()));
-                            env.reset(None, &mut obs[i]).unwrap();
-                        }
-                    }
-                }
-            }
-            assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..], "obs of env {i}");
-            assert_eq!(b.reward[i].to_bits(), r.to_bits());
-            assert_eq!((b.term[i], b.trunc[i]), (te, tr));
-            assert_eq!(&b.info[i * n..(i + 1) * n], env.info());
-            assert_eq!(b.fmask[i], fin.is_some());
-            if let Some((fo, fi)) = fin {
-                assert_eq!(&b.fobs[i * d..(i + 1) * d], &fo[..]);
-                assert_eq!(&b.finfo[i * n..(i + 1) * n], &fi[..]);
-            }
-        }
-    }
-    ended
-}
 
 fn short_path(steps: u64) -> PathEnv {
     PathEnv::new(PathFollowingConfig {
@@ -88,11 +21,12 @@ fn short_path(steps: u64) -> PathEnv {
 #[test]
 fn path_batch_equals_single_envs_in_both_modes_and_thread_counts() {
     let env = short_path(2);
+    let seeds: Vec<u64> = (0..16).map(|i| 40 + 3 * i).collect();
     for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
         for threads in [1, 2] {
             // 16 envs: two parallel chunks of >= 8, so 2 threads really split the
             // work; 2-decision episodes end twice per env in 5 steps in either mode.
-            let ended = check_parity(&env, mode, threads, 16, 5);
+            let ended = check_parity(&env, mode, threads, &seeds, 2, 5);
             assert_eq!(ended, 32, "{mode:?}, {threads} threads");
         }
     }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::Bufs;
+use common::{Bufs, check_parity};
 use flagellum_core::Error;
 use flagellum_core::config::Model;
 use flagellum_core::env::{
@@ -28,73 +28,27 @@ fn short_cfg(steps: u64) -> SwimConfig {
     }
 }
 
-/// Runs a batch for `k` steps and checks every row against a single env
-/// driven with NEXT_STEP or SAME_STEP semantics by hand.
-fn check_parity(cfg: &SwimConfig, mode: AutoresetMode, threads: usize, k: usize) {
-    let m = 5;
-    let seeds: Vec<u64> = (0..m as u64).map(|i| 100 + 7 * i).collect();
-    let mut batch = BatchEnv::new(cfg, m, threads, mode).unwrap();
-    let (d, a) = (batch.obs_dim(), batch.action_dim());
-    let mut b = Bufs::new(m, d, N_INFO);
-    batch.reset(Some(&seeds), &mut b.view()).unwrap();
-    let mut singles: Vec<SwimEnv> = (0..m).map(|_| SwimEnv::new(cfg.clone()).unwrap()).collect();
-    let mut obs = vec![vec![0f32; d]; m];
-    let mut pending = vec![false; m];
-    for i in 0..m {
-        singles[i].reset(Some(seeds[i]), &mut obs[i]).unwrap();
-        assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..]);
-    }
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
-    let mut ended = 0;
-    for _ in 0..k {
-        let acts = random_actions(&mut rng, m * a);
-        batch.step(&acts, &mut b.view()).unwrap();
-        for i in 0..m {
-            let env = &mut singles[i];
-            let (mut r, mut te, mut tr, mut fin) = (0.0, false, false, None);
-            if pending[i] {
-                env.reset(None, &mut obs[i]).unwrap();
-                pending[i] = false;
-            } else {
-                let out = env.step(&acts[i * a..(i + 1) * a], &mut obs[i]).unwrap();
-                (r, te, tr) = (out.reward, out.terminated, out.truncated);
-                if te || tr {
-                    ended += 1;
-                    match mode {
-                        AutoresetMode::NextStep => pending[i] = true,
-                        AutoresetMode::SameStep => {
-                            fin = Some((obs[i].clone(), *env.info()));
-                            env.reset(None, &mut obs[i]).unwrap();
-                        }
-                    }
-                }
-            }
-            assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..], "obs of env {i}");
-            assert_eq!(b.reward[i], r);
-            assert_eq!((b.term[i], b.trunc[i]), (te, tr));
-            assert_eq!(&b.info[i * N_INFO..(i + 1) * N_INFO], &env.info()[..]);
-            assert_eq!(b.fmask[i], fin.is_some());
-            if let Some((fo, fi)) = fin {
-                assert_eq!(&b.fobs[i * d..(i + 1) * d], &fo[..]);
-                assert_eq!(&b.finfo[i * N_INFO..(i + 1) * N_INFO], &fi[..]);
-            }
-        }
-    }
-    assert!(ended >= m, "the run must cross episode ends, got {ended}");
+/// Runs a batch of 5 for `k` steps and checks every row against a single env
+/// driven with NEXT_STEP or SAME_STEP semantics by hand ([`check_parity`]).
+fn check_swim_parity(cfg: &SwimConfig, mode: AutoresetMode, threads: usize, k: usize) {
+    let seeds: Vec<u64> = (0..5).map(|i| 100 + 7 * i).collect();
+    let env = SwimEnv::new(cfg.clone()).unwrap();
+    let ended = check_parity(&env, mode, threads, &seeds, 9, k);
+    assert!(ended >= 5, "the run must cross episode ends, got {ended}");
 }
 
 #[test]
 fn batch_equals_single_envs_next_step() {
-    check_parity(&short_cfg(17), AutoresetMode::NextStep, 1, 60);
-    check_parity(&short_cfg(17), AutoresetMode::NextStep, 2, 60);
+    check_swim_parity(&short_cfg(17), AutoresetMode::NextStep, 1, 60);
+    check_swim_parity(&short_cfg(17), AutoresetMode::NextStep, 2, 60);
 }
 
 #[test]
 fn batch_equals_single_envs_same_step() {
-    check_parity(&short_cfg(13), AutoresetMode::SameStep, 2, 60);
+    check_swim_parity(&short_cfg(13), AutoresetMode::SameStep, 2, 60);
     let mut medium = short_cfg(13);
     medium.robot.model = Model::MediumRe;
-    check_parity(&medium, AutoresetMode::SameStep, 1, 40);
+    check_swim_parity(&medium, AutoresetMode::SameStep, 1, 40);
 }
 
 #[test]

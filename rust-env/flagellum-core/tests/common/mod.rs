@@ -2,12 +2,14 @@
 #![allow(dead_code)]
 
 use flagellum_core::config::{JointParams, LinkParams, Model, RobotConfig};
-use flagellum_core::env::BatchBuffers;
+use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, BatchTask};
 use flagellum_core::fluid::Flow;
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::PrescribedSystem;
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
 
 /// A closure writing joint angles, rates and accelerations at time t.
 pub type RefFn = Box<dyn Fn(f64, &mut [f64], &mut [f64], &mut [f64]) + Send + Sync>;
@@ -129,4 +131,71 @@ impl Bufs {
             final_mask: &mut self.fmask,
         }
     }
+}
+
+/// Runs a batch of clones of `env`, one per seed, for `k` steps of uniform
+/// random actions (generator seeded `action_seed`) and checks every row, bit
+/// for bit, against a single env driven with NEXT_STEP or SAME_STEP
+/// semantics by hand; returns how many episodes ended.
+pub fn check_parity<E: BatchTask>(
+    env: &E,
+    mode: AutoresetMode,
+    threads: usize,
+    seeds: &[u64],
+    action_seed: u64,
+    k: usize,
+) -> usize {
+    let m = seeds.len();
+    let mut batch = BatchEnv::from_env(env.clone(), m, threads, mode).unwrap();
+    let (d, a, n) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
+    assert_eq!((d, a, n), (env.obs_dim(), env.action_dim(), env.n_info()));
+    let mut b = Bufs::new(m, d, n);
+    batch.reset(Some(seeds), &mut b.view()).unwrap();
+    let mut singles = vec![env.clone(); m];
+    let mut obs = vec![vec![0f32; d]; m];
+    let mut pending = vec![false; m];
+    for i in 0..m {
+        singles[i].reset(Some(seeds[i]), &mut obs[i]).unwrap();
+        assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..]);
+        assert_eq!(&b.info[i * n..(i + 1) * n], singles[i].info());
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(action_seed);
+    let mut ended = 0;
+    for _ in 0..k {
+        let acts: Vec<f32> = (0..m * a)
+            .map(|_| rng.random_range(-1.0f32..=1.0))
+            .collect();
+        batch.step(&acts, &mut b.view()).unwrap();
+        for i in 0..m {
+            let env = &mut singles[i];
+            let (mut r, mut te, mut tr, mut fin) = (0.0, false, false, None);
+            if pending[i] {
+                env.reset(None, &mut obs[i]).unwrap();
+                pending[i] = false;
+            } else {
+                let out = env.step(&acts[i * a..(i + 1) * a], &mut obs[i]).unwrap();
+                (r, te, tr) = (out.reward, out.terminated, out.truncated);
+                if te || tr {
+                    ended += 1;
+                    match mode {
+                        AutoresetMode::NextStep => pending[i] = true,
+                        AutoresetMode::SameStep => {
+                            fin = Some((obs[i].clone(), env.info().to_vec()));
+                            env.reset(None, &mut obs[i]).unwrap();
+                        }
+                    }
+                }
+            }
+            assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..], "obs of env {i}");
+            assert_eq!(b.reward[i].to_bits(), r.to_bits());
+            assert_eq!((b.term[i], b.trunc[i]), (te, tr));
+            assert_eq!(&b.info[i * n..(i + 1) * n], env.info());
+            assert_eq!(b.fmask[i], fin.is_some());
+            if let Some((fo, fi)) = fin {
+                assert_eq!(&b.fobs[i * d..(i + 1) * d], &fo[..]);
+                assert_eq!(&b.finfo[i * n..(i + 1) * n], &fi[..]);
+            }
+        }
+    }
+    ended
 }
