@@ -8,7 +8,9 @@ Stable-Baselines3 (import it from ``flagellum.envs.sb3``; it needs stable-baseli
 ``gymnasium.make("flagellum/PathFollowing-v1")`` (:class:`PathFollowingEnv`) follows a
 random waypoint path and ``gymnasium.make("flagellum/VesselNavigation-v0")``
 (:class:`VesselNavigationEnv`) waypoints along a vessel in pulsatile flow, in the
-``waveform`` (default), ``heading``, ``joint`` or ``torque`` action mode.
+``waveform`` (default), ``heading``, ``joint`` or ``torque`` action mode;
+``gymnasium.make_vec`` gives their native batch (:class:`PathFollowingVectorEnv`) and
+:class:`flagellum.envs.sb3.PathFollowingSB3VecEnv` the same batch for Stable-Baselines3.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 from .path import PathFollowingEnv, VesselNavigationEnv
+from .path_vector import PathFollowingVectorEnv, VesselNavigationVectorEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
 
@@ -37,12 +40,14 @@ def register_envs() -> None:
         gym.register(
             id=PATH_ID,
             entry_point="flagellum.envs.path:PathFollowingEnv",
+            vector_entry_point="flagellum.envs.path_vector:PathFollowingVectorEnv",
             max_episode_steps=600,
         )
     if VESSEL_ID not in gym.registry:
         gym.register(
             id=VESSEL_ID,
             entry_point="flagellum.envs.path:VesselNavigationEnv",
+            vector_entry_point="flagellum.envs.path_vector:VesselNavigationVectorEnv",
             max_episode_steps=600,
         )
 
@@ -54,8 +59,10 @@ __all__ = [
     "SWIM_ID",
     "VESSEL_ID",
     "PathFollowingEnv",
+    "PathFollowingVectorEnv",
     "SwimEnv",
     "SwimVectorEnv",
     "VesselNavigationEnv",
+    "VesselNavigationVectorEnv",
     "register_envs",
 ]

@@ -4,9 +4,9 @@
 //!   along +x" out, configured like MuJoCo's Swimmer by default.
 //! * [`PathEnv`]: the `PathFollowing` and `VesselNavigation` tasks in the
 //!   `waveform`, `heading`, `joint` and `torque` action modes ([`Drive`]).
-//! * [`BatchEnv`]: M independent environments stepped in one call, in parallel
-//!   on a local rayon pool, writing into caller-provided flat buffers, with
-//!   autoreset handled here.
+//! * [`BatchEnv`]: M independent environments of any [`BatchTask`] stepped in
+//!   one call, in parallel on a local rayon pool, writing into caller-provided
+//!   flat buffers, with autoreset handled here.
 //!
 //! Every environment is a plain struct with no global state (`Send`), seeded
 //! per episode with a portable generator (xoshiro256++), so a batch of M gives
@@ -17,6 +17,7 @@ mod drive;
 mod nav_config;
 mod path;
 mod swim;
+mod task;
 
 pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
 pub use drive::{Drive, JointServo, TorqueDrive};
@@ -25,3 +26,4 @@ pub use path::{PATH_BASE_OBS, PATH_INFO_KEYS, PATH_N_INFO, PathEnv, PathOutcome,
 pub use swim::{
     Failure, INFO_KEYS, N_INFO, StepOutcome, SwimConfig, SwimEnv, obs_bounds, obs_names,
 };
+pub use task::BatchTask;

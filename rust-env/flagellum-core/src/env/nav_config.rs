@@ -267,9 +267,17 @@ impl PathFollowingConfig {
         }
     }
 
-    /// Parses JSON text over the `PathFollowing` defaults; errors name the field's dotted path.
+    /// Parses JSON text over the `PathFollowing` defaults, or over the
+    /// `VesselNavigation` ones if it has a `vessel` table; errors name the field's dotted path.
     pub fn from_json(text: &str) -> Result<PathFollowingConfig> {
-        Self::from_json_over(text, &PathFollowingConfig::default())
+        let has_vessel = serde_json::from_str::<serde_json::Value>(text)
+            .map(|v| v.get("vessel").is_some_and(|t| t.is_object()))
+            .unwrap_or(false);
+        if has_vessel {
+            Self::from_json_over(text, &PathFollowingConfig::vessel_navigation())
+        } else {
+            Self::from_json_over(text, &PathFollowingConfig::default())
+        }
     }
 
     /// Parses JSON text laid over `defaults` (nested tables merge key by key;
