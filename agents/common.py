@@ -165,20 +165,23 @@ def make_single_env(cfg: AgentConfig, **extra: Any) -> Any:
 
 
 def make_vec_env(cfg: AgentConfig, monitor_file: str | Path | None = None) -> Any:
-    """The training VecEnv: Swim's native batch (``SwimSB3VecEnv``) or, for PathFollowing
-    (no native batch yet), ``n_envs`` single envs in a ``DummyVecEnv``; both seeded with
-    ``seed`` (env i gets seed + i) and wrapped in ``VecMonitor`` (CSV at ``monitor_file``)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+    """The training VecEnv: the task's native batch through its SB3 adapter
+    (``SwimSB3VecEnv``, ``PathFollowingSB3VecEnv``, ``VesselNavigationSB3VecEnv``), seeded
+    with ``seed`` (env i gets seed + i) and wrapped in ``VecMonitor`` (CSV at
+    ``monitor_file``)."""
+    from stable_baselines3.common.vec_env import VecMonitor
 
-    if cfg.env_id == SWIM_ID:
-        from flagellum.envs.sb3 import SwimSB3VecEnv
+    from flagellum.envs import sb3
 
-        try:
-            venv = SwimSB3VecEnv(num_envs=cfg.n_envs, **cfg.env_kwargs)
-        except (TypeError, ValueError) as e:
-            raise _named(e) from None
-    else:
-        venv = DummyVecEnv([lambda: make_single_env(cfg) for _ in range(cfg.n_envs)])
+    adapter = {
+        SWIM_ID: sb3.SwimSB3VecEnv,
+        PATH_ID: sb3.PathFollowingSB3VecEnv,
+        VESSEL_ID: sb3.VesselNavigationSB3VecEnv,
+    }[cfg.env_id]
+    try:
+        venv = adapter(num_envs=cfg.n_envs, **cfg.env_kwargs)
+    except (TypeError, ValueError) as e:
+        raise _named(e) from None
     venv.seed(cfg.seed)
     info_keywords = ("success", "waypoints_reached") if cfg.env_id in PATH_TASKS else ()
     return VecMonitor(

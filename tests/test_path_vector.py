@@ -248,3 +248,45 @@ def test_two_ppo_iterations_through_the_sb3_adapter():
     assert all(np.isfinite(e["r"]) and abs(e["r"]) < 1.0 for e in eps)
     action, _ = model.predict(venv.reset(), deterministic=True)
     assert action.shape == (2, A)
+
+
+@pytest.mark.parametrize("mode", ["joint", "torque", "heading"])
+def test_vessel_batch_equals_single_envs_in_every_action_mode(mode):
+    # VesselNavigation through make_vec (native) against SyncVectorEnv over single envs,
+    # on 2 threads, in the modes whose action sizes differ from the waveform mode's.
+    from flagellum.envs import VESSEL_ID, VesselNavigationVectorEnv
+
+    m, steps = 9, 3
+    kw = {"action_mode": mode, "control_dt": 0.1, "max_episode_steps": 2}
+    sync = gym.make_vec(VESSEL_ID, num_envs=m, vectorization_mode="sync", **kw)
+    venv = gym.make_vec(VESSEL_ID, num_envs=m, threads=2, **kw)
+    assert isinstance(venv, VesselNavigationVectorEnv)
+    assert venv.single_observation_space == sync.single_observation_space
+    assert venv.single_action_space == sync.single_action_space
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, size=(steps, *venv.action_space.shape)).astype(np.float32)
+    o_s, i_s = sync.reset(seed=2)
+    o_n, i_n = venv.reset(seed=2)
+    np.testing.assert_array_equal(o_s, o_n)
+    _assert_infos_equal(i_s, i_n, np.arange(m))
+    for a in actions:
+        ref, got = sync.step(a), venv.step(a)
+        for r, g in zip(ref[:4], got[:4], strict=True):
+            np.testing.assert_array_equal(r, g)
+        _assert_infos_equal(ref[4], got[4], np.arange(m))
+    sync.close()
+    venv.close()
+
+
+def test_vessel_sb3_adapter_reports_episode_ends():
+    pytest.importorskip("stable_baselines3")
+    from flagellum.envs.sb3 import VesselNavigationSB3VecEnv
+
+    venv = VesselNavigationSB3VecEnv(num_envs=3, max_episode_steps=2, threads=2)
+    obs = venv.reset()
+    assert obs.shape == (3, 31)
+    for _ in range(2):
+        obs, rew, dones, infos = venv.step(np.zeros((3, 2), dtype=np.float32))
+    assert dones.all() and rew.dtype == np.float32
+    assert all(i["TimeLimit.truncated"] and i["terminal_observation"].shape == (31,) for i in infos)
+    venv.close()
