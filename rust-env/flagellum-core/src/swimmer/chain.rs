@@ -25,9 +25,9 @@
 //! K[k][j] = u_k . r_j   (k > j),   u_{q_x} = (-1, 0),  u_{q_y} = (0, -1),
 //! ```
 //!
-//! and its Cholesky factor inherits the form, L[k][j] = u_k . w_j. So the hot
-//! path solves `K x = b` in O(N) without forming K ([`ChainSolver`]); the dense
-//! matrix (an (N+2) x (N+2) column-major `DMatrix`, lower triangle written by
+//! and the unit lower factor L of K = L D L^T inherits the form, L[k][j] =
+//! u_k . w_j. So the hot path solves `K x = b` in O(N) without forming K
+//! ([`ChainSolver`]); the dense matrix (an (N+2) x (N+2) column-major `DMatrix`, lower triangle written by
 //! [`ChainGeometry::assemble`]) is kept for the prescribed-shape projections and
 //! for joint damping, which breaks the structure. Nothing here allocates.
 
@@ -209,31 +209,41 @@ impl ChainGeometry {
     }
 }
 
-/// O(N) Cholesky solve of the chain system `K x = b`, K = sum_i J_i^T A_i J_i +
+/// O(N) solve of the chain system `K x = b`, K = sum_i J_i^T A_i J_i +
 /// diag(d) as in [`ChainGeometry::assemble`], using its semiseparable form
 /// (module docs): K's lower triangle is `K[k][j] = u_k . r_j`, diagonal d_j.
 ///
-/// Then L (K = L L^T) has `L[k][j] = u_k . w_j` below the diagonal and l_j on
-/// it, with, for W_j = sum_{i<j} w_i w_i^T,
+/// It factors `K = L D L^T` (L unit lower triangular, D diagonal), the
+/// square-root-free form of the Cholesky factorization: L has
+/// `L[k][j] = u_k . w_j` below the diagonal, with, for
+/// W_j = sum_{i<j} D_i w_i w_i^T,
 ///
 /// ```text
-/// l_j = sqrt(d_j - u_j . W_j u_j),   w_j = (r_j - W_j u_j) / l_j,
+/// D_j = d_j - u_j . W_j u_j,   w_j = (r_j - W_j u_j) / D_j
 /// ```
 ///
-/// (the entries of `K = L L^T` written out), the forward substitution
-/// `y_j = (b_j - u_j . sum_{i<j} w_i y_i) / l_j` runs in the same pass, and the
-/// backward one is `x_j = (y_j - w_j . sum_{k>j} u_k x_k) / l_j`. The
-/// arithmetic is that of the dense Cholesky factorization, only regrouped, so
-/// results agree with it to round-off. Holds the generators (no allocation
-/// per solve).
+/// (the entries of `K = L D L^T` written out). The forward substitution
+/// `y_j = b_j - u_j . sum_{i<j} w_i y_i` runs in the same pass and stores
+/// `y_j / D_j`; the backward one is `x_j = y_j / D_j - w_j . sum_{k>j} u_k x_k`.
+/// D_j is the square of the Cholesky pivot, so `D_j > 0` for every j exactly
+/// when K is positive definite, and the results agree with the dense Cholesky
+/// solve to round-off; one division per column and no square root keep the
+/// serial chain of the factorization short. Holds the generators (no
+/// allocation per solve).
 #[derive(Debug, Clone)]
 pub(crate) struct ChainSolver {
-    /// u_k (rows' generators), one per coordinate of z.
-    u: Vec<Vector2<f64>>,
-    /// w_j (the factor's column generators).
-    w: Vec<Vector2<f64>>,
-    /// 1 / l_j, the inverse of the factor's diagonal.
-    inv_l: Vec<f64>,
+    /// Per coordinate of z: the row generator u_k and the factor's column
+    /// generator w_k.
+    cols: Vec<Generators>,
+}
+
+/// The generators of one row and column of the factor L.
+#[derive(Debug, Clone, Copy, Default)]
+struct Generators {
+    /// u_k: `L[k][j] = u_k . w_j` for j < k.
+    u: Vector2<f64>,
+    /// w_j: `L[k][j] = u_k . w_j` for k > j.
+    w: Vector2<f64>,
 }
 
 /// A symmetric 2x2 matrix by its three distinct entries (the chain solve's
@@ -270,31 +280,60 @@ impl Sym2 {
         self.yy += o.yy;
     }
 
-    /// `self += v v^T`.
+    /// `self += w v^T` for parallel w and v (a symmetric rank-one update).
     #[inline(always)]
-    fn add_outer(&mut self, v: Vector2<f64>) {
-        self.xx += v.x * v.x;
-        self.xy += v.x * v.y;
-        self.yy += v.y * v.y;
+    fn add_outer(&mut self, w: Vector2<f64>, v: Vector2<f64>) {
+        self.xx += w.x * v.x;
+        self.xy += w.x * v.y;
+        self.yy += w.y * v.y;
     }
 }
 
 /// Running sums of the forward pass of [`ChainSolver::solve`].
 #[derive(Default)]
 struct Forward {
-    /// W_j = sum_{i<j} w_i w_i^T.
+    /// W_j = sum_{i<j} D_i w_i w_i^T.
     ww: Sym2,
     /// sum_{i<j} w_i y_i.
     wy: Vector2<f64>,
+}
+
+impl Forward {
+    /// Column j of the factor from its generators u_j, r_j and diagonal
+    /// entry `diag` of K, and the forward substitution for `b` = b_j (left
+    /// holding y_j / D_j). Returns false if the pivot D_j is not positive.
+    #[inline(always)]
+    fn pivot(
+        &mut self,
+        col: &mut Generators,
+        u: Vector2<f64>,
+        r: Vector2<f64>,
+        diag: f64,
+        b: &mut f64,
+    ) -> bool {
+        let wu = self.ww.mul(u);
+        let pivot = diag - u.dot(&wu);
+        // Not `> 0` (including NaN): not positive definite.
+        if pivot.is_nan() || pivot <= 0.0 {
+            return false;
+        }
+        let inv = 1.0 / pivot;
+        let v = r - wu;
+        let w = v * inv;
+        let y = *b - u.dot(&self.wy);
+        *b = y * inv;
+        self.ww.add_outer(w, v);
+        self.wy += w * y;
+        *col = Generators { u, w };
+        true
+    }
 }
 
 impl ChainSolver {
     /// Workspace for a chain of `n` links (N+2 coordinates).
     pub(crate) fn new(n: usize) -> ChainSolver {
         ChainSolver {
-            u: vec![Vector2::zeros(); n + 2],
-            w: vec![Vector2::zeros(); n + 2],
-            inv_l: vec![0.0; n + 2],
+            cols: vec![Generators::default(); n + 2],
         }
     }
 
@@ -316,72 +355,46 @@ impl ChainSolver {
         b: &mut [f64],
     ) -> bool {
         let n = geometry.n();
-        // Equal lengths up front let the compiler drop the bounds checks.
         let (a, d, nrm) = (&a[..n], &d[..n], &nrm[..n]);
         let (chat, cdiag) = (&geometry.chat[..n], &geometry.cdiag[..n]);
         let b = &mut b[..n + 2];
+        let cols = &mut self.cols[..n + 2];
         let mut fw = Forward::default();
         // Angle columns.
         let mut prefix = Sym2::default();
-        for j in 0..n {
-            let (nj, aj) = (nrm[j], Sym2::lower(&a[j]));
+        let (b_angles, b_q) = b.split_at_mut(n);
+        let (c_angles, c_q) = cols.split_at_mut(n);
+        for (((col, bj), (aj, nj)), (dj, (ch, cd))) in c_angles
+            .iter_mut()
+            .zip(b_angles.iter_mut())
+            .zip(a.iter().zip(nrm))
+            .zip(d.iter().zip(chat.iter().zip(cdiag)))
+        {
+            let (nj, aj) = (*nj, Sym2::lower(aj));
             let (sn, an) = (prefix.mul(nj), aj.mul(nj));
-            let r = sn * chat[j] + an * cdiag[j];
-            let diag = nj.dot(&(sn * (chat[j] * chat[j]) + an * (cdiag[j] * cdiag[j]))) + d[j];
-            if !self.pivot(j, nj * chat[j], r, diag, &mut fw, b) {
+            let r = sn * *ch + an * *cd;
+            let diag = nj.dot(&(sn * (ch * ch) + an * (cd * cd))) + dj;
+            if !fw.pivot(col, nj * *ch, r, diag, bj) {
                 return false;
             }
             prefix.add(aj);
         }
         // The q columns: K[q][q] = S_N, so r_{q_x} = (0, -S_N[1][0]).
         let (ux, uy) = (Vector2::new(-1.0, 0.0), Vector2::new(0.0, -1.0));
-        if !self.pivot(n, ux, Vector2::new(0.0, -prefix.xy), prefix.xx, &mut fw, b)
-            || !self.pivot(n + 1, uy, Vector2::zeros(), prefix.yy, &mut fw, b)
+        let ([cx, cy], [bx, by]) = (c_q, b_q) else {
+            unreachable!("two q coordinates")
+        };
+        if !fw.pivot(cx, ux, Vector2::new(0.0, -prefix.xy), prefix.xx, bx)
+            || !fw.pivot(cy, uy, Vector2::zeros(), prefix.yy, by)
         {
             return false;
         }
         // Backward substitution, h = sum_{k>j} u_k x_k.
         let mut h = Vector2::zeros();
-        for (((x, u), w), il) in b
-            .iter_mut()
-            .zip(&self.u)
-            .zip(&self.w)
-            .zip(&self.inv_l)
-            .rev()
-        {
-            *x = (*x - w.dot(&h)) * il;
-            h += u * *x;
+        for (x, g) in b.iter_mut().zip(cols.iter()).rev() {
+            *x -= g.w.dot(&h);
+            h += g.u * *x;
         }
-        true
-    }
-
-    /// Column j of the factor from its generators u_j, r_j and diagonal d_j,
-    /// and the forward substitution for b_j.
-    #[inline(always)]
-    fn pivot(
-        &mut self,
-        j: usize,
-        u: Vector2<f64>,
-        r: Vector2<f64>,
-        diag: f64,
-        fw: &mut Forward,
-        b: &mut [f64],
-    ) -> bool {
-        let wu = fw.ww.mul(u);
-        let pivot = diag - u.dot(&wu);
-        // Not `> 0` (including NaN): not positive definite.
-        if pivot.is_nan() || pivot <= 0.0 {
-            return false;
-        }
-        let il = 1.0 / pivot.sqrt();
-        let w = (r - wu) * il;
-        let y = (b[j] - u.dot(&fw.wy)) * il;
-        b[j] = y;
-        fw.ww.add_outer(w);
-        fw.wy += w * y;
-        self.u[j] = u;
-        self.w[j] = w;
-        self.inv_l[j] = il;
         true
     }
 }

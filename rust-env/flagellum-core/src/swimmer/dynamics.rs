@@ -56,27 +56,22 @@ impl Swimmer {
         }
     }
 
-    /// Solves `(K + D^T B D) x = ws.rhs` in place (x into `ws.rhs`) by
-    /// Cholesky, K the chain matrix of `ws.mats` and the rotational terms
-    /// `ws.rot`, B the joint damping if `damped`. Undamped, K's chain structure
-    /// gives an O(N) solve; with damping, K is assembled (lower triangle of
-    /// `ws.k`, left holding its factor) and factored densely.
-    fn solve_chain(&mut self, damped: bool) -> Result<()> {
+    /// Solves `(K + D^T B D) x = b` in place (`x` holds b on entry), K the
+    /// chain matrix of `ws.mats` and the rotational terms (the links' `c_rot`
+    /// at low Re, `ws.rot` at medium Re), B the joint damping if `damped`.
+    /// Undamped, K's chain structure gives an O(N) solve; with damping, K is
+    /// assembled (lower triangle of `ws.k`, left holding its factor) and
+    /// factored densely.
+    fn solve_chain(&mut self, low_re: bool, damped: bool, x: &mut [f64]) -> Result<()> {
         let ws = &mut self.ws;
-        let rot = &ws.rot;
+        let rot: &[f64] = if low_re { &self.links.c_rot } else { &ws.rot };
         let ok = if damped {
             self.geometry.assemble(&ws.mats, rot, &ws.normal, &mut ws.k);
             super::add_joint_damping(&self.joints.damping, &mut ws.k);
-            let m = ws.rhs.len();
-            cholesky_solve(ws.k.as_mut_slice(), m, ws.rhs.as_mut_slice())
+            cholesky_solve(ws.k.as_mut_slice(), x.len(), x)
         } else {
-            ws.solver.solve(
-                &self.geometry,
-                &ws.mats,
-                rot,
-                &ws.normal,
-                ws.rhs.as_mut_slice(),
-            )
+            ws.solver
+                .solve(&self.geometry, &ws.mats, rot, &ws.normal, x)
         };
         if ok {
             Ok(())
@@ -125,37 +120,39 @@ impl Swimmer {
         {
             *m = link_tensor(t, *cp, *cn);
         }
+        // The right-hand side is assembled in `zdot` and solved in place.
         if self.flow.is_rest() {
             // Fluid at rest: no fluid term, only the joints drive the chain.
-            ws.rhs.fill(0.0);
+            zdot.fill(0.0);
         } else {
             for i in 0..n {
                 let s = &ws.flow[i];
                 ws.force[i] = ws.mats[i] * s.velocity;
                 ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
             }
-            self.geometry.generalized_force(
-                &ws.force,
-                &ws.torque,
-                &ws.normal,
-                ws.rhs.as_mut_slice(),
-            );
+            self.geometry
+                .generalized_force(&ws.force, &ws.torque, &ws.normal, zdot);
         }
         // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k, in one pass (the
         // arithmetic of `joint_angles`, `joint_torque`, `add_joint_torques`).
         let j = &self.joints;
-        let rhs = &mut ws.rhs.as_mut_slice()[..n];
-        for (k, w) in z[..n].windows(2).enumerate() {
-            let act = if j.actuated[k] { u[k] } else { 0.0 };
-            let tau = act - j.stiffness[k] * (w[1] - w[0]);
+        let rhs = &mut zdot[..n];
+        let (actuated, stiffness) = (&j.actuated[..n - 1], &j.stiffness[..n - 1]);
+        for (k, (w, (act, kk))) in z[..n]
+            .windows(2)
+            .zip(
+                u.iter()
+                    .zip(actuated)
+                    .zip(stiffness)
+                    .map(|((u, a), k)| (if *a { *u } else { 0.0 }, k)),
+            )
+            .enumerate()
+        {
+            let tau = act - kk * (w[1] - w[0]);
             rhs[k] -= tau;
             rhs[k + 1] += tau;
         }
-        ws.rot.copy_from_slice(&l.c_rot);
-        let damped = self.joints.damping.iter().any(|&b| b != 0.0);
-        self.solve_chain(damped)?;
-        zdot.copy_from_slice(self.ws.rhs.as_slice());
-        Ok(())
+        self.solve_chain(true, self.damped, zdot)
     }
 
     /// Medium-Re per-link forces and torques, except the joint terms, into
@@ -218,15 +215,13 @@ impl Swimmer {
         self.medium_re_forces(Vector2::new(zdot[n], zdot[n + 1]));
         let ws = &mut self.ws;
         self.geometry
-            .generalized_force(&ws.force, &ws.torque, &ws.normal, ws.rhs.as_mut_slice());
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, zddot);
         super::joint_angles(&z[..n], &mut ws.alpha);
         super::joint_angles(&zdot[..n], &mut ws.alphadot);
         self.joint_torque(u, true);
-        super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
+        super::add_joint_torques(&self.ws.joint, zddot);
         // Damping acts through the right-hand side here: M keeps its structure.
-        self.solve_chain(false)?;
-        zddot.copy_from_slice(self.ws.rhs.as_slice());
-        Ok(())
+        self.solve_chain(false, false, zddot)
     }
 
     /// Time derivative of the torque-driven state (see [`Swimmer::state_dim`]).

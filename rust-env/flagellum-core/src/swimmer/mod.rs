@@ -17,7 +17,7 @@ mod dynamics;
 pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
 pub use dynamics::PowerReport;
 
-use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+use nalgebra::{DMatrix, Matrix2, Vector2};
 
 use crate::config::{JointParams, LinkParams, Model, RobotConfig};
 use crate::error::{Error, Result};
@@ -44,7 +44,6 @@ struct Workspace {
     gforce: Vec<f64>,
     shape: Vec<f64>,
     k: DMatrix<f64>,
-    rhs: DVector<f64>,
     solver: chain::ChainSolver,
 }
 
@@ -70,7 +69,6 @@ impl Workspace {
             gforce: vec![0.0; n + 2],
             shape: vec![0.0; n + 2],
             k: DMatrix::zeros(n + 2, n + 2),
-            rhs: DVector::zeros(n + 2),
             solver: chain::ChainSolver::new(n),
         }
     }
@@ -84,6 +82,8 @@ pub struct Swimmer {
     joints: JointParams,
     model: Model,
     flow: Flow,
+    /// Some joint has damping (the chain solve is then dense).
+    damped: bool,
     ws: Workspace,
 }
 
@@ -104,8 +104,10 @@ impl Swimmer {
     /// Builds a swimmer from resolved parameters (lengths must be positive).
     pub fn new(links: LinkParams, joints: JointParams, model: Model, flow: Flow) -> Swimmer {
         let n = links.length.len();
+        let damped = joints.damping.iter().any(|&b| b != 0.0);
         Swimmer {
             geometry: ChainGeometry::new(&links.length),
+            damped,
             links,
             joints,
             model,
