@@ -64,10 +64,11 @@ impl ChainGeometry {
         self.length.len()
     }
 
-    /// Link tangents and normals from the link angles.
+    /// Link tangents and normals from the link angles (one `sincos` per
+    /// link: the pure-Rust, inlinable port of FreeBSD's msun, < 1 ulp).
     pub fn frames(&self, theta: &[f64], t: &mut [Vector2<f64>], nrm: &mut [Vector2<f64>]) {
         for ((th, ti), ni) in theta.iter().zip(t.iter_mut()).zip(nrm.iter_mut()) {
-            let (s, c) = th.sin_cos();
+            let (s, c) = libm::sincos(*th);
             *ti = Vector2::new(c, s);
             *ni = Vector2::new(-s, c);
         }
@@ -266,6 +267,18 @@ impl Sym2 {
         }
     }
 
+    /// The link tensor `c_t t t^T + c_n n n^T` of a unit tangent t = (c, s)
+    /// and its normal n = (-s, c), entrywise as `link_tensor` in dynamics.rs.
+    #[inline(always)]
+    fn link_tensor(t: &Vector2<f64>, c_t: f64, c_n: f64) -> Sym2 {
+        let (cc, ss, cs) = (t.x * t.x, t.y * t.y, t.x * t.y);
+        Sym2 {
+            xx: c_t * cc + c_n * ss,
+            xy: (c_t - c_n) * cs,
+            yy: c_t * ss + c_n * cc,
+        }
+    }
+
     /// `self * v`.
     #[inline(always)]
     fn mul(&self, v: Vector2<f64>) -> Vector2<f64> {
@@ -355,7 +368,47 @@ impl ChainSolver {
         b: &mut [f64],
     ) -> bool {
         let n = geometry.n();
-        let (a, d, nrm) = (&a[..n], &d[..n], &nrm[..n]);
+        let links = a[..n].iter().zip(&nrm[..n]).map(|(a, nj)| {
+            let a = Sym2::lower(a);
+            (a, a.mul(*nj))
+        });
+        self.solve_links(geometry, links, d, nrm, b)
+    }
+
+    /// [`ChainSolver::solve`] for link matrices of the link-frame form
+    /// `A_i = c_t,i t_i t_i^T + c_n,i n_i n_i^T` (the resistance tensors R_i),
+    /// given by their coefficients `(c_t, c_n)` and the link tangents `t`:
+    /// A_i is not stored, and `A_i n_i = c_n,i n_i` is used as such.
+    pub(crate) fn solve_link_frames(
+        &mut self,
+        geometry: &ChainGeometry,
+        (c_t, c_n): (&[f64], &[f64]),
+        d: &[f64],
+        t: &[Vector2<f64>],
+        nrm: &[Vector2<f64>],
+        b: &mut [f64],
+    ) -> bool {
+        let n = geometry.n();
+        let links = t[..n]
+            .iter()
+            .zip(&nrm[..n])
+            .zip(c_t[..n].iter().zip(&c_n[..n]))
+            .map(|((ti, ni), (ct, cn))| (Sym2::link_tensor(ti, *ct, *cn), ni * *cn));
+        self.solve_links(geometry, links, d, nrm, b)
+    }
+
+    /// The solve from the per-link pairs (A_j, A_j n_j), j = 0..N-1.
+    #[inline(always)]
+    fn solve_links(
+        &mut self,
+        geometry: &ChainGeometry,
+        links: impl Iterator<Item = (Sym2, Vector2<f64>)>,
+        d: &[f64],
+        nrm: &[Vector2<f64>],
+        b: &mut [f64],
+    ) -> bool {
+        let n = geometry.n();
+        let (d, nrm) = (&d[..n], &nrm[..n]);
         let (chat, cdiag) = (&geometry.chat[..n], &geometry.cdiag[..n]);
         let b = &mut b[..n + 2];
         let cols = &mut self.cols[..n + 2];
@@ -364,14 +417,14 @@ impl ChainSolver {
         let mut prefix = Sym2::default();
         let (b_angles, b_q) = b.split_at_mut(n);
         let (c_angles, c_q) = cols.split_at_mut(n);
-        for (((col, bj), (aj, nj)), (dj, (ch, cd))) in c_angles
+        for (((col, bj), ((aj, an), nj)), (dj, (ch, cd))) in c_angles
             .iter_mut()
             .zip(b_angles.iter_mut())
-            .zip(a.iter().zip(nrm))
+            .zip(links.zip(nrm))
             .zip(d.iter().zip(chat.iter().zip(cdiag)))
         {
-            let (nj, aj) = (*nj, Sym2::lower(aj));
-            let (sn, an) = (prefix.mul(nj), aj.mul(nj));
+            let nj = *nj;
+            let sn = prefix.mul(nj);
             let r = sn * *ch + an * *cd;
             let diag = nj.dot(&(sn * (ch * ch) + an * (cd * cd))) + dj;
             if !fw.pivot(col, nj * *ch, r, diag, bj) {
@@ -544,9 +597,10 @@ mod tests {
             let g = ChainGeometry::new(&lengths);
             let n = g.n();
             let (t, nrm) = frames(&g, &theta);
+            let coef = |i: usize| (0.02 + 0.003 * i as f64, 0.05 - 0.001 * i as f64);
             let a: Vec<Matrix2<f64>> = (0..n)
                 .map(|i| {
-                    let (cp, cn) = (0.02 + 0.003 * i as f64, 0.05 - 0.001 * i as f64);
+                    let (cp, cn) = coef(i);
                     t[i] * t[i].transpose() * cp + nrm[i] * nrm[i].transpose() * cn
                 })
                 .collect();
@@ -570,6 +624,13 @@ mod tests {
             let kx = &k * DVector::from_column_slice(&x);
             for (r, bi) in kx.iter().zip(&b) {
                 assert!((r - bi).abs() < 1e-12, "residual {r} vs {bi}");
+            }
+            // The link-frame form of the same matrices (A_i not stored).
+            let (cp, cn): (Vec<f64>, Vec<f64>) = (0..n).map(coef).unzip();
+            let mut xf = b.clone();
+            assert!(ChainSolver::new(n).solve_link_frames(&g, (&cp, &cn), &d, &t, &nrm, &mut xf));
+            for (xi, di) in xf.iter().zip(dense.iter()) {
+                assert!((xi - di).abs() <= 1e-12 * scale, "{xf:?} vs {dense}");
             }
             // Not positive definite: reported, not solved.
             let bad: Vec<f64> = d.iter().map(|v| -1.0 - v).collect();

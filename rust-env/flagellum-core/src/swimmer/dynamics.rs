@@ -76,9 +76,7 @@ impl Swimmer {
         if ok {
             Ok(())
         } else {
-            Err(Error::Numerical(
-                "chain matrix is not positive definite (non-finite state?)".into(),
-            ))
+            Err(not_positive_definite())
         }
     }
 
@@ -113,17 +111,38 @@ impl Swimmer {
         self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
         let l = &self.links;
         let ws = &mut self.ws;
-        for (m, (t, (cp, cn))) in ws
-            .mats
-            .iter_mut()
-            .zip(ws.tangent.iter().zip(l.c_par.iter().zip(&l.c_perp)))
-        {
-            *m = link_tensor(t, *cp, *cn);
+        let rest = self.flow.is_rest();
+        // The resistance tensors R_i are stored for the fluid force and the
+        // dense (damped) solve; the structured solve forms them itself.
+        if self.damped || !rest {
+            for (m, (t, (cp, cn))) in ws
+                .mats
+                .iter_mut()
+                .zip(ws.tangent.iter().zip(l.c_par.iter().zip(&l.c_perp)))
+            {
+                *m = link_tensor(t, *cp, *cn);
+            }
         }
-        // The right-hand side is assembled in `zdot` and solved in place.
-        if self.flow.is_rest() {
-            // Fluid at rest: no fluid term, only the joints drive the chain.
-            zdot.fill(0.0);
+        // The right-hand side is assembled in `zdot` and solved in place:
+        // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k (the arithmetic of
+        // `joint_angles`, `joint_torque`, `add_joint_torques`), plus the fluid term.
+        let j = &self.joints;
+        let taus = z[..n]
+            .windows(2)
+            .zip(u.iter().zip(&j.actuated[..n - 1]))
+            .zip(&j.stiffness[..n - 1])
+            .map(|((w, (u, act)), k)| if *act { *u } else { 0.0 } - k * (w[1] - w[0]));
+        if rest {
+            // Fluid at rest: only the joints drive the chain,
+            // rhs_k = tau_{k-1} - tau_k (tau_{-1} = tau_{N-1} = 0).
+            let (angles, q) = zdot.split_at_mut(n);
+            let mut prev = 0.0;
+            for (r, tau) in angles.iter_mut().zip(taus) {
+                *r = prev - tau;
+                prev = tau;
+            }
+            angles[n - 1] = prev;
+            q.fill(0.0);
         } else {
             for i in 0..n {
                 let s = &ws.flow[i];
@@ -132,27 +151,27 @@ impl Swimmer {
             }
             self.geometry
                 .generalized_force(&ws.force, &ws.torque, &ws.normal, zdot);
+            for (k, tau) in taus.enumerate() {
+                zdot[k] -= tau;
+                zdot[k + 1] += tau;
+            }
         }
-        // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k, in one pass (the
-        // arithmetic of `joint_angles`, `joint_torque`, `add_joint_torques`).
-        let j = &self.joints;
-        let rhs = &mut zdot[..n];
-        let (actuated, stiffness) = (&j.actuated[..n - 1], &j.stiffness[..n - 1]);
-        for (k, (w, (act, kk))) in z[..n]
-            .windows(2)
-            .zip(
-                u.iter()
-                    .zip(actuated)
-                    .zip(stiffness)
-                    .map(|((u, a), k)| (if *a { *u } else { 0.0 }, k)),
-            )
-            .enumerate()
-        {
-            let tau = act - kk * (w[1] - w[0]);
-            rhs[k] -= tau;
-            rhs[k + 1] += tau;
+        if self.damped {
+            return self.solve_chain(true, true, zdot);
         }
-        self.solve_chain(true, self.damped, zdot)
+        let ok = ws.solver.solve_link_frames(
+            &self.geometry,
+            (&l.c_par, &l.c_perp),
+            &l.c_rot,
+            &ws.tangent,
+            &ws.normal,
+            zdot,
+        );
+        if ok {
+            Ok(())
+        } else {
+            Err(not_positive_definite())
+        }
     }
 
     /// Medium-Re per-link forces and torques, except the joint terms, into
@@ -510,6 +529,11 @@ impl Swimmer {
             damper,
         })
     }
+}
+
+/// The error of a chain solve whose matrix is not positive definite.
+fn not_positive_definite() -> Error {
+    Error::Numerical("chain matrix is not positive definite (non-finite state?)".into())
 }
 
 /// Cholesky factorization and solve in place: `k` is an `m` x `m` symmetric
