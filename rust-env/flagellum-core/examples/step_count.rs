@@ -2,7 +2,9 @@
 //! is noisy): `step_count torque N STEPS` runs STEPS RK4 steps of 1 ms of the
 //! torque-driven low-Re dynamics of the `six_link` robot resized to N links
 //! (the `torque_low_re` bench case); `step_count env - STEPS` runs STEPS
-//! `Swim-v0` decisions (the `env_step` bench case). Count with
+//! `Swim-v0` decisions (the `env_step` bench case); `step_count batch M,T STEPS`
+//! runs STEPS batch steps of M `Swim-v0` envs on T threads (CPU time with
+//! `perf stat -e task-clock`). Count with
 //!
 //! ```text
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
@@ -12,7 +14,7 @@
 //! and difference two STEPS values to remove the set-up cost.
 
 use flagellum_core::config::{Model, builtin};
-use flagellum_core::env::{SwimConfig, SwimEnv};
+use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, N_INFO, SwimConfig, SwimEnv};
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::TorqueSystem;
 use flagellum_core::swimmer::Swimmer;
@@ -59,6 +61,50 @@ fn main() {
                 r += env.step(&a, &mut obs).expect("step").reward;
             }
             println!("{r:.17e} {obs:?}");
+        }
+        "batch" => {
+            let (m, threads) = args[2].split_once(',').expect("M,T");
+            let (m, threads): (usize, usize) = (m.parse().expect("M"), threads.parse().expect("T"));
+            let cfg = SwimConfig::default();
+            let mut batch =
+                BatchEnv::new(&cfg, m, threads, AutoresetMode::NextStep).expect("batch");
+            let d = batch.obs_dim();
+            let (mut o, mut r, mut te, mut tr) = (
+                vec![0f32; m * d],
+                vec![0.0; m],
+                vec![false; m],
+                vec![false; m],
+            );
+            let (mut i, mut fo, mut fi, mut fm) = (
+                vec![0.0; m * N_INFO],
+                vec![0f32; m * d],
+                vec![0.0; m * N_INFO],
+                vec![false; m],
+            );
+            let mut bufs = BatchBuffers {
+                obs: &mut o,
+                reward: &mut r,
+                terminated: &mut te,
+                truncated: &mut tr,
+                info: &mut i,
+                final_obs: &mut fo,
+                final_info: &mut fi,
+                final_mask: &mut fm,
+            };
+            batch.reset(None, &mut bufs).expect("reset");
+            let mut total = 0.0;
+            let mut acts = vec![0f32; 2 * m];
+            for k in 0..steps {
+                let t = k as f32 * 0.04;
+                for (e, a) in acts.chunks_mut(2).enumerate() {
+                    let p = 0.1 * e as f32;
+                    a[0] = (6.0 * t + p).sin();
+                    a[1] = (6.0 * t + p + 1.2).sin();
+                }
+                batch.step(&acts, &mut bufs).expect("step");
+                total += bufs.reward.iter().sum::<f64>();
+            }
+            println!("{total:.17e}");
         }
         other => panic!("unknown workload {other}"),
     }
