@@ -56,34 +56,27 @@ impl Swimmer {
         }
     }
 
-    /// Solves `(K + D^T B D) x = ws.rhs` in place (x into `ws.rhs`) by
-    /// Cholesky, K the chain matrix of `ws.mats` and the rotational terms
-    /// `ws.rot`, B the joint damping if `damped`. Undamped, K's chain structure
-    /// gives an O(N) solve; with damping, K is assembled (lower triangle of
-    /// `ws.k`, left holding its factor) and factored densely.
-    fn solve_chain(&mut self, damped: bool) -> Result<()> {
+    /// Solves `(K + D^T B D) x = b` in place (`x` holds b on entry), K the
+    /// chain matrix of `ws.mats` and the rotational terms (the links' `c_rot`
+    /// at low Re, `ws.rot` at medium Re), B the joint damping if `damped`.
+    /// Undamped, K's chain structure gives an O(N) solve; with damping, K is
+    /// assembled (lower triangle of `ws.k`, left holding its factor) and
+    /// factored densely.
+    fn solve_chain(&mut self, low_re: bool, damped: bool, x: &mut [f64]) -> Result<()> {
         let ws = &mut self.ws;
-        let rot = &ws.rot;
+        let rot: &[f64] = if low_re { &self.links.c_rot } else { &ws.rot };
         let ok = if damped {
             self.geometry.assemble(&ws.mats, rot, &ws.normal, &mut ws.k);
             super::add_joint_damping(&self.joints.damping, &mut ws.k);
-            let m = ws.rhs.len();
-            cholesky_solve(ws.k.as_mut_slice(), m, ws.rhs.as_mut_slice())
+            cholesky_solve(ws.k.as_mut_slice(), x.len(), x)
         } else {
-            ws.solver.solve(
-                &self.geometry,
-                &ws.mats,
-                rot,
-                &ws.normal,
-                ws.rhs.as_mut_slice(),
-            )
+            ws.solver
+                .solve(&self.geometry, &ws.mats, rot, &ws.normal, x)
         };
         if ok {
             Ok(())
         } else {
-            Err(Error::Numerical(
-                "chain matrix is not positive definite (non-finite state?)".into(),
-            ))
+            Err(not_positive_definite())
         }
     }
 
@@ -118,44 +111,67 @@ impl Swimmer {
         self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
         let l = &self.links;
         let ws = &mut self.ws;
-        for (m, (t, (cp, cn))) in ws
-            .mats
-            .iter_mut()
-            .zip(ws.tangent.iter().zip(l.c_par.iter().zip(&l.c_perp)))
-        {
-            *m = link_tensor(t, *cp, *cn);
+        let rest = self.flow.is_rest();
+        // The resistance tensors R_i are stored for the fluid force and the
+        // dense (damped) solve; the structured solve forms them itself.
+        if self.damped || !rest {
+            for (m, (t, (cp, cn))) in ws
+                .mats
+                .iter_mut()
+                .zip(ws.tangent.iter().zip(l.c_par.iter().zip(&l.c_perp)))
+            {
+                *m = link_tensor(t, *cp, *cn);
+            }
         }
-        if self.flow.is_rest() {
-            // Fluid at rest: no fluid term, only the joints drive the chain.
-            ws.rhs.fill(0.0);
+        // The right-hand side is assembled in `zdot` and solved in place:
+        // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k (the arithmetic of
+        // `joint_angles`, `joint_torque`, `add_joint_torques`), plus the fluid term.
+        let j = &self.joints;
+        let taus = z[..n]
+            .windows(2)
+            .zip(u.iter().zip(&j.actuated[..n - 1]))
+            .zip(&j.stiffness[..n - 1])
+            .map(|((w, (u, act)), k)| if *act { *u } else { 0.0 } - k * (w[1] - w[0]));
+        if rest {
+            // Fluid at rest: only the joints drive the chain,
+            // rhs_k = tau_{k-1} - tau_k (tau_{-1} = tau_{N-1} = 0).
+            let (angles, q) = zdot.split_at_mut(n);
+            let mut prev = 0.0;
+            for (r, tau) in angles.iter_mut().zip(taus) {
+                *r = prev - tau;
+                prev = tau;
+            }
+            angles[n - 1] = prev;
+            q.fill(0.0);
         } else {
             for i in 0..n {
                 let s = &ws.flow[i];
                 ws.force[i] = ws.mats[i] * s.velocity;
                 ws.torque[i] = l.c_rot[i] * ws.normal[i].dot(&(s.gradient * ws.tangent[i]));
             }
-            self.geometry.generalized_force(
-                &ws.force,
-                &ws.torque,
-                &ws.normal,
-                ws.rhs.as_mut_slice(),
-            );
+            self.geometry
+                .generalized_force(&ws.force, &ws.torque, &ws.normal, zdot);
+            for (k, tau) in taus.enumerate() {
+                zdot[k] -= tau;
+                zdot[k + 1] += tau;
+            }
         }
-        // D^T (u - K alpha), alpha_k = theta_{k+1} - theta_k, in one pass (the
-        // arithmetic of `joint_angles`, `joint_torque`, `add_joint_torques`).
-        let j = &self.joints;
-        let rhs = &mut ws.rhs.as_mut_slice()[..n];
-        for (k, w) in z[..n].windows(2).enumerate() {
-            let act = if j.actuated[k] { u[k] } else { 0.0 };
-            let tau = act - j.stiffness[k] * (w[1] - w[0]);
-            rhs[k] -= tau;
-            rhs[k + 1] += tau;
+        if self.damped {
+            return self.solve_chain(true, true, zdot);
         }
-        ws.rot.copy_from_slice(&l.c_rot);
-        let damped = self.joints.damping.iter().any(|&b| b != 0.0);
-        self.solve_chain(damped)?;
-        zdot.copy_from_slice(self.ws.rhs.as_slice());
-        Ok(())
+        let ok = ws.solver.solve_link_frames(
+            &self.geometry,
+            (&l.c_par, &l.c_perp),
+            &l.c_rot,
+            &ws.tangent,
+            &ws.normal,
+            zdot,
+        );
+        if ok {
+            Ok(())
+        } else {
+            Err(not_positive_definite())
+        }
     }
 
     /// Medium-Re per-link forces and torques, except the joint terms, into
@@ -218,15 +234,13 @@ impl Swimmer {
         self.medium_re_forces(Vector2::new(zdot[n], zdot[n + 1]));
         let ws = &mut self.ws;
         self.geometry
-            .generalized_force(&ws.force, &ws.torque, &ws.normal, ws.rhs.as_mut_slice());
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, zddot);
         super::joint_angles(&z[..n], &mut ws.alpha);
         super::joint_angles(&zdot[..n], &mut ws.alphadot);
         self.joint_torque(u, true);
-        super::add_joint_torques(&self.ws.joint, self.ws.rhs.as_mut_slice());
+        super::add_joint_torques(&self.ws.joint, zddot);
         // Damping acts through the right-hand side here: M keeps its structure.
-        self.solve_chain(false)?;
-        zddot.copy_from_slice(self.ws.rhs.as_slice());
-        Ok(())
+        self.solve_chain(false, false, zddot)
     }
 
     /// Time derivative of the torque-driven state (see [`Swimmer::state_dim`]).
@@ -515,6 +529,11 @@ impl Swimmer {
             damper,
         })
     }
+}
+
+/// The error of a chain solve whose matrix is not positive definite.
+fn not_positive_definite() -> Error {
+    Error::Numerical("chain matrix is not positive definite (non-finite state?)".into())
 }
 
 /// Cholesky factorization and solve in place: `k` is an `m` x `m` symmetric
