@@ -31,6 +31,8 @@ demo: build
 	$(BIN)/flagellum follow --path thesis
 	@echo "== flagellum cvs (cardiovascular model, settled beat)"
 	$(BIN)/flagellum cvs
+	@echo "== flagellum baseline (the LOS policy on PathFollowing and VesselNavigation)"
+	$(BIN)/flagellum baseline --episodes 3
 	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
 	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco
 

@@ -228,7 +228,6 @@ pub fn run_prescribed(
     let period = reference.period();
     let n = swimmer.n_links();
     let nj = n - 1;
-    let medium = swimmer.model() == Model::MediumRe;
     let total_samples = (opts.periods * opts.samples_per_period as f64).round() as usize;
     let sample_dt = period / opts.samples_per_period as f64;
     let first_measured = (opts.transient_periods * opts.samples_per_period as f64).round() as usize;
@@ -237,7 +236,6 @@ pub fn run_prescribed(
     body[0] = opts.theta0;
     let mut traj = Trajectory::default();
     let (mut a, mut ad, mut add) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
-    let mut dbody = vec![0.0; body.len()];
     let mut rk4 = Rk4::new(body.len());
     let mut dp = match opts.integrator {
         Integrator::Adaptive { rtol, atol } => {
@@ -263,24 +261,7 @@ pub fn run_prescribed(
         }
         // Record the sample.
         reference.eval(t, &mut a, &mut ad, &mut add);
-        let (z, zdot) = swimmer.prescribed_full_state(t, &body, &a, &ad, &add)?;
-        let zddot = if medium {
-            swimmer.prescribed_rhs(t, &body, &a, &ad, &add, &mut dbody)?;
-            let mut zdd = vec![0.0; n + 2];
-            let mut acc = 0.0;
-            for i in (0..n).rev() {
-                zdd[i] = dbody[3] + acc;
-                if i > 0 {
-                    acc -= add[i - 1];
-                }
-            }
-            zdd[n] = dbody[4];
-            zdd[n + 1] = dbody[5];
-            Some(zdd)
-        } else {
-            None
-        };
-        let u = swimmer.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+        let (z, zdot, u) = prescribed_motion(swimmer, t, &body, &a, &ad, &add)?;
         let pw = swimmer.power(t, &z, &zdot, &u)?;
         let pos = swimmer.link_positions(&z)?;
         traj.time.push(t);
@@ -450,4 +431,39 @@ fn record_clearance(swimmer: &Swimmer, z: &[f64], out: &mut Vec<f64>) -> Result<
         out.push(v.chain_clearance(&pose, &l.length, &l.radius));
     }
     Ok(())
+}
+
+/// The full motion of a prescribed-shape state and the joint torques that make
+/// it: (z, zdot, u) from the body state `body` and the shape (alpha, alphadot,
+/// alphaddot) at time `t`. At medium Re the body accelerations come from the
+/// dynamics and the joint accelerations from the shape.
+pub(crate) fn prescribed_motion(
+    sw: &mut Swimmer,
+    t: f64,
+    body: &[f64],
+    a: &[f64],
+    ad: &[f64],
+    add: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let (z, zdot) = sw.prescribed_full_state(t, body, a, ad, add)?;
+    let zddot = if sw.model() == Model::MediumRe {
+        let n = sw.n_links();
+        let mut dbody = vec![0.0; body.len()];
+        sw.prescribed_rhs(t, body, a, ad, add, &mut dbody)?;
+        let mut zdd = vec![0.0; n + 2];
+        let mut acc = 0.0;
+        for i in (0..n).rev() {
+            zdd[i] = dbody[3] + acc;
+            if i > 0 {
+                acc -= add[i - 1];
+            }
+        }
+        zdd[n] = dbody[4];
+        zdd[n + 1] = dbody[5];
+        Some(zdd)
+    } else {
+        None
+    };
+    let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+    Ok((z, zdot, u))
 }

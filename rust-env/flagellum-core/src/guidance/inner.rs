@@ -3,7 +3,7 @@
 //! prescribed-shape mode (ideal joint servos); a torque-driven joint loop
 //! (actuators and joint controllers) plugs in through the same trait.
 
-use crate::config::{Model, RobotConfig};
+use crate::config::RobotConfig;
 use crate::error::{Error, Result};
 use crate::integrate::{OdeSystem, Rk4};
 use crate::swimmer::Swimmer;
@@ -335,10 +335,8 @@ impl InnerLoop for PrescribedLoop {
 }
 
 /// (Total joint power, fluid dissipation) (W) of a prescribed-shape state:
-/// body state `body`, shape (alpha, alphadot, alphaddot) at time `t`. The
-/// joint torques are those that make the motion happen; at medium Re the body
-/// accelerations come from the dynamics and the joint accelerations from the
-/// shape (the reconstruction of `sim::run_prescribed`).
+/// body state `body`, shape (alpha, alphadot, alphaddot) at time `t`, with the
+/// joint torques that make the motion happen ([`crate::sim`]'s reconstruction).
 pub(crate) fn prescribed_power(
     sw: &mut Swimmer,
     t: f64,
@@ -347,26 +345,7 @@ pub(crate) fn prescribed_power(
     ad: &[f64],
     add: &[f64],
 ) -> Result<(f64, f64)> {
-    let (z, zdot) = sw.prescribed_full_state(t, body, a, ad, add)?;
-    let zddot = if sw.model() == Model::MediumRe {
-        let n = sw.n_links();
-        let mut dbody = vec![0.0; body.len()];
-        sw.prescribed_rhs(t, body, a, ad, add, &mut dbody)?;
-        let mut zdd = vec![0.0; n + 2];
-        let mut acc = 0.0;
-        for i in (0..n).rev() {
-            zdd[i] = dbody[3] + acc;
-            if i > 0 {
-                acc -= add[i - 1];
-            }
-        }
-        zdd[n] = dbody[4];
-        zdd[n + 1] = dbody[5];
-        Some(zdd)
-    } else {
-        None
-    };
-    let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
+    let (z, zdot, u) = crate::sim::prescribed_motion(sw, t, body, a, ad, add)?;
     let p = sw.power(t, &z, &zdot, &u)?;
     Ok((p.joint.iter().sum(), p.dissipated))
 }
