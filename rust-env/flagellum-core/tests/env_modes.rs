@@ -353,7 +353,7 @@ fn medium_re_gait_changes_do_not_propel_the_robot_for_free() {
     // along a smoothstep, so joint rates stay continuous; a linear ramp made
     // them jump at every decision end, an impulse the body dynamics (with
     // velocities as states) cannot see, and this robot then drifted at
-    // ~0.3 m/s, 8 times its fastest steady gait (~0.036 m/s at alpha_w 0.5).
+    // ~0.6 m/s, 16 times its fastest steady gait (~0.036 m/s at alpha_w 0.5).
     // Bound: no faster than twice the fastest steady gait.
     let mut cfg = PathFollowingConfig {
         corridor: 100.0,
