@@ -26,7 +26,12 @@ def register(sub: Any) -> None:
     p.add_argument("--batch", default="1,16,64,256,1024", help="batch sizes (%(default)s)")
     p.add_argument("--threads", default="1,2", help="thread counts (%(default)s)")
     p.add_argument(
-        "--path-batch", default="1,16,64", help="PathFollowing batch sizes (%(default)s)"
+        "--path-batch", default="64,256", help="path-task batch sizes (%(default)s)"
+    )
+    p.add_argument(
+        "--path-modes",
+        default="waveform,heading,joint,torque",
+        help="path-task action modes (%(default)s)",
     )
     p.add_argument("--seconds", type=float, default=1.0, help="wall time per case (%(default)s s)")
     p.add_argument("--no-mujoco", action="store_true", help="skip Swimmer-v5 even if installed")
@@ -47,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
         args.seconds,
         mujoco=not args.no_mujoco,
         path_batch_sizes=_ints(args.path_batch),
+        path_modes=[m.strip() for m in args.path_modes.split(",") if m.strip()],
     )
     if args.json:
         print(json.dumps([asdict(r) for r in rows]))

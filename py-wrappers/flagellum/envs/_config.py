@@ -109,8 +109,27 @@ def path_config(
         "waveform.discretization": "projection",
     }
     name = "PathFollowing" if scene == "path_following" else "VesselNavigation"
+    task = dict(task)
+    if isinstance(task.get("path"), str):
+        task["path"] = {"name": task["path"]}
+    elif isinstance(task.get("path"), Mapping) and "waypoints" in task["path"]:
+        from .path import _waypoints
+
+        task["path"] = dict(task["path"])
+        task["path"]["waypoints"] = _waypoints(task["path"]["waypoints"], "path.waypoints")
     cfg = _task_config(name, path_defaults(scene), robot, overrides, robot_overrides, model, task)
+    # A physics step the user sets for the robot forces fixed RK4 steps of it (the reference
+    # of the accuracy-controlled default).
+    if _sets_sim_dt(robot_overrides) and "fixed_dt" not in task:
+        cfg["fixed_dt"] = float(cfg["robot"]["sim"]["dt"])
     if scene == "vessel_navigation":
         cfg.setdefault("vessel", {})
     cfg["max_episode_steps"] = int(max_episode_steps or 0)
     return json.dumps(cfg, allow_nan=True), cfg["robot"]
+
+
+def _sets_sim_dt(robot_overrides: Iterable[str] | Mapping[str, Any]) -> bool:
+    """True if the robot overrides set ``sim.dt``."""
+    if isinstance(robot_overrides, Mapping):
+        return "sim.dt" in robot_overrides or "dt" in robot_overrides.get("sim", {})
+    return any(str(o).split("=", 1)[0].strip() == "sim.dt" for o in robot_overrides)

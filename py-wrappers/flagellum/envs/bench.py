@@ -1,6 +1,7 @@
 """Throughput of the ``Swim`` task: env-steps per second, single and batched, side by side
 with Gymnasium's MuJoCo ``Swimmer-v5`` when ``gymnasium[mujoco]`` is installed; and of
-``PathFollowing`` (one env-step = one 0.5 s decision), single and through its native batch.
+both path tasks in every action mode (one env-step = one 0.5 s decision), single and
+through their native batch.
 
 Every case steps with actions drawn in advance (uniform in [-1, 1]) and resets finished
 episodes as its API does (``TimeLimit`` at 1000 steps for the single envs, autoreset for
@@ -95,11 +96,12 @@ def run(
     threads: Sequence[int] = (1, 2),
     seconds: float = 1.0,
     mujoco: bool = True,
-    path_batch_sizes: Sequence[int] = (1, 16, 64),
+    path_batch_sizes: Sequence[int] = (64, 256),
+    path_modes: Sequence[str] = ("waveform", "heading", "joint", "torque"),
 ) -> list[BenchRow]:
     """Measures every case; Swimmer-v5 rows only if ``mujoco`` and it is installed.
-    ``PathFollowing`` runs its native batch at ``path_batch_sizes`` on every thread count
-    (one env-step costs milliseconds there, so its batches stay small)."""
+    Both path tasks run in every action mode of ``path_modes``, single and through their
+    native batch at ``path_batch_sizes`` on every thread count."""
     from ._config import swim_config
 
     rows = [BenchRow("Swim, gym.make (single env)", 1, None, *bench_single(SWIM_ID, seconds))]
@@ -115,30 +117,16 @@ def run(
         rows.append(
             BenchRow("Swim, Rust batch alone", m, t, *bench_native(config_json, m, t, seconds))
         )
-    rows.append(
-        BenchRow(
-            "PathFollowing-v1 (0.5 s decisions), gym.make", 1, None, *bench_single(PATH_ID, seconds)
-        )
-    )
-    rows.append(
-        BenchRow(
-            "VesselNavigation-v0 (0.5 s decisions), gym.make",
-            1,
-            None,
-            *bench_single(VESSEL_ID, seconds),
-        )
-    )
-    for t in threads:
-        for m in path_batch_sizes:
-            venv = gym.make_vec(PATH_ID, num_envs=m, threads=t)
-            rows.append(
-                BenchRow(
-                    "PathFollowing-v1, gym.make_vec (native batch)",
-                    m,
-                    t,
-                    *bench_vector(venv, seconds),
-                )
-            )
+    for env_id, name in ((PATH_ID, "PathFollowing-v1"), (VESSEL_ID, "VesselNavigation-v0")):
+        for mode in path_modes:
+            label = f"{name} {mode} (0.5 s decisions)"
+            rate = bench_single(env_id, seconds, action_mode=mode)
+            rows.append(BenchRow(f"{label}, gym.make", 1, None, *rate))
+            for t in threads:
+                for m in path_batch_sizes:
+                    venv = gym.make_vec(env_id, num_envs=m, threads=t, action_mode=mode)
+                    rate = bench_vector(venv, seconds)
+                    rows.append(BenchRow(f"{label}, gym.make_vec (native batch)", m, t, *rate))
     if mujoco and importlib.util.find_spec("mujoco") is not None:
         rows.append(
             BenchRow("Swimmer-v5, gym.make (MuJoCo)", 1, None, *bench_single("Swimmer-v5", seconds))

@@ -14,12 +14,14 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, path_config, path_defaults
+from ._info import InfoSchema
 from .render_path import NavigationRenderer
 
-INFO_KEYS: tuple[str, ...] = tuple(_core.path_info_keys())
-INT_KEYS = frozenset({"waypoint", "waypoints_reached", "elapsed_steps"})
-BOOL_KEYS = frozenset({"success", "left_corridor", "wall_hit"})
-FAILURES = ("", "numerical")
+#: The typed info record of the path tasks (names and types from the core).
+INFO = InfoSchema("path")
+INFO_KEYS: tuple[str, ...] = INFO.keys
+INT_KEYS = INFO.int_keys
+BOOL_KEYS = INFO.bool_keys
 ACTION_MODES = ("waveform", "heading", "joint", "torque")
 
 #: The task fields PathFollowing accepts as keyword arguments, with their defaults.
@@ -30,19 +32,7 @@ VESSEL_DEFAULTS: dict[str, Any] = path_defaults("vessel_navigation")
 
 def info_dict(values: np.ndarray, message: str | None = None) -> dict[str, Any]:
     """The ``info`` dict of a path task from the native info values."""
-    out: dict[str, Any] = {}
-    for key, v in zip(INFO_KEYS, values.tolist(), strict=True):
-        if key in INT_KEYS:
-            out[key] = int(v)
-        elif key in BOOL_KEYS:
-            out[key] = bool(v)
-        elif key == "failure":
-            out[key] = FAILURES[int(v)]
-        else:
-            out[key] = float(v)
-    if message:
-        out["failure_message"] = message
-    return out
+    return INFO.dict(values, message)
 
 
 def observation_space(n_joints: int, vessel: bool) -> spaces.Box:
@@ -127,7 +117,14 @@ class _PathTaskEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode; ``seed`` makes its path, start (and cardiac phase) reproducible."""
+        """Starts an episode; ``seed`` makes its path, start (and cardiac phase) reproducible.
+
+        ``options={"waypoints": [[x0, y0], [x1, y1], ...]}`` (m) replaces the path for this
+        episode only: the head starts at the first point, heading along the first segment
+        (plus the start noise); the seed still draws everything else. At least two finite
+        points, no zero-length segment (in VesselNavigation inside the lumen with the
+        robot's clearance); anything else, or an unknown option key, is a ``ValueError``.
+        """
         super().reset(seed=seed)
         if seed is not None:
             native: int | None = int(seed) % 2**64
@@ -136,7 +133,15 @@ class _PathTaskEnv(gym.Env):
         else:
             native = None
         self._seeded = True
-        obs, values = self._env.reset(native)
+        waypoints = None
+        if options:
+            unknown = sorted(set(options) - {"waypoints"})
+            if unknown:
+                raise ValueError(
+                    f"invalid input `options.{unknown[0]}`: unknown reset option; known: waypoints"
+                )
+            waypoints = _waypoints(options.get("waypoints"), "options.waypoints")
+        obs, values = self._env.reset(native, waypoints)
         self._info = info_dict(values)
         if self._renderer is not None:
             self._renderer.reset(
@@ -191,6 +196,24 @@ class _PathTaskEnv(gym.Env):
             self._viewer = None
 
 
+def _waypoints(value: Any, field: str) -> list[list[float]] | None:
+    """Waypoints as a list of [x, y] floats (m), or None; ValueError naming ``field``."""
+    if value is None:
+        return None
+    try:
+        pts = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(
+            f"invalid input `{field}`: expected a sequence of [x, y] points (m), got {value!r}"
+        ) from e
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+        raise ValueError(
+            f"invalid input `{field}`: expected at least two [x, y] points (shape (K, 2)), "
+            f"got shape {pts.shape}"
+        )
+    return pts.tolist()
+
+
 def _link_lengths(robot_cfg: Mapping[str, Any]) -> list[float]:
     from ..config import resolve_parameters
 
@@ -205,7 +228,8 @@ _COMMON_DOC = """
 
     * ``"waveform"`` (default, d = 2): ``alpha_w = (a[0] + 1) / 2`` in [0, 1] and
       ``phi_t = a[1] * phi_max`` (rad, phi_max = 0.8; phi_t > 0 turns counter-clockwise);
-      both move linearly over the decision. This is what the LOS baseline outputs.
+      the gait moves to them along one smoothstep over the decision (continuous joint
+      rates). This is what the LOS baseline outputs.
     * ``"heading"`` (d = 1): heading offset ``a[0] * heading_max`` (rad, pi/3) relative to
       the current segment's direction; every 0.05 s the heading law [4.54] (K_ph = 2 L)
       steers the beat-averaged head angle to it and the speed PI [4.47] (25 mm/s) sets
@@ -241,10 +265,11 @@ _COMMON_DOC = """
 
     ## Rewards
 
-    ``progress_weight * ds / L - cross_track_weight * |e_w| / L - energy_weight * |P| dt
+    ``progress_weight * ds / L - cross_track_weight * |e_w| / L - energy_weight * E
     + waypoint_bonus * (waypoints reached) - corridor_penalty * (corridor left)
     - wall_penalty * (wall touched)``, ds the along-track progress on the segment current
-    at the decision's start, P the joint power (W) at its end; defaults 1, 0.1, 0, 1, 10,
+    at the decision's start, E the energy dissipated in the fluid during the decision (J,
+    ``info["energy"]``, integrated over every physics step); defaults 1, 0.1, 0, 1, 10,
     10. ``info`` reports every term (``reward_progress``, ``reward_cross_track``,
     ``reward_energy``, ``reward_waypoint``, ``reward_corridor``, ``reward_wall``).
 
@@ -258,8 +283,8 @@ _COMMON_DOC = """
 
     ``info`` also holds ``x_position``, ``y_position`` (head, m), ``theta_head`` (rad),
     ``waypoint`` (target index), ``waypoints_reached``, ``cross_track``, ``along_track``
-    (m), ``joint_power``, ``dissipated_power`` (W), ``wall_clearance`` (m, inf without a
-    vessel), ``flow_speed`` (the vessel's centre-line speed, m/s, + downstream; without a vessel the
+    (m), ``joint_power``, ``dissipated_power`` (W, at the decision's end), ``energy``,
+    ``joint_energy`` (J over the decision), ``wall_clearance`` (m, inf without a vessel), ``flow_speed`` (the vessel's centre-line speed, m/s, + downstream; without a vessel the
     fluid speed at the head), ``cardiac_phase`` (in [0, 1)), ``time`` (s
     since the episode's start) and ``elapsed_steps``.
 """
@@ -289,8 +314,13 @@ class PathFollowingEnv(_PathTaskEnv):
 
     ``gymnasium.make("flagellum/PathFollowing-v1", robot="six_link", robot_overrides=(),
     model=None, render_mode=None, width=640, height=480, **task)`` with the task fields of
-    ``PATH_DEFAULTS`` (``action_mode``, ``control_dt``, ``inner_dt``, ``path`` (a dict:
-    ``n_segments``, ``min_length``, ``max_length``, ``max_turn``), ``acceptance_radius``,
+    ``PATH_DEFAULTS`` (``action_mode``, ``control_dt``, ``inner_dt``, ``path`` (the
+    generator's ``n_segments``, ``min_length``, ``max_length`` (m), ``max_turn_deg``,
+    ``min_turn_deg``; or ``{"waypoints": [[x, y], ...]}``, or a built-in name such as
+    ``"thesis"``), ``current`` (a uniform current: ``min_speed``, ``max_speed`` (m/s),
+    ``direction_deg``, None for a random direction per episode), ``fixed_dt`` (force
+    fixed RK4 steps of this size; also set by ``robot_overrides={"sim.dt": h}``; default:
+    each mode's accuracy-controlled rule), ``acceptance_radius``,
     ``half_plane``, ``lookahead``, ``phi_max``, ``heading_max``, ``k_ph``, ``speed``,
     ``joint_max``, ``max_torque``, ``joint_limit``, ``corridor``, the reward weights,
     ``reset_noise_scale``). The robot's waveform is made fractional with the projection
@@ -299,7 +329,10 @@ class PathFollowingEnv(_PathTaskEnv):
 
     ## Version History
 
-    * v1: action modes heading, joint and torque; fluid velocity, joint angles and rates in
+    * v1: path kwargs (``waypoints``, named paths, ``min_turn_deg``/``max_turn_deg``),
+      ``reset(options={"waypoints": ...})``, a uniform ``current``, energy integrated over
+      every physics step (``info["energy"]``, the reward's energy term), accuracy-controlled
+      integration; action modes heading, joint and torque; fluid velocity, joint angles and rates in
       the observation (16 + 2 J values); waypoint checks every 0.05 s; rendering; native
       vector env.
     * v0: waveform mode only, 14 observations, no rendering.
@@ -339,13 +372,17 @@ class VesselNavigationEnv(_PathTaskEnv):
     As PathFollowing, plus ``vessel`` (a dict merged into the default: ``radius``,
     ``profile`` ("poiseuille" or "plug"), ``flow_rate`` (any vessel flow rate of
     docs/vessel.md, default the cardiovascular model), ``flow_scale`` in [0, 1],
-    ``direction`` ("random", "downstream", "upstream"), ``length``, ``n_segments``,
-    ``lateral`` (fraction of R), ``random_phase``) and ``wall_penalty``; the corridor
-    defaults to 1 m (the wall bounds first).
+    ``direction`` ("random", "downstream", "upstream"),
+    ``lateral`` (fraction of R), ``random_phase``), ``path`` (``n_segments``,
+    ``min_length``, ``max_length`` along the axis, default 4 x 0.5 m; or fixed
+    ``waypoints`` inside the lumen) and ``wall_penalty``; the corridor defaults to 1 m (the
+    wall bounds first).
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version; since this release the path length and segments are ``path``
+      fields (``vessel.length`` and ``vessel.n_segments`` are gone), custom waypoints,
+      energy integrated over every physics step, accuracy-controlled integration.
     """
     )
 

@@ -13,7 +13,8 @@ from gymnasium.vector import AutoresetMode
 from .. import _core
 from ..config import ConfigLike
 from ._config import path_config
-from .path import BOOL_KEYS, FAILURES, INFO_KEYS, INT_KEYS, observation_space
+from ._info import FAILURES
+from .path import BOOL_KEYS, INFO_KEYS, INT_KEYS, observation_space
 from .vector import NativeVectorEnv, typed_info_arrays
 
 

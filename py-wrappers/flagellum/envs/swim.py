@@ -12,29 +12,19 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
+from ._info import InfoSchema
 from .render import HumanViewer, draw_swimmer
 
-INFO_KEYS: tuple[str, ...] = tuple(_core.swim_info_keys())
-_INT_KEYS = {"elapsed_steps"}
-_BOOL_KEYS = {"obs_clipped"}
-FAILURES = ("", "numerical")
+#: The typed info record of Swim (names and types from the core).
+INFO = InfoSchema("swim")
+INFO_KEYS: tuple[str, ...] = INFO.keys
+_INT_KEYS = INFO.int_keys
+_BOOL_KEYS = INFO.bool_keys
 
 
 def info_dict(values: np.ndarray, message: str | None = None) -> dict[str, Any]:
     """The ``info`` dict of one environment from the native info values."""
-    out: dict[str, Any] = {}
-    for key, v in zip(INFO_KEYS, values.tolist(), strict=True):
-        if key in _INT_KEYS:
-            out[key] = int(v)
-        elif key in _BOOL_KEYS:
-            out[key] = bool(v)
-        elif key == "failure":
-            out[key] = FAILURES[int(v)]
-        else:
-            out[key] = float(v)
-    if message:
-        out["failure_message"] = message
-    return out
+    return INFO.dict(values, message)
 
 
 def observation_space(n_links: int) -> spaces.Box:

@@ -18,7 +18,8 @@ from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
 from .render import draw_swimmer
-from .swim import _BOOL_KEYS, _INT_KEYS, FAILURES, INFO_KEYS, observation_space
+from ._info import FAILURES
+from .swim import _BOOL_KEYS, _INT_KEYS, INFO_KEYS, observation_space
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",

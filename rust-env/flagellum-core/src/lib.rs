@@ -12,6 +12,7 @@
 pub mod actuator;
 pub mod cardio;
 pub mod config;
+pub mod drive;
 pub mod env;
 pub mod error;
 pub mod fluid;

@@ -7,40 +7,29 @@ use crate::config::Model;
 use crate::error::{Error, Result};
 use crate::fluid::first_contact;
 use crate::integrate::{DormandPrince, OdeSystem, Rk4};
-use crate::swimmer::Swimmer;
+use crate::swimmer::{PrescribedOde, ShapeBuffers, Swimmer, check_reference};
 use crate::waveform::JointReference;
 
 /// Prescribed-shape dynamics as an ODE in the body state (3 or 6 numbers):
-/// the joint angles come from `reference`.
+/// the joint angles come from `reference` (a [`PrescribedOde`] that owns its
+/// evaluation buffers and integrates no energies).
 pub struct PrescribedSystem<'a> {
     /// The robot.
     pub swimmer: &'a mut Swimmer,
     /// The joint-angle reference.
     pub reference: &'a dyn JointReference,
-    alpha: Vec<f64>,
-    alphadot: Vec<f64>,
-    alphaddot: Vec<f64>,
+    shape: ShapeBuffers,
 }
 
 impl<'a> PrescribedSystem<'a> {
     /// Couples a swimmer with a reference of matching joint count.
     pub fn new(swimmer: &'a mut Swimmer, reference: &'a dyn JointReference) -> Result<Self> {
-        let nj = swimmer.n_joints();
-        if reference.n_joints() != nj {
-            return Err(Error::input(
-                "reference",
-                format!(
-                    "gait has {} joint columns, the robot has {nj} joints",
-                    reference.n_joints()
-                ),
-            ));
-        }
+        check_reference(swimmer, reference)?;
+        let shape = ShapeBuffers::new(swimmer.n_joints());
         Ok(PrescribedSystem {
             swimmer,
             reference,
-            alpha: vec![0.0; nj],
-            alphadot: vec![0.0; nj],
-            alphaddot: vec![0.0; nj],
+            shape,
         })
     }
 }
@@ -51,10 +40,13 @@ impl OdeSystem for PrescribedSystem<'_> {
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
-        self.reference
-            .eval(t, &mut self.alpha, &mut self.alphadot, &mut self.alphaddot);
-        self.swimmer
-            .prescribed_rhs(t, y, &self.alpha, &self.alphadot, &self.alphaddot, dydt)
+        PrescribedOde {
+            swimmer: self.swimmer,
+            source: self.reference,
+            shape: &mut self.shape,
+            energy: false,
+        }
+        .rhs(t, y, dydt)
     }
 }
 
@@ -433,37 +425,4 @@ fn record_clearance(swimmer: &Swimmer, z: &[f64], out: &mut Vec<f64>) -> Result<
     Ok(())
 }
 
-/// The full motion of a prescribed-shape state and the joint torques that make
-/// it: (z, zdot, u) from the body state `body` and the shape (alpha, alphadot,
-/// alphaddot) at time `t`. At medium Re the body accelerations come from the
-/// dynamics and the joint accelerations from the shape.
-pub(crate) fn prescribed_motion(
-    sw: &mut Swimmer,
-    t: f64,
-    body: &[f64],
-    a: &[f64],
-    ad: &[f64],
-    add: &[f64],
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let (z, zdot) = sw.prescribed_full_state(t, body, a, ad, add)?;
-    let zddot = if sw.model() == Model::MediumRe {
-        let n = sw.n_links();
-        let mut dbody = vec![0.0; body.len()];
-        sw.prescribed_rhs(t, body, a, ad, add, &mut dbody)?;
-        let mut zdd = vec![0.0; n + 2];
-        let mut acc = 0.0;
-        for i in (0..n).rev() {
-            zdd[i] = dbody[3] + acc;
-            if i > 0 {
-                acc -= add[i - 1];
-            }
-        }
-        zdd[n] = dbody[4];
-        zdd[n + 1] = dbody[5];
-        Some(zdd)
-    } else {
-        None
-    };
-    let u = sw.joint_torques_for_motion(t, &z, &zdot, zddot.as_deref())?;
-    Ok((z, zdot, u))
-}
+pub(crate) use crate::swimmer::prescribed_motion;

@@ -109,14 +109,36 @@ fn batch_steps_allocate_nothing() {
         // 50 steps cross 7 episode ends of every env, the resets included.
         assert_eq!(step_allocations(&swim, mode, 16, 50), 0, "Swim, {mode:?}");
     }
-    // PathEnv's own step allocates; the batch around it adds nothing.
+    // A path-task decision allocates nothing either (resets do: a new path).
     let path = short_path(0);
-    let own = single_allocations(&path, 3, 2);
     for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
-        assert_eq!(
-            step_allocations(&path, mode, 3, 2),
-            own,
-            "PathFollowing, {mode:?}"
-        );
+        assert_eq!(step_allocations(&path, mode, 3, 2), 0, "PathFollowing, {mode:?}");
+    }
+}
+
+#[test]
+fn path_decisions_allocate_nothing_in_any_mode_or_task() {
+    use flagellum_core::env::ActionMode;
+    for vessel in [false, true] {
+        for mode in [
+            ActionMode::Waveform,
+            ActionMode::Heading,
+            ActionMode::Joint,
+            ActionMode::Torque,
+        ] {
+            let base = if vessel {
+                PathFollowingConfig::vessel_navigation()
+            } else {
+                PathFollowingConfig::default()
+            };
+            let env = PathEnv::new(PathFollowingConfig {
+                action_mode: mode,
+                max_episode_steps: 0,
+                ..base
+            })
+            .unwrap();
+            let n = single_allocations(&env, 2, 3);
+            assert_eq!(n, 0, "vessel={vessel} {mode:?}: {n} allocations in 6 decisions");
+        }
     }
 }

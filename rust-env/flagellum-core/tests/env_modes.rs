@@ -5,10 +5,10 @@
 //! phase clock, the wall and the travel direction (VesselNavigation).
 
 use flagellum_core::env::{
-    ActionMode, PATH_BASE_OBS, PATH_INFO_KEYS, PathEnv, PathFollowingConfig, TravelDirection,
+    ActionMode, PATH_BASE_OBS, PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig,
+    TravelDirection,
 };
 use flagellum_core::fluid::FlowRateConfig;
-use flagellum_core::guidance::RandomPathConfig;
 
 fn info(env: &PathEnv, key: &str) -> f64 {
     env.info()[PATH_INFO_KEYS.iter().position(|k| *k == key).unwrap()]
@@ -18,12 +18,12 @@ fn info(env: &PathEnv, key: &str) -> f64 {
 fn straight(mode: ActionMode) -> PathFollowingConfig {
     PathFollowingConfig {
         action_mode: mode,
-        path: RandomPathConfig {
+        path: PathConfig {
             n_segments: 1,
             min_length: 10.0,
             max_length: 10.0,
-            max_turn: 0.0,
-            ..RandomPathConfig::default()
+            max_turn_deg: 0.0,
+            ..PathConfig::default()
         },
         reset_noise_scale: 0.0,
         corridor: 5.0,

@@ -2,8 +2,9 @@
 //! corridor exit, and an LOS law acting through the observation completing
 //! the default episode.
 
-use flagellum_core::env::{PATH_INFO_KEYS, PathEnv, PathFollowingConfig, path_obs_bounds};
-use flagellum_core::guidance::RandomPathConfig;
+use flagellum_core::env::{
+    PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig, path_obs_bounds,
+};
 
 fn info(env: &PathEnv, key: &str) -> f64 {
     env.info()[PATH_INFO_KEYS.iter().position(|k| *k == key).unwrap()]
@@ -57,12 +58,12 @@ fn los_law_completes_the_default_episode() {
 #[test]
 fn straight_path_progress_adds_up_and_succeeds() {
     let cfg = PathFollowingConfig {
-        path: RandomPathConfig {
+        path: PathConfig {
             n_segments: 1,
             min_length: 0.6,
             max_length: 0.6,
-            max_turn: 0.0,
-            ..RandomPathConfig::default()
+            max_turn_deg: 0.0,
+            ..PathConfig::default()
         },
         reset_noise_scale: 0.0,
         cross_track_weight: 0.0,

@@ -2,7 +2,8 @@
 //! (`flagellum.envs` builds the Gymnasium and Stable-Baselines3 layers on these).
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, INFO_KEYS, N_INFO, PATH_INFO_KEYS, PathEnv,
+    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, INFO_KEYS, InfoField, N_INFO, PATH_INFO,
+    PATH_INFO_KEYS, PathEnv, SWIM_INFO,
     PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
 };
 use numpy::{
@@ -456,13 +457,22 @@ impl PyPathEnv {
         Ok(PyArray2::from_vec2(py, &rows)?)
     }
 
-    /// Starts an episode (`seed=None` continues the random stream); returns `(obs, info_values)`.
-    #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
+    /// Starts an episode (`seed=None` continues the random stream), on
+    /// `waypoints` (m, the first the start) for this episode if given;
+    /// returns `(obs, info_values)`.
+    #[pyo3(signature = (seed=None, waypoints=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        waypoints: Option<Vec<[f64; 2]>>,
+    ) -> PyResult<ObsInfo<'py>> {
         let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
         {
             let mut w = obs.readwrite();
-            self.inner.reset(seed, w.as_slice_mut()?).py()?;
+            self.inner
+                .reset_with(seed, waypoints, w.as_slice_mut()?)
+                .py()?;
         }
         Ok((obs, PyArray1::from_slice(py, self.inner.info())))
     }
@@ -503,6 +513,29 @@ fn path_info_keys() -> Vec<&'static str> {
     PATH_INFO_KEYS.to_vec()
 }
 
+/// The info record of `task` ("swim" or "path"): (name, type) pairs in order,
+/// the type one of "float", "int", "bool", "failure".
+#[pyfunction]
+fn info_schema(task: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
+    let fields: &[InfoField] = match task {
+        "swim" => &SWIM_INFO,
+        "path" => &PATH_INFO,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "invalid input `task`: must be \"swim\" or \"path\", got {other:?}"
+            )));
+        }
+    };
+    Ok(fields.iter().map(|f| (f.name, f.kind.name())).collect())
+}
+
+/// Names of a path task's observation values for an `n_joints` robot, in order.
+#[pyfunction]
+#[pyo3(signature = (n_joints, vessel=false))]
+fn path_obs_names(n_joints: usize, vessel: bool) -> Vec<String> {
+    flagellum_core::env::path_obs_names(n_joints, vessel)
+}
+
 /// Lower and upper observation bounds of a path task for an `n_joints`
 /// robot, with the vessel entries if `vessel` (float32 arrays).
 #[pyfunction]
@@ -524,6 +557,8 @@ pub(crate) fn register_path(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPathEnv>()?;
     m.add_class::<PyPathBatch>()?;
     m.add_function(wrap_pyfunction!(path_info_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(info_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(path_obs_names, m)?)?;
     m.add_function(wrap_pyfunction!(path_obs_bounds_py, m)?)?;
     m.add_function(wrap_pyfunction!(path_default_config, m)?)?;
     Ok(())

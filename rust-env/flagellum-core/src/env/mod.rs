@@ -13,16 +13,21 @@
 //! exactly the results of M single environments with the same seeds.
 
 mod batch;
-mod drive;
+mod info;
 mod nav_config;
 mod path;
 mod swim;
 mod task;
 
 pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
-pub use drive::{Drive, JointServo, TorqueDrive};
-pub use nav_config::{ActionMode, PathFollowingConfig, TravelDirection, VesselTask};
-pub use path::{PATH_BASE_OBS, PATH_INFO_KEYS, PATH_N_INFO, PathEnv, PathOutcome, path_obs_bounds};
+pub use crate::drive::{Drive, JointServo, TorqueDrive};
+pub use info::{
+    InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
+};
+pub use nav_config::{
+    ActionMode, CurrentConfig, PathConfig, PathFollowingConfig, TravelDirection, VesselTask,
+};
+pub use path::{PATH_BASE_OBS, PathEnv, PathOutcome, path_obs_bounds, path_obs_names};
 pub use swim::{
     Failure, INFO_KEYS, N_INFO, StepOutcome, SwimConfig, SwimEnv, obs_bounds, obs_names,
 };

@@ -8,7 +8,7 @@ use crate::config::RobotConfig;
 use crate::error::{Error, Result, require_in_range, require_non_negative, require_positive};
 use crate::fluid::FlowConfig;
 use crate::fluid::{FlowRateConfig, PhysiologicalVessel, Profile};
-use crate::guidance::{RandomPathConfig, SpeedConfig};
+use crate::guidance::{Path, PathSpec, RandomPathConfig, SpeedConfig};
 use crate::waveform::{Discretization, WaveShape};
 
 /// What the agent sets (ENVS.md, "Actions"); every action value is in [-1, 1].
@@ -58,12 +58,9 @@ pub struct VesselTask {
     /// centre-line speed is 0.42 m/s, 11 times the robot's best speed; at 1 %
     /// it is 4.2 mm/s, with a 48 mm/s systolic peak, against the robot's ~28 mm/s.
     pub flow_scale: f64,
-    /// Downstream, upstream or random per episode. Default random.
+    /// Downstream, upstream or random per episode (a path given by its
+    /// waypoints travels the way they go). Default random.
     pub direction: TravelDirection,
-    /// Path length along the axis (m), > 0. Default 2.
-    pub length: f64,
-    /// Number of segments, 1..=100. Default 4.
-    pub n_segments: usize,
     /// Largest lateral offset of a waypoint from the axis, as a fraction of R,
     /// in [0, 0.9]. Default 0.2.
     pub lateral: f64,
@@ -87,8 +84,6 @@ impl Default for VesselTask {
             },
             flow_scale: 0.01,
             direction: TravelDirection::Random,
-            length: 2.0,
-            n_segments: 4,
             lateral: 0.2,
             random_phase: true,
         }
@@ -100,13 +95,6 @@ impl VesselTask {
     pub fn validate(&self) -> Result<()> {
         require_positive("vessel.radius", self.radius)?;
         require_in_range("vessel.flow_scale", self.flow_scale, 0.0, 1.0)?;
-        require_positive("vessel.length", self.length)?;
-        if !(1..=100).contains(&self.n_segments) {
-            return Err(Error::config(
-                "vessel.n_segments",
-                format!("must be in [1, 100], got {}", self.n_segments),
-            ));
-        }
         require_in_range("vessel.lateral", self.lateral, 0.0, 0.9)
     }
 
@@ -120,6 +108,139 @@ impl VesselTask {
             phase: 0.0,
             flow_rate: self.flow_rate.clone(),
         }
+    }
+}
+
+/// Where an episode's path comes from (`path = {...}` in a config): fixed
+/// `waypoints` (m, the first is the start), a built-in path by `name`
+/// (`"thesis"`, Figure 6.7), or, with neither, the seeded generator's
+/// parameters (a new path every episode, drawn from the episode's seed).
+/// Unknown fields are rejected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PathConfig {
+    /// The same waypoints every episode (m); at least two. Default none.
+    pub waypoints: Option<Vec<[f64; 2]>>,
+    /// A built-in path ([`crate::guidance::BUILTIN_PATHS`]). Default none.
+    pub name: Option<String>,
+    /// Generator: number of segments, 1..=1000. Default 4.
+    pub n_segments: usize,
+    /// Generator: shortest segment (m), > 0. Default 0.5.
+    pub min_length: f64,
+    /// Generator: longest segment (m), >= min_length. Default 1.0
+    /// (PathFollowing), 0.5 (VesselNavigation, lengths along the axis).
+    pub max_length: f64,
+    /// Generator: largest turn between segments (deg), in [0, 180]. Default 45
+    /// (PathFollowing); 0 in VesselNavigation, whose paths run along the axis.
+    pub max_turn_deg: f64,
+    /// Generator: smallest turn between segments (deg), in [0, max_turn_deg]. Default 0.
+    pub min_turn_deg: f64,
+}
+
+impl Default for PathConfig {
+    fn default() -> Self {
+        PathConfig {
+            waypoints: None,
+            name: None,
+            n_segments: 4,
+            min_length: 0.5,
+            max_length: 1.0,
+            max_turn_deg: 45.0,
+            min_turn_deg: 0.0,
+        }
+    }
+}
+
+impl PathConfig {
+    /// The VesselNavigation default: 4 segments of 0.5 m along the axis.
+    pub fn vessel() -> PathConfig {
+        PathConfig {
+            max_length: 0.5,
+            max_turn_deg: 0.0,
+            ..PathConfig::default()
+        }
+    }
+
+    /// The generator's parameters (seed 0) in radians.
+    pub fn generator(&self) -> RandomPathConfig {
+        RandomPathConfig {
+            seed: 0,
+            n_segments: self.n_segments,
+            min_length: self.min_length,
+            max_length: self.max_length,
+            max_turn: self.max_turn_deg.to_radians(),
+            min_turn: self.min_turn_deg.to_radians(),
+        }
+    }
+
+    /// The fixed path (waypoints or a built-in), if any.
+    pub fn fixed(&self) -> Result<Option<Path>> {
+        match (&self.waypoints, &self.name) {
+            (Some(_), Some(_)) => Err(Error::config(
+                "path",
+                "give `waypoints` or `name`, not both",
+            )),
+            (Some(w), None) => Path::new(w.clone(), "path.waypoints").map(Some),
+            (None, Some(n)) => PathSpec::Builtin(n.clone()).build().map(Some),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// Checks every field, naming it as `path.{field}`; `vessel`: the paths
+    /// run along a vessel's axis (no turns).
+    pub fn validate(&self, vessel: bool) -> Result<()> {
+        self.fixed()?;
+        require_in_range("path.max_turn_deg", self.max_turn_deg, 0.0, 180.0)?;
+        require_in_range("path.min_turn_deg", self.min_turn_deg, 0.0, self.max_turn_deg)?;
+        if vessel && self.max_turn_deg > 0.0 {
+            return Err(Error::config(
+                "path.max_turn_deg",
+                "VesselNavigation paths run along the vessel axis: use vessel.lateral for their turns (max_turn_deg must be 0)",
+            ));
+        }
+        self.generator().validate("path")
+    }
+}
+
+/// A uniform current (PathFollowing): a speed uniform in [min_speed,
+/// max_speed] (m/s) per episode, toward `direction_deg` (counter-clockwise
+/// from +x), or a uniformly random direction per episode when it is None.
+/// Unknown fields are rejected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurrentConfig {
+    /// Smallest speed (m/s), in [0, 1]. Default 0 (no current).
+    pub min_speed: f64,
+    /// Largest speed (m/s), in [min_speed, 1]. Default 0.
+    pub max_speed: f64,
+    /// Fixed direction (deg), or None for a random one per episode. Default None.
+    pub direction_deg: Option<f64>,
+}
+
+impl Default for CurrentConfig {
+    fn default() -> Self {
+        CurrentConfig {
+            min_speed: 0.0,
+            max_speed: 0.0,
+            direction_deg: None,
+        }
+    }
+}
+
+impl CurrentConfig {
+    /// True if the current can be nonzero.
+    pub fn is_active(&self) -> bool {
+        self.max_speed > 0.0
+    }
+
+    /// Checks every field, naming it as `current.{field}`.
+    pub fn validate(&self) -> Result<()> {
+        require_in_range("current.min_speed", self.min_speed, 0.0, 1.0)?;
+        require_in_range("current.max_speed", self.max_speed, self.min_speed, 1.0)?;
+        if let Some(d) = self.direction_deg {
+            require_in_range("current.direction_deg", d, -360.0, 360.0)?;
+        }
+        Ok(())
     }
 }
 
@@ -140,9 +261,16 @@ pub struct PathFollowingConfig {
     /// control sample time and the spacing of waypoint and wall checks; the
     /// decision is split into round(control_dt / inner_dt) equal sub-steps. Default 0.05.
     pub inner_dt: f64,
-    /// The random path generator; its `seed` is drawn per episode. Default:
-    /// 4 segments of 0.5-1.0 m turning by up to 45 deg.
-    pub path: RandomPathConfig,
+    /// The episode's path: fixed waypoints, a built-in, or the generator
+    /// (default: 4 segments of 0.5-1.0 m turning by up to 45 deg; in the
+    /// vessel 4 segments of 0.5 m along the axis).
+    pub path: PathConfig,
+    /// PathFollowing: a uniform current (default none).
+    pub current: CurrentConfig,
+    /// A fixed RK4 physics step (s) for every mode, in [1e-6, inner_dt]: the
+    /// reference the accuracy-controlled default is checked against. Default
+    /// None: each drive's own rule (docs/benchmarks.md, "Integration").
+    pub fixed_dt: Option<f64>,
     /// The vessel scene (`VesselNavigation`); None for `PathFollowing`.
     pub vessel: Option<VesselTask>,
     /// Acceptance radius r_a of a waypoint (m), > 0. Default 0.1.
@@ -200,7 +328,9 @@ impl Default for PathFollowingConfig {
             action_mode: ActionMode::Waveform,
             control_dt: 0.5,
             inner_dt: 0.05,
-            path: RandomPathConfig::default(),
+            path: PathConfig::default(),
+            current: CurrentConfig::default(),
+            fixed_dt: None,
             vessel: None,
             acceptance_radius: 0.1,
             half_plane: true,
@@ -262,6 +392,7 @@ impl PathFollowingConfig {
     pub fn vessel_navigation() -> PathFollowingConfig {
         PathFollowingConfig {
             vessel: Some(VesselTask::default()),
+            path: PathConfig::vessel(),
             corridor: 1.0,
             ..PathFollowingConfig::default()
         }
@@ -291,6 +422,7 @@ impl PathFollowingConfig {
         let mut base = serde_json::to_value(defaults).expect("configs serialize");
         if over.get("vessel").is_some_and(|v| v.is_object()) && base["vessel"].is_null() {
             base["vessel"] = serde_json::to_value(VesselTask::default()).expect("serializes");
+            base["path"] = serde_json::to_value(PathConfig::vessel()).expect("serializes");
         }
         overlay(&mut base, over);
         crate::config::from_json_value(base)
@@ -325,10 +457,24 @@ impl PathFollowingConfig {
                 "control_dt / inner_dt must be at most 100000",
             ));
         }
+        self.path.validate(self.vessel.is_some())?;
+        self.current.validate()?;
+        if let Some(h) = self.fixed_dt {
+            require_in_range("fixed_dt", h, 1e-6, self.inner_dt)?;
+        }
         match &self.vessel {
-            None => self.path.validate("path")?,
+            None => {}
             Some(v) => {
                 v.validate()?;
+                if self.current.is_active() {
+                    return Err(Error::config(
+                        "current",
+                        "VesselNavigation's fluid is the vessel flow: a uniform current is for PathFollowing",
+                    ));
+                }
+                if let Some(p) = self.path.fixed()? {
+                    check_in_lumen(&p, v.radius, &self.robot, "path.waypoints")?;
+                }
                 if self.robot.fluid.flow != FlowConfig::Rest {
                     return Err(Error::config(
                         "robot.fluid.flow",
@@ -369,4 +515,25 @@ impl PathFollowingConfig {
             ActionMode::Joint | ActionMode::Torque => n_joints,
         }
     }
+}
+
+/// Checks that every waypoint of `path` lies inside a vessel of radius
+/// `radius` along the x axis with the robot's clearance (its largest link
+/// radius), naming `{field}[i]`.
+pub fn check_in_lumen(path: &Path, radius: f64, robot: &RobotConfig, field: &str) -> Result<()> {
+    let (links, _) = robot.resolve()?;
+    let clearance = links.radius.iter().copied().fold(0.0, f64::max);
+    for (i, p) in path.points().iter().enumerate() {
+        if p[1].abs() > radius - clearance {
+            return Err(Error::config(
+                format!("{field}[{i}]"),
+                format!(
+                    "must lie inside the lumen with the robot's clearance: |y| <= R - r = {:.4} m, got y = {}",
+                    radius - clearance,
+                    p[1]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

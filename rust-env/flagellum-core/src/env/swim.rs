@@ -44,6 +44,7 @@ use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Model, RobotConfig};
+use crate::drive::LimitedTorque;
 use crate::error::{Error, Result, require_non_negative, require_positive};
 use crate::integrate::{OdeSystem, Rk4};
 use crate::swimmer::Swimmer;
@@ -178,33 +179,6 @@ pub struct StepOutcome {
     pub terminated: bool,
     /// The time limit ended the episode.
     pub truncated: bool,
-}
-
-/// The torque-driven dynamics with the joint stops added to the action torque.
-pub(crate) struct LimitedTorque<'a> {
-    pub(crate) swimmer: &'a mut Swimmer,
-    pub(crate) action_torque: &'a [f64],
-    pub(crate) total: &'a mut [f64],
-    pub(crate) limit: f64,
-    pub(crate) stiffness: f64,
-}
-
-impl OdeSystem for LimitedTorque<'_> {
-    fn dim(&self) -> usize {
-        self.swimmer.state_dim()
-    }
-
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
-        for (k, u) in self.total.iter_mut().enumerate() {
-            let alpha = y[k + 1] - y[k];
-            let excess = alpha.abs() - self.limit;
-            *u = self.action_torque[k];
-            if excess > 0.0 {
-                *u -= self.stiffness * excess * alpha.signum();
-            }
-        }
-        self.swimmer.torque_rhs(t, y, self.total, dydt)
-    }
 }
 
 /// One `Swim` environment: a robot, its state, its episode counters and its
@@ -411,6 +385,7 @@ impl SwimEnv {
             total: &mut self.total,
             limit: self.cfg.joint_limit,
             stiffness: self.limit_stiffness,
+            energy: false,
         };
         let result = self.rk4.integrate(
             &mut sys,
@@ -494,6 +469,7 @@ impl SwimEnv {
                     total: &mut self.total,
                     limit: self.cfg.joint_limit,
                     stiffness: self.limit_stiffness,
+                    energy: false,
                 };
                 sys.rhs(self.t, &self.state, &mut self.deriv)?;
                 &self.deriv

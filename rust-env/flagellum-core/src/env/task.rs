@@ -129,7 +129,7 @@ mod tests {
     #[test]
     fn path_delegates_to_its_own_methods() {
         let env = PathEnv::new(PathFollowingConfig::default()).unwrap();
-        assert_eq!(BatchTask::n_info(&env), super::super::path::PATH_N_INFO);
+        assert_eq!(BatchTask::n_info(&env), crate::env::PATH_N_INFO);
         same_as_own(
             env,
             |e, a, o| {

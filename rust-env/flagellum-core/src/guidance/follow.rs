@@ -4,10 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::inner::{GaitCommand, InnerLoop, PrescribedLoop};
+use super::inner::{GaitCommand, InnerLoop};
+use crate::drive::{PrescribedLoop, TorqueLoop};
 use super::nested::{ControllerConfig, ControllerOutput, NestedController};
 use super::path::PathSpec;
-use super::torque::TorqueLoop;
 use crate::actuator::Actuator;
 use crate::config::RobotConfig;
 use crate::error::{Error, Result, require_in_range};

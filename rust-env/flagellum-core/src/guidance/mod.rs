@@ -25,19 +25,19 @@ pub mod los;
 mod nested;
 mod path;
 mod speed;
-mod torque;
 
 pub use averager::BeatAverager;
 pub use follow::{
     FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
     follow_with, from_json, run_follow, run_follow_torque, run_trial,
 };
-pub use inner::{GaitCommand, InnerLoop, PrescribedLoop};
-pub(crate) use inner::{prescribed_power, smoothstep};
+pub use crate::drive::{PrescribedLoop, TorqueLoop};
+pub use inner::{GaitCommand, InnerLoop};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};
-pub use path::{BUILTIN_PATHS, Path, PathSpec, RandomPathConfig, THESIS_PATH, WaypointManager};
+pub use path::{
+    BUILTIN_PATHS, Path, PathSpec, RandomPathConfig, THESIS_PATH, WaypointManager, axis_path,
+};
 pub use speed::{SpeedConfig, SpeedPi};
-pub use torque::TorqueLoop;
 
 use std::f64::consts::{PI, TAU};
 

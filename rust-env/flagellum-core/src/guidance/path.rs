@@ -83,7 +83,8 @@ impl Path {
 
     /// A seeded random path from the origin heading along +x: each segment's
     /// length is uniform in [min_length, max_length] and its direction turns
-    /// from the previous one by a uniform angle in [-max_turn, max_turn].
+    /// from the previous one by a uniform angle in [-max_turn, max_turn], or,
+    /// with min_turn > 0, by a magnitude uniform in [min_turn, max_turn] either way.
     /// The same config and seed always give the same path (xoshiro256++).
     pub fn random(cfg: &RandomPathConfig) -> Result<Path> {
         cfg.validate("path.random")?;
@@ -98,7 +99,17 @@ impl Path {
                 cfg.min_length
             };
             if i > 0 && cfg.max_turn > 0.0 {
-                heading += rng.random_range(-cfg.max_turn..=cfg.max_turn);
+                heading += if cfg.min_turn > 0.0 {
+                    // |turn| in [min_turn, max_turn], either way.
+                    let m = if cfg.max_turn > cfg.min_turn {
+                        rng.random_range(cfg.min_turn..=cfg.max_turn)
+                    } else {
+                        cfg.min_turn
+                    };
+                    if rng.random::<bool>() { m } else { -m }
+                } else {
+                    rng.random_range(-cfg.max_turn..=cfg.max_turn)
+                };
             }
             x += l * heading.cos();
             y += l * heading.sin();
@@ -106,6 +117,38 @@ impl Path {
         }
         Path::new(points, "path.random")
     }
+}
+
+/// A seeded path along a straight vessel's axis (the x axis): `n_segments`
+/// segments whose lengths along x are uniform in [min_length, max_length],
+/// travelling toward +x (`sign` 1) or -x (-1), each waypoint offset across the
+/// axis by a uniform amount in [-lateral, lateral] (m), drawn from `rng`.
+pub fn axis_path(
+    rng: &mut Xoshiro256PlusPlus,
+    n_segments: usize,
+    min_length: f64,
+    max_length: f64,
+    sign: f64,
+    lateral: f64,
+) -> Result<Path> {
+    let mut pts = Vec::with_capacity(n_segments + 1);
+    pts.push([0.0, 0.0]);
+    let mut x = 0.0;
+    for _ in 0..n_segments {
+        let l = if max_length > min_length {
+            rng.random_range(min_length..=max_length)
+        } else {
+            min_length
+        };
+        x += sign * l;
+        let y = if lateral > 0.0 {
+            rng.random_range(-lateral..=lateral)
+        } else {
+            0.0
+        };
+        pts.push([x, y]);
+    }
+    Path::new(pts, "path")
 }
 
 /// Parameters of a generated path. Unknown fields are rejected.
@@ -122,6 +165,8 @@ pub struct RandomPathConfig {
     pub max_length: f64,
     /// Largest turn between segments (rad), in [0, pi]. Default pi/4.
     pub max_turn: f64,
+    /// Smallest turn between segments (rad), in [0, max_turn]. Default 0.
+    pub min_turn: f64,
 }
 
 impl Default for RandomPathConfig {
@@ -132,6 +177,7 @@ impl Default for RandomPathConfig {
             min_length: 0.5,
             max_length: 1.0,
             max_turn: std::f64::consts::FRAC_PI_4,
+            min_turn: 0.0,
         }
     }
 }
@@ -157,7 +203,8 @@ impl RandomPathConfig {
                 ),
             ));
         }
-        require_in_range(&f("max_turn"), self.max_turn, 0.0, std::f64::consts::PI)
+        require_in_range(&f("max_turn"), self.max_turn, 0.0, std::f64::consts::PI)?;
+        require_in_range(&f("min_turn"), self.min_turn, 0.0, self.max_turn)
     }
 }
 
@@ -402,6 +449,7 @@ mod tests {
             min_length: 0.4,
             max_length: 0.8,
             max_turn: 0.5,
+            min_turn: 0.0,
         };
         let a = Path::random(&cfg).unwrap();
         let b = Path::random(&cfg).unwrap();
@@ -428,5 +476,43 @@ mod tests {
             }
             prev_heading = h;
         }
+    }
+
+    #[test]
+    fn min_turn_bounds_every_turn_from_below() {
+        let cfg = RandomPathConfig {
+            seed: 3,
+            n_segments: 40,
+            min_length: 0.5,
+            max_length: 0.5,
+            max_turn: 1.5,
+            min_turn: 0.8,
+        };
+        let p = Path::random(&cfg).unwrap();
+        let dirs: Vec<f64> = p
+            .points()
+            .windows(2)
+            .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
+            .collect();
+        let (mut left, mut right) = (0, 0);
+        for d in dirs.windows(2) {
+            let turn = crate::guidance::wrap_angle(d[1] - d[0]);
+            assert!((0.8 - 1e-9..=1.5 + 1e-9).contains(&turn.abs()), "turn {turn}");
+            if turn > 0.0 { left += 1 } else { right += 1 }
+        }
+        assert!(left > 5 && right > 5, "both ways: {left} {right}");
+    }
+
+    #[test]
+    fn axis_paths_run_along_x_with_bounded_offsets() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+        let p = axis_path(&mut rng, 5, 0.3, 0.6, -1.0, 0.05).unwrap();
+        let pts = p.points();
+        assert_eq!(pts.len(), 6);
+        for w in pts.windows(2) {
+            let dx = w[1][0] - w[0][0];
+            assert!((-0.6..=-0.3).contains(&dx), "{dx}");
+        }
+        assert!(pts[1..].iter().all(|q| q[1].abs() <= 0.05));
     }
 }

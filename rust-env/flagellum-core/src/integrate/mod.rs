@@ -6,9 +6,11 @@
 
 mod dopri;
 mod rk4;
+mod stepper;
 
 pub use dopri::{AdaptiveStats, DormandPrince};
 pub use rk4::Rk4;
+pub use stepper::Stepper;
 
 use crate::error::Result;
 

@@ -342,6 +342,106 @@ impl Swimmer {
         })
     }
 
+    /// Low-Re body rates ydot = (omega, v) of a prescribed shape, in O(N): the
+    /// prepared frames (and fluid samples), the shape part of the link rates
+    /// `s` (N+2, [`Swimmer::shape_vector`]) and the head position `q`.
+    ///
+    /// Link i moves with v_i = v + omega r_i^perp + u_i, r_i = p_i - q,
+    /// r^perp = (-r_y, r_x), u_i the link velocity of the shape change with
+    /// the head held still, and turns at omega + s_i. Zero net fluid force and
+    /// torque about q (the projection E^T of the generalized balance onto the
+    /// rigid motions) give the 3 x 3 SPD system
+    ///
+    /// ```text
+    /// [ sum r^T R r + c_rot   sum (R r)^T ] [omega]   [ sum r^T R w + c_rot (Omega_f - s_i) ]
+    /// [ sum R r               sum R       ] [  v  ] = [ sum R w                             ]
+    /// ```
+    ///
+    /// (r = r_i^perp, R = R_i, w = v_f,i - u_i), solved by Cholesky. Equal to
+    /// the dense projection `E^T K E y = E^T (g - K s)` to round-off (tested).
+    fn low_re_body_rates(&mut self, s: &[f64], q: Vector2<f64>) -> Result<Vector3<f64>> {
+        let n = self.n_links();
+        let l = &self.links;
+        let ws = &mut self.ws;
+        self.geometry.positions(q, &ws.tangent, &mut ws.pos);
+        self.geometry
+            .velocities(&s[..n], Vector2::zeros(), &ws.normal, &mut ws.vel);
+        let mut a = Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        for i in 0..n {
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let r = ws.pos[i] - q;
+            let rp = Vector2::new(-r.y, r.x);
+            let (cp, cn) = (l.c_par[i], l.c_perp[i]);
+            // R r^perp and R w, with R = c_par t t^T + c_perp n n^T.
+            let rr = t * (cp * t.dot(&rp)) + nr * (cn * nr.dot(&rp));
+            let fl = &ws.flow[i];
+            let w = fl.velocity - ws.vel[i];
+            let rw = t * (cp * t.dot(&w)) + nr * (cn * nr.dot(&w));
+            let omega_f = nr.dot(&(fl.gradient * t));
+            a[(0, 0)] += rp.dot(&rr) + l.c_rot[i];
+            a[(1, 0)] += rr.x;
+            a[(2, 0)] += rr.y;
+            a[(1, 1)] += cp * t.x * t.x + cn * nr.x * nr.x;
+            a[(2, 1)] += cp * t.x * t.y + cn * nr.x * nr.y;
+            a[(2, 2)] += cp * t.y * t.y + cn * nr.y * nr.y;
+            b[0] += rp.dot(&rw) + l.c_rot[i] * (omega_f - s[i]);
+            b[1] += rw.x;
+            b[2] += rw.y;
+        }
+        a[(0, 1)] = a[(1, 0)];
+        a[(0, 2)] = a[(2, 0)];
+        a[(1, 2)] = a[(2, 1)];
+        a.cholesky().map(|ch| ch.solve(&b)).ok_or_else(|| {
+            Error::Numerical("body resistance matrix is not positive definite".into())
+        })
+    }
+
+    /// The power budget of the low-Re prescribed motion just solved by
+    /// [`Swimmer::low_re_body_rates`] (its frames, positions, shape
+    /// velocities and fluid samples still in the workspace), body rates `y`,
+    /// shape rates `s`, joint angles and rates `alpha`, `alphadot`: (power
+    /// dissipated in the fluid, joint power sum_k u_k alphadot_k) in W, O(N).
+    ///
+    /// With w_i = v_i - v_f,i and the link's rotation relative to the fluid
+    /// thetadot_i - Omega_f,i, the dissipation is `sum w^T R w + c_rot
+    /// (thetadot - Omega_f)^2`; the zero-net-force balance gives the joint power
+    /// `tau . alphadot = dissipation + sum (w^T R v_f + c_rot (thetadot -
+    /// Omega_f) Omega_f)` (the second sum, the work done against the moving
+    /// fluid, vanishes at rest), and the actuators add the springs' and dampers'
+    /// share `K alpha alphadot + B alphadot^2` (u = tau + K alpha + B alphadot).
+    fn low_re_prescribed_power(
+        &self,
+        y: &Vector3<f64>,
+        s: &[f64],
+        q: Vector2<f64>,
+        alpha: &[f64],
+        alphadot: &[f64],
+    ) -> (f64, f64) {
+        let l = &self.links;
+        let ws = &self.ws;
+        let (mut diss, mut exchange) = (0.0, 0.0);
+        for i in 0..self.n_links() {
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let r = ws.pos[i] - q;
+            let fl = &ws.flow[i];
+            let v = Vector2::new(y[1] - y[0] * r.y, y[2] + y[0] * r.x) + ws.vel[i];
+            let w = v - fl.velocity;
+            let (wt, wn) = (t.dot(&w), nr.dot(&w));
+            let omega_f = nr.dot(&(fl.gradient * t));
+            let rel = y[0] + s[i] - omega_f;
+            diss += l.c_par[i] * wt * wt + l.c_perp[i] * wn * wn + l.c_rot[i] * rel * rel;
+            exchange += l.c_par[i] * wt * t.dot(&fl.velocity)
+                + l.c_perp[i] * wn * nr.dot(&fl.velocity)
+                + l.c_rot[i] * rel * omega_f;
+        }
+        let j = &self.joints;
+        let elastic: f64 = (0..alpha.len())
+            .map(|k| (j.stiffness[k] * alpha[k] + j.damping[k] * alphadot[k]) * alphadot[k])
+            .sum();
+        (diss, diss + exchange + elastic)
+    }
+
     /// Prescribed-shape body dynamics ("ideal discretized motion"): the joint
     /// angles follow `alpha(t)` exactly (with rates `alphadot` and, at medium
     /// Re, accelerations `alphaddot`), and the body coordinates
@@ -358,6 +458,26 @@ impl Swimmer {
         alphaddot: &[f64],
         dbody: &mut [f64],
     ) -> Result<()> {
+        self.prescribed_rhs_power(t, body, alpha, alphadot, alphaddot, dbody, false)
+            .map(|_| ())
+    }
+
+    /// [`Swimmer::prescribed_rhs`] that also returns the instantaneous (power
+    /// dissipated in the fluid, joint power sum_k u_k alphadot_k) in W if
+    /// `power` (else zeros). Low Re: O(N) from the quantities of the body
+    /// balance, no allocation; medium Re: the joint torques come from the
+    /// dense reconstruction ([`crate::swimmer::prescribed_motion`]), which allocates.
+    #[allow(clippy::too_many_arguments)]
+    pub fn prescribed_rhs_power(
+        &mut self,
+        t: f64,
+        body: &[f64],
+        alpha: &[f64],
+        alphadot: &[f64],
+        alphaddot: &[f64],
+        dbody: &mut [f64],
+        power: bool,
+    ) -> Result<(f64, f64)> {
         let n = self.n_links();
         check_len("body", body, self.body_state_dim())?;
         check_len("dbody", dbody, self.body_state_dim())?;
@@ -371,17 +491,16 @@ impl Swimmer {
         let mut shape = std::mem::take(&mut self.ws.shape);
         match self.model {
             Model::LowRe => {
-                self.low_re_drag();
-                let ws = &mut self.ws;
-                super::mirror_lower(&mut ws.k);
-                self.geometry
-                    .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
                 Self::shape_vector(alphadot, &mut shape);
-                subtract_product(&ws.k, &shape, &mut ws.gforce);
-                let y = self.solve_body();
+                let q = Vector2::new(body[1], body[2]);
+                let y = self.low_re_body_rates(&shape, q);
+                let out = match &y {
+                    Ok(y) if power => self.low_re_prescribed_power(y, &shape, q, alpha, alphadot),
+                    _ => (0.0, 0.0),
+                };
                 self.ws.shape = shape;
-                let y = y?;
-                dbody.copy_from_slice(y.as_slice());
+                dbody.copy_from_slice(y?.as_slice());
+                Ok(out)
             }
             Model::MediumRe => {
                 Self::shape_vector(alphadot, &mut shape);
@@ -400,9 +519,15 @@ impl Swimmer {
                 let y = y?;
                 dbody[..3].copy_from_slice(&body[3..]);
                 dbody[3..].copy_from_slice(y.as_slice());
+                if !power {
+                    return Ok((0.0, 0.0));
+                }
+                let (z, zdot, u) =
+                    super::prescribed_motion(self, t, body, alpha, alphadot, alphaddot)?;
+                let p = self.power(t, &z, &zdot, &u)?;
+                Ok((p.dissipated, p.joint.iter().sum()))
             }
         }
-        Ok(())
     }
 
     /// Full generalized coordinates and velocities of a prescribed-shape state:
@@ -487,6 +612,34 @@ impl Swimmer {
             prev = tau;
         }
         Ok(u)
+    }
+
+    /// (Power dissipated in the fluid, total joint power sum_k u_k alphadot_k)
+    /// in W at (z, zdot) under actuator torques `u`, as [`Swimmer::power`]
+    /// without allocating (the per-joint split and the dampers are not reported).
+    pub fn power_totals(&mut self, t: f64, z: &[f64], zdot: &[f64], u: &[f64]) -> (f64, f64) {
+        let n = self.n_links();
+        self.prepare(t, &z[..n], Vector2::new(z[n], z[n + 1]));
+        let ws = &mut self.ws;
+        self.geometry.velocities(
+            &zdot[..n],
+            Vector2::new(zdot[n], zdot[n + 1]),
+            &ws.normal,
+            &mut ws.vel,
+        );
+        let l = &self.links;
+        let mut dissipated = 0.0;
+        for (i, thd) in zdot[..n].iter().enumerate() {
+            let s = &ws.flow[i];
+            let w = ws.vel[i] - s.velocity;
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let omega_f = nr.dot(&(s.gradient * t));
+            dissipated += l.c_par[i] * w.dot(&t).powi(2)
+                + l.c_perp[i] * w.dot(&nr).powi(2)
+                + l.c_rot[i] * (thd - omega_f).powi(2);
+        }
+        let joint = (0..n - 1).map(|k| u[k] * (zdot[k + 1] - zdot[k])).sum();
+        (dissipated, joint)
     }
 
     /// Power budget at (z, zdot) under actuator torques `u`: joint power
@@ -607,6 +760,35 @@ fn subtract_product(k: &nalgebra::DMatrix<f64>, x: &[f64], g: &mut [f64]) {
 }
 
 #[cfg(test)]
+impl Swimmer {
+    /// The dense low-Re prescribed-shape projection `E^T K E y = E^T (g - K s)`
+    /// (the engine's former path, O(N^2)): the oracle of `low_re_body_rates`.
+    fn prescribed_low_re_dense(
+        &mut self,
+        t: f64,
+        body: &[f64],
+        alpha: &[f64],
+        alphadot: &[f64],
+    ) -> Result<Vector3<f64>> {
+        self.shape_angles(body[0], alpha);
+        let theta = std::mem::take(&mut self.ws.theta);
+        self.prepare(t, &theta, Vector2::new(body[1], body[2]));
+        self.ws.theta = theta;
+        let mut shape = std::mem::take(&mut self.ws.shape);
+        self.low_re_drag();
+        let ws = &mut self.ws;
+        super::mirror_lower(&mut ws.k);
+        self.geometry
+            .generalized_force(&ws.force, &ws.torque, &ws.normal, &mut ws.gforce);
+        Self::shape_vector(alphadot, &mut shape);
+        subtract_product(&ws.k, &shape, &mut ws.gforce);
+        let y = self.solve_body();
+        self.ws.shape = shape;
+        y
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::config::builtin;
@@ -655,5 +837,36 @@ mod tests {
         reused.low_re_velocity(0.0, &z, &u, &mut b).unwrap();
         fresh.low_re_velocity(0.0, &z, &u, &mut a).unwrap();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn low_re_body_rates_equal_the_dense_projection() {
+        let cfg = builtin("six_link").expect("built-in config");
+        let alpha = [0.3, -0.2, 0.1, 0.4, -0.1, 0.2];
+        let alphadot = [0.5, 0.1, -0.7, 0.2, 0.3, -0.4];
+        for flow in [
+            Flow::Rest,
+            Flow::Shear(2.0),
+            Flow::Uniform(Vector2::new(0.01, -0.02)),
+        ] {
+            let mut sw = Swimmer::from_config(&cfg).expect("swimmer");
+            sw.set_flow(flow);
+            let body = [0.7, 0.05, -0.3];
+            let dense = sw
+                .prescribed_low_re_dense(0.3, &body, &alpha, &alphadot)
+                .unwrap();
+            let mut fast = [0.0; 3];
+            sw.prescribed_rhs(0.3, &body, &alpha, &alphadot, &[0.0; 6], &mut fast)
+                .unwrap();
+            for k in 0..3 {
+                let scale = dense.amax().max(1e-12);
+                assert!(
+                    (fast[k] - dense[k]).abs() < 1e-12 * scale,
+                    "ydot[{k}]: {} vs {}",
+                    fast[k],
+                    dense[k]
+                );
+            }
+        }
     }
 }

@@ -13,9 +13,13 @@
 
 mod chain;
 mod dynamics;
+mod prescribed;
 
 pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
 pub use dynamics::PowerReport;
+pub use prescribed::{
+    ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, check_reference, prescribed_motion, smoothstep,
+};
 
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
@@ -215,6 +219,42 @@ impl Swimmer {
         self.geometry
             .positions(Vector2::new(z[n], z[n + 1]), &t, &mut p);
         Ok(p.iter().map(|v| [v.x, v.y]).collect())
+    }
+
+    /// Writes every link's (theta_i, x_i, y_i) (rad, m; 3 N values, index 0
+    /// the tail tip) for generalized coordinates `z` into `out`, without
+    /// allocating.
+    pub fn write_link_poses(&mut self, z: &[f64], out: &mut [f64]) -> Result<()> {
+        let n = self.n_links();
+        check_len("z", z, n + 2)?;
+        if out.len() != 3 * n {
+            return Err(Error::input(
+                "poses",
+                format!("expected {} values, got {}", 3 * n, out.len()),
+            ));
+        }
+        let ws = &mut self.ws;
+        self.geometry.frames(&z[..n], &mut ws.tangent, &mut ws.normal);
+        self.geometry
+            .positions(Vector2::new(z[n], z[n + 1]), &ws.tangent, &mut ws.pos);
+        for (i, o) in out.chunks_exact_mut(3).enumerate() {
+            o[0] = z[i];
+            o[1] = ws.pos[i].x;
+            o[2] = ws.pos[i].y;
+        }
+        Ok(())
+    }
+
+    /// Writes the generalized coordinates z (N+2) of the pose (head angle
+    /// `theta_head`, head centre `q`, joint angles `alpha`) into `z`, without allocating.
+    pub fn write_z(&self, theta_head: f64, q: [f64; 2], alpha: &[f64], z: &mut [f64]) {
+        let n = self.n_links();
+        z[n - 1] = theta_head;
+        for i in (0..n - 1).rev() {
+            z[i] = z[i + 1] - alpha[i];
+        }
+        z[n] = q[0];
+        z[n + 1] = q[1];
     }
 
     /// The drag-weighted centroid `(sum_i c_i)^-1 sum_i c_i p_i` of an isotropic

@@ -1,7 +1,10 @@
 //! Discretization of a [`Wave`] onto the rigid tail links: projection [4.13]
 //! and fitting [4.16] methods, and the joint-angle reference built on them.
 
-use super::{Discretization, JointReference, Wave, WaveParams};
+use std::sync::Arc;
+
+use super::fit_table::FitTable;
+use super::{Discretization, JointReference, Wave, WaveParams, WaveShape};
 use crate::error::{Error, Result, require_positive};
 use std::f64::consts::FRAC_PI_2;
 
@@ -52,7 +55,27 @@ pub struct WaveformReference {
     x_proj: Vec<f64>,
     /// Fitting scan sub-intervals per tail link (same order as `tail`).
     scan: Vec<usize>,
+    /// Per projection knot: the envelope at the current alpha_w and the
+    /// sine and cosine of k x_j (so an evaluation needs one `sin_cos`).
+    knots: Vec<Knot>,
+    /// The fitting method tabulated over one beat ([`WaveformReference::tabulated`]).
+    table: Option<Arc<FitTable>>,
+    /// The table's Fourier coefficients at the current alpha_w.
+    coef: Vec<f64>,
     phi_t: f64,
+}
+
+/// A projection knot x_j with the parts of y_w(x_j, t) = c_t x_j + E_j sin(k x_j - omega t)
+/// that do not depend on t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Knot {
+    /// c_t x_j (m).
+    tilt: f64,
+    /// Envelope E_j at the current alpha_w (m).
+    amp: f64,
+    /// sin(k x_j), cos(k x_j).
+    sin_kx: f64,
+    cos_kx: f64,
 }
 
 impl WaveformReference {
@@ -88,14 +111,54 @@ impl WaveformReference {
                 (per_lambda.min(FIT_SCAN_MAX as f64) as usize).max(FIT_SCAN_MIN)
             })
             .collect();
+        let knots = x_proj
+            .iter()
+            .map(|&x| {
+                let (sin_kx, cos_kx) = (wave.wavenumber() * x).sin_cos();
+                Knot {
+                    tilt: wave.tilt() * x,
+                    amp: wave.amplitude_envelope(x),
+                    sin_kx,
+                    cos_kx,
+                }
+            })
+            .collect();
         Ok(WaveformReference {
             wave,
             method: params.discretization,
             tail,
             x_proj,
             scan,
+            knots,
+            table: None,
+            coef: Vec::new(),
             phi_t: params.phi_t,
         })
+    }
+
+    /// The same reference with the fitting method tabulated over one beat and
+    /// in alpha_w (`fit_table`: Fourier series in the phase, Chebyshev in
+    /// alpha_w, within 1e-8 rad of the exact fit, checked here): evaluations
+    /// then cost about as much as the projection method. Unchanged for the
+    /// projection method, or if the table cannot reach that accuracy (the
+    /// exact fit is kept). [`JointReference::eval`] uses the table;
+    /// [`WaveformReference::relative_angles`] and `knots` stay exact.
+    pub fn tabulated(mut self) -> WaveformReference {
+        if self.method != Discretization::Fitting || self.table.is_some() {
+            return self;
+        }
+        let fractional = self.wave.shape() == WaveShape::Fractional;
+        if let Some(table) = FitTable::build(&mut self, fractional) {
+            self.coef = vec![0.0; table.coefficients_len()];
+            table.coefficients(self.wave.alpha_w(), &mut self.coef);
+            self.table = Some(Arc::new(table));
+        }
+        self
+    }
+
+    /// True if the fitting method is tabulated ([`WaveformReference::tabulated`]).
+    pub fn is_tabulated(&self) -> bool {
+        self.table.is_some()
     }
 
     /// The continuous wave being discretized.
@@ -116,7 +179,16 @@ impl WaveformReference {
     /// Sets the fractional order alpha_w (clamped to [0, 1], NaN ignored);
     /// only changes the fractional shape. Cheap, for online speed control.
     pub fn set_alpha_w(&mut self, a: f64) {
+        if a.is_nan() || a.clamp(0.0, 1.0) == self.wave.alpha_w() {
+            return;
+        }
         self.wave.set_alpha_w(a);
+        for (k, &x) in self.knots.iter_mut().zip(&self.x_proj) {
+            k.amp = self.wave.amplitude_envelope(x);
+        }
+        if let Some(table) = &self.table {
+            table.coefficients(self.wave.alpha_w(), &mut self.coef);
+        }
     }
 
     /// Sets the turning offset phi_t in rad (clamped to [-pi/2, pi/2], NaN ignored).
@@ -213,17 +285,26 @@ impl WaveformReference {
         rel_d: &mut [f64],
         rel_dd: &mut [f64],
     ) {
-        let w = &self.wave;
         let nm1 = self.tail.len();
+        // y = c_t x + E sin p, p = k x - omega t: with (s, c) = sin_cos(omega t),
+        // sin p = sin(kx) c - cos(kx) s and cos p = cos(kx) c + sin(kx) s, so
+        // y_t = -omega E cos p and y_tt = -omega^2 E sin p need no further trig.
+        let omega = self.wave.omega();
+        let (sw, cw) = (omega * t).sin_cos();
+        let at = |k: &Knot| {
+            let sp = k.sin_kx * cw - k.cos_kx * sw;
+            let cp = k.cos_kx * cw + k.sin_kx * sw;
+            (
+                k.tilt + k.amp * sp,
+                -omega * k.amp * cp,
+                -omega * omega * k.amp * sp,
+            )
+        };
         let mut x0 = 0.0;
-        let mut y0 = w.y(x0, t);
-        let mut yt0 = w.dy_dt(x0, t);
-        let mut ytt0 = w.d2y_dt2(x0, t);
+        let (mut y0, mut yt0, mut ytt0) = at(&self.knots[0]);
         for j in 1..self.x_proj.len() {
             let x1 = self.x_proj[j];
-            let y1 = w.y(x1, t);
-            let yt1 = w.dy_dt(x1, t);
-            let ytt1 = w.d2y_dt2(x1, t);
+            let (y1, yt1, ytt1) = at(&self.knots[j]);
             // phi = atan2(e, d) with d constant: phi' = d e' / r2,
             // phi'' = d e'' / r2 - 2 d e e'^2 / r2^2, r2 = d^2 + e^2.
             let d = x1 - x0;
@@ -432,11 +513,17 @@ impl JointReference for WaveformReference {
     /// at time t (s); each slice has length N-1. Allocation-free.
     fn eval(&self, t: f64, alpha: &mut [f64], alpha_dot: &mut [f64], alpha_ddot: &mut [f64]) {
         let t = self.reduce(t);
-        match self.method {
-            Discretization::Projection => {
+        match (&self.table, self.method) {
+            (Some(table), _) if super::fit_table::covers(table, self.wave.alpha_w()) => {
+                let omega = self.wave.omega();
+                table.eval(&self.coef, omega, t, alpha, alpha_dot, alpha_ddot);
+            }
+            (_, Discretization::Projection) => {
                 self.projection_derivatives(t, alpha, alpha_dot, alpha_ddot)
             }
-            Discretization::Fitting => self.fitting_derivatives(t, alpha, alpha_dot, alpha_ddot),
+            (_, Discretization::Fitting) => {
+                self.fitting_derivatives(t, alpha, alpha_dot, alpha_ddot)
+            }
         }
         rel_to_joints(alpha, self.phi_t);
         rel_to_joints(alpha_dot, 0.0);
@@ -889,5 +976,58 @@ mod tests {
         assert_eq!(r.alpha_w(), 0.9);
         r.relative_angles(0.3, &mut r2);
         assert!(r1.iter().zip(&r2).any(|(a, b)| (a - b).abs() > 1e-3));
+    }
+
+    #[test]
+    fn tabulated_fitting_matches_the_exact_fit() {
+        // Table 4.1 waves on the 6-link robot and on unequal links: angles,
+        // rates and accelerations of the table against the exact chord fit
+        // with its implicit derivatives, at phases and alpha_w off the grid.
+        for (shape, ls) in [
+            (WaveShape::Fractional, vec![0.1; 7]),
+            (WaveShape::Fractional, lengths()),
+            (WaveShape::Harmonic, lengths()),
+            (WaveShape::Quadratic, vec![0.1; 7]),
+        ] {
+            let p = WaveParams {
+                shape,
+                discretization: Discretization::Fitting,
+                ..Default::default()
+            };
+            let mut exact = WaveformReference::new(&p, &ls).unwrap();
+            let mut tab = exact.clone().tabulated();
+            assert!(tab.is_tabulated(), "{shape:?}");
+            let nj = ls.len() - 1;
+            let mut e = [vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]];
+            let mut g = [vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]];
+            let mut worst = [0.0f64; 3];
+            for a in [0.0, 0.13, 0.2, 0.5, 0.77, 1.0] {
+                exact.set_alpha_w(a);
+                tab.set_alpha_w(a);
+                for k in 0..23 {
+                    let t = 0.087 * k as f64 + 0.013;
+                    let [ea, ed, edd] = &mut e;
+                    exact.eval(t, ea, ed, edd);
+                    let [ga, gd, gdd] = &mut g;
+                    tab.eval(t, ga, gd, gdd);
+                    for q in 0..3 {
+                        for (x, y) in e[q].iter().zip(&g[q]) {
+                            worst[q] = worst[q].max((x - y).abs());
+                        }
+                    }
+                }
+            }
+            // Rates and accelerations scale with omega = pi and omega^2 per harmonic.
+            assert!(worst[0] < 1e-8, "{shape:?} angles {worst:?}");
+            assert!(worst[1] < 1e-6, "{shape:?} rates {worst:?}");
+            assert!(worst[2] < 1e-4, "{shape:?} accelerations {worst:?}");
+        }
+    }
+
+    #[test]
+    fn tabulated_projection_is_unchanged() {
+        let r = make(WaveShape::Fractional, Discretization::Projection, 0.094);
+        let t = r.clone().tabulated();
+        assert!(!t.is_tabulated());
     }
 }

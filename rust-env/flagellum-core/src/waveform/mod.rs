@@ -13,6 +13,7 @@
 //! All of them implement [`JointReference`]. Units are SI (m, s, rad).
 
 mod discretize;
+mod fit_table;
 mod gait;
 mod shape;
 mod spline;

@@ -207,6 +207,18 @@ impl Wave {
         }
     }
 
+    /// Angular frequency omega = 2 pi f in rad/s.
+    #[inline]
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// Linear tilt coefficient c_t (dimensionless slope).
+    #[inline]
+    pub fn tilt(&self) -> f64 {
+        self.c_t
+    }
+
     /// Phase k (x - V_p t) in rad.
     #[inline]
     pub(crate) fn phase(&self, x: f64, t: f64) -> f64 {

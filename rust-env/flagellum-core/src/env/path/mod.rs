@@ -10,8 +10,8 @@
 //!
 //! **Actions** (float32 in [-1, 1], clipped):
 //!
-//! * `waveform` (2): alpha_w = (a0 + 1) / 2, phi_t = a1 phi_max; both move
-//!   linearly over the decision ([`PrescribedLoop`]).
+//! * `waveform` (2): alpha_w = (a0 + 1) / 2, phi_t = a1 phi_max; the gait
+//!   moves to them along one smoothstep over the decision ([`PrescribedLoop`]).
 //! * `heading` (1): heading offset delta = a0 heading_max relative to the
 //!   current segment's direction beta; every sub-step the heading law
 //!   [4.54] steers the beat-averaged head angle to beta + delta and the speed
@@ -44,73 +44,50 @@
 //! | 18+2J | vessel only: wall clearance of the body (capsules) | L |
 //!
 //! **Reward** per decision: `progress_weight ds / L - cross_track_weight |e_w| / L
-//! - energy_weight |P_joint| control_dt + waypoint_bonus (waypoints reached)
+//! - energy_weight E + waypoint_bonus (waypoints reached)
 //! - corridor_penalty (left the corridor) - wall_penalty (touched the wall)`,
 //! ds the along-track progress on the segment current at the decision's
-//! start, P_joint the joint power at its end. Every term is in `info`.
+//! start, E the energy dissipated in the fluid during the decision (J,
+//! integrated over every physics step). Every term is in `info`
+//! ([`PATH_INFO`]).
+//!
+//! **Paths**: the config's fixed waypoints or built-in path, else the seeded
+//! generator (PathFollowing: random turns; VesselNavigation: along the axis,
+//! downstream or upstream); [`PathEnv::reset_with`] replaces the path for one
+//! episode. The files: `observe.rs` (the observation), `integration.rs` (how a
+//! decision is integrated per drive); the path generators live in
+//! [`crate::guidance`], the joint level in [`crate::drive`].
 //!
 //! **Episode end**: terminated when every waypoint is reached (success), when
 //! |e_w| exceeds `corridor` or the body touches the vessel wall (failure), or
 //! on a numerical failure (never a NaN); truncated after `max_episode_steps`.
 
+mod integration;
+mod observe;
+
+pub use observe::{PATH_BASE_OBS, path_obs_bounds, path_obs_names};
+
 use std::sync::Arc;
 
+use nalgebra::Vector2;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 
-use super::drive::{Drive, JointServo, TorqueDrive};
-use super::nav_config::{ActionMode, PathFollowingConfig, TravelDirection};
+use super::info::{PATH_INFO, PATH_N_INFO, path_info_index};
+use super::nav_config::{ActionMode, PathFollowingConfig, TravelDirection, check_in_lumen};
 use super::swim::{Failure, check_obs_len};
+use crate::drive::{Drive, JointServo, PrescribedLoop, TorqueDrive};
 use crate::error::{Error, Result};
 use crate::fluid::{Flow, Vessel};
-use crate::guidance::los::{los_heading, path_frame};
+use crate::guidance::los::path_frame;
 use crate::guidance::{
     ControllerConfig, GaitCommand, HeadingConfig, InnerLoop, NestedController, Path,
-    PrescribedLoop, RandomPathConfig, WaypointManager, wrap_angle,
+    WaypointManager, axis_path, wrap_angle,
 };
-use crate::swimmer::Swimmer;
-use nalgebra::Vector2;
+use crate::swimmer::{ENERGY_SLOTS, Swimmer};
 
-/// Observation values shared by every robot and task (before the joints).
-pub const PATH_BASE_OBS: usize = 16;
-/// Bound of the length-like observations (body lengths) and speeds (L/s).
-const LENGTH_BOUND: f32 = 100.0;
-/// Bound of the angular rate observations (rad/s).
-const RATE_BOUND: f32 = 100.0;
-/// Bound of the joint angle observations (rad).
-const ANGLE_BOUND: f32 = std::f32::consts::PI;
-
-/// Names of the `info` values of [`PathEnv::info`], in order.
-pub const PATH_INFO_KEYS: [&str; PATH_N_INFO] = [
-    "x_position",
-    "y_position",
-    "theta_head",
-    "waypoint",
-    "waypoints_reached",
-    "cross_track",
-    "along_track",
-    "joint_power",
-    "dissipated_power",
-    "reward_progress",
-    "reward_cross_track",
-    "reward_energy",
-    "reward_waypoint",
-    "reward_corridor",
-    "reward_wall",
-    "success",
-    "left_corridor",
-    "wall_hit",
-    "wall_clearance",
-    "flow_speed",
-    "cardiac_phase",
-    "time",
-    "elapsed_steps",
-    "failure",
-];
-/// Number of `info` values.
-pub const PATH_N_INFO: usize = 24;
-const I_STEPS: usize = 22;
-const I_FAILURE: usize = 23;
+const I_STEPS: usize = path_info_index("elapsed_steps");
+const I_FAILURE: usize = path_info_index("failure");
 
 /// What one decision of a [`PathEnv`] produced.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -140,6 +117,23 @@ struct Episode {
     t_start: f64,
 }
 
+impl Episode {
+    /// Adds the head angle at a decision time to the beat ring and updates
+    /// the circular mean (unwrapped next to the previous mean, so its rate is
+    /// continuous).
+    fn push_angle(&mut self, theta: f64) {
+        let window = self.angles.len();
+        self.prev_mean = self.mean_angle;
+        self.angles[self.next] = theta;
+        self.next = (self.next + 1) % window;
+        self.filled = (self.filled + 1).min(window);
+        let (s, c) = self.angles[..self.filled]
+            .iter()
+            .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
+        self.mean_angle = self.prev_mean + wrap_angle(s.atan2(c) - self.prev_mean);
+    }
+}
+
 /// One `PathFollowing` or `VesselNavigation` environment.
 #[derive(Debug, Clone)]
 pub struct PathEnv {
@@ -149,6 +143,8 @@ pub struct PathEnv {
     vessel: Option<Arc<Vessel>>,
     /// Period of the flow's beat (s), vessel task with a pulsatile flow.
     cardiac_period: Option<f64>,
+    /// The config's fixed path (waypoints or a built-in), if any.
+    fixed_path: Option<Path>,
     ep: Option<Episode>,
     window: usize,
     period: f64,
@@ -163,6 +159,11 @@ pub struct PathEnv {
     rate: Vec<f64>,
     /// Joint references (joint mode) or torques (torque mode) of the decision.
     targets: Vec<f64>,
+    /// Scratch: generalized coordinates (N+2) and link poses (3 N).
+    z: Vec<f64>,
+    poses: Vec<f64>,
+    /// (Dissipated energy, joint work) at the decision's start (J).
+    energy_mark: (f64, f64),
     steps: u64,
     done: bool,
     info: [f64; PATH_N_INFO],
@@ -182,6 +183,31 @@ fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig {
         },
         speed: cfg.speed.clone(),
     }
+}
+
+/// The joint level of `cfg`'s action mode, with its integration rule.
+fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result<Drive> {
+    let body = swimmer.body_state_dim() + ENERGY_SLOTS;
+    let full = swimmer.state_dim() + ENERGY_SLOTS;
+    Ok(match cfg.action_mode {
+        ActionMode::Waveform | ActionMode::Heading => {
+            let mut g = PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?;
+            g.tabulate();
+            g.set_stepper(integration::stepper(cfg, body)?);
+            Drive::Gait(Box::new(g))
+        }
+        ActionMode::Joint => {
+            let mut j = JointServo::new(swimmer, &cfg.robot)?;
+            j.set_stepper(integration::stepper(cfg, body)?);
+            Drive::Joint(j)
+        }
+        ActionMode::Torque => {
+            let k = cfg.joint_limit_stiffness.unwrap_or(10.0 * cfg.max_torque);
+            let mut d = TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k)?;
+            d.set_stepper(integration::stepper(cfg, full)?);
+            Drive::Torque(d)
+        }
+    })
 }
 
 impl PathEnv {
@@ -213,17 +239,9 @@ impl PathEnv {
         };
         let links = swimmer.links().clone();
         let n_joints = swimmer.n_joints();
+        let n_links = swimmer.n_links();
         let period = cfg.robot.waveform.period();
-        let drive = match cfg.action_mode {
-            ActionMode::Waveform | ActionMode::Heading => {
-                Drive::Gait(Box::new(PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?))
-            }
-            ActionMode::Joint => Drive::Joint(JointServo::new(swimmer, &cfg.robot)),
-            ActionMode::Torque => {
-                let k = cfg.joint_limit_stiffness.unwrap_or(10.0 * cfg.max_torque);
-                Drive::Torque(TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k))
-            }
-        };
+        let drive = build_drive(&cfg, swimmer)?;
         if cfg.action_mode == ActionMode::Heading {
             // Validates the heading loop (its sample time against the beat).
             NestedController::new(&heading_controller(&cfg), None, period, 1.0, 0.5)?;
@@ -238,6 +256,7 @@ impl PathEnv {
             drive,
             vessel,
             cardiac_period,
+            fixed_path: cfg.path.fixed()?,
             ep: None,
             window,
             period,
@@ -249,6 +268,9 @@ impl PathEnv {
             alpha: vec![0.0; n_joints],
             rate: vec![0.0; n_joints],
             targets: vec![0.0; n_joints],
+            z: vec![0.0; n_links + 2],
+            poses: vec![0.0; 3 * n_links],
+            energy_mark: (0.0, 0.0),
             steps: 0,
             done: true,
             info: [0.0; PATH_N_INFO],
@@ -307,11 +329,15 @@ impl PathEnv {
 
     /// Every link's (theta_i, x_i, y_i) (rad, m), index 0 the tail tip.
     pub fn link_poses(&mut self) -> Result<Vec<[f64; 3]>> {
-        let flat = self.drive.link_poses()?;
-        Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+        self.drive.write_link_poses(&mut self.z, &mut self.poses)?;
+        Ok(self
+            .poses
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect())
     }
 
-    /// The last step's (or reset's) info values, named by [`PATH_INFO_KEYS`].
+    /// The last step's (or reset's) info values, named and typed by [`PATH_INFO`].
     pub fn info(&self) -> &[f64; PATH_N_INFO] {
         &self.info
     }
@@ -321,17 +347,18 @@ impl PathEnv {
         self.error.as_deref()
     }
 
-    /// The episode's path: PathFollowing's random path, or VesselNavigation's
-    /// waypoints along the axis (downstream +x or upstream -x) with random
-    /// lateral offsets.
+    /// The episode's generated path: PathFollowing's random path, or
+    /// VesselNavigation's waypoints along the axis (downstream +x or upstream
+    /// -x) with random lateral offsets.
     fn draw_path(&mut self) -> Result<Path> {
+        let p = &self.cfg.path;
         match &self.cfg.vessel {
             None => {
-                let path_cfg = RandomPathConfig {
+                let generator = crate::guidance::RandomPathConfig {
                     seed: self.rng.random::<u64>(),
-                    ..self.cfg.path.clone()
+                    ..p.generator()
                 };
-                Path::random(&path_cfg)
+                Path::random(&generator)
             }
             Some(task) => {
                 let sign = match task.direction {
@@ -345,18 +372,9 @@ impl PathEnv {
                         }
                     }
                 };
-                let step = task.length / task.n_segments as f64;
-                let lat = task.lateral * task.radius;
-                let mut pts = vec![[0.0, 0.0]];
-                for k in 1..=task.n_segments {
-                    let y = if lat > 0.0 {
-                        self.rng.random_range(-lat..=lat)
-                    } else {
-                        0.0
-                    };
-                    pts.push([sign * step * k as f64, y]);
-                }
-                Path::new(pts, "vessel")
+                let lateral = task.lateral * task.radius;
+                let (n, lo, hi) = (p.n_segments, p.min_length, p.max_length);
+                axis_path(&mut self.rng, n, lo, hi, sign, lateral)
             }
         }
     }
@@ -364,12 +382,40 @@ impl PathEnv {
     /// Starts an episode: a new path, start heading (and cardiac phase).
     /// `Some(seed)` reseeds the generator, `None` continues it.
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<()> {
+        self.reset_with(seed, None, obs)
+    }
+
+    /// [`PathEnv::reset`] on the given waypoints (m; the first is the start,
+    /// where the head starts, heading along the first segment plus the start
+    /// noise) instead of the config's path, for this episode only; the seed
+    /// still draws everything else. Errors name `options.waypoints`.
+    pub fn reset_with(
+        &mut self,
+        seed: Option<u64>,
+        waypoints: Option<Vec<[f64; 2]>>,
+        obs: &mut [f32],
+    ) -> Result<()> {
         check_obs_len(obs, self.obs_dim)?;
+        let given = match waypoints {
+            Some(w) => {
+                let path = Path::new(w, "options.waypoints")?;
+                if let Some(v) = &self.cfg.vessel {
+                    check_in_lumen(&path, v.radius, &self.cfg.robot, "options.waypoints")?;
+                }
+                Some(path)
+            }
+            None => None,
+        };
         if let Some(s) = seed {
             self.rng = Xoshiro256PlusPlus::seed_from_u64(s);
         }
-        let path = self.draw_path()?;
+        let path = match (given, &self.fixed_path) {
+            (Some(p), _) => p,
+            (None, Some(p)) => p.clone(),
+            (None, None) => self.draw_path()?,
+        };
         let pts = path.points();
+        let start = pts[0];
         let beta0 = (pts[1][1] - pts[0][1]).atan2(pts[1][0] - pts[0][0]);
         let wm = WaypointManager::new(path, self.cfg.acceptance_radius, self.cfg.half_plane)?;
         let c = self.cfg.reset_noise_scale;
@@ -384,7 +430,22 @@ impl PathEnv {
             Some(period) if random_phase => self.rng.random_range(0.0..period),
             _ => 0.0,
         };
-        self.drive.restart(theta0, [0.0, 0.0], t_start)?;
+        if self.cfg.current.is_active() {
+            let cur = &self.cfg.current;
+            let speed = if cur.max_speed > cur.min_speed {
+                self.rng.random_range(cur.min_speed..=cur.max_speed)
+            } else {
+                cur.min_speed
+            };
+            let dir = match cur.direction_deg {
+                Some(d) => d.to_radians(),
+                None => self.rng.random_range(0.0..std::f64::consts::TAU),
+            };
+            let (s, c) = dir.sin_cos();
+            self.drive
+                .set_flow(Flow::Uniform(Vector2::new(speed * c, speed * s)));
+        }
+        self.drive.restart(theta0, start, t_start)?;
         let controller = if self.cfg.action_mode == ActionMode::Heading {
             Some(NestedController::new(
                 &heading_controller(&self.cfg),
@@ -413,12 +474,13 @@ impl PathEnv {
         self.steps = 0;
         self.done = false;
         self.error = None;
+        self.energy_mark = self.drive.energy();
         let outcome = self
             .drive
             .power()
             .and_then(|p| self.observe(obs).map(|c| (p, c)));
         let (power, clearance) = outcome.map_err(|e| Error::Numerical(format!("reset: {e}")))?;
-        self.write_info([0.0; 6], [false; 3], power, clearance);
+        self.write_info([0.0; 6], [false; 3], power, (0.0, 0.0), clearance);
         Ok(())
     }
 
@@ -446,95 +508,86 @@ impl PathEnv {
             ));
         }
         self.steps += 1;
+        self.energy_mark = self.drive.energy();
         match self.decide(action) {
             Ok((ds, switched, wall)) => self.finish(ds, switched, wall, obs),
             Err(e) => Ok(self.fail(e, obs)),
         }
     }
 
-    /// Runs one decision's sub-steps; returns (along-track progress on the
-    /// starting segment (m), waypoints reached, wall touched).
-    fn decide(&mut self, action: &[f32]) -> Result<(f64, usize, bool)> {
+    /// Starts the decision's command on the drive.
+    fn command(&mut self, action: &[f32]) -> Result<()> {
         let a = |k: usize| f64::from(action[k].clamp(-1.0, 1.0));
-        let (dt, n) = (self.cfg.control_dt, self.n_sub);
-        let h = dt / n as f64;
-        let ep = self.ep.as_mut().expect("checked by step");
-        let p0 = self.drive.head_pose();
-        let (w0, w1) = ep.wm.segment();
-        let f0 = path_frame(w0, w1, [p0[1], p0[2]]);
-        let mut switched = 0;
-        let mut wall = false;
-        let targets = &mut self.targets;
-        let from = self.drive.command();
-        match self.cfg.action_mode {
-            ActionMode::Joint => {
-                for (k, t) in targets.iter_mut().take(self.n_joints).enumerate() {
+        let dt = self.cfg.control_dt;
+        match (&mut self.drive, self.cfg.action_mode) {
+            (Drive::Gait(g), ActionMode::Waveform) => {
+                let cmd = GaitCommand {
+                    alpha_w: 0.5 * (a(0) + 1.0),
+                    phi_t: a(1) * self.cfg.phi_max,
+                };
+                g.begin(cmd, dt)?;
+            }
+            (Drive::Joint(j), _) => {
+                for (k, t) in self.targets.iter_mut().enumerate() {
                     *t = a(k) * self.cfg.joint_max;
                 }
-                if let Drive::Joint(j) = &mut self.drive {
-                    j.begin(targets, dt)?;
-                }
+                j.begin(&self.targets, dt)?;
             }
-            ActionMode::Torque => {
-                for (k, t) in targets.iter_mut().take(self.n_joints).enumerate() {
+            (Drive::Torque(_), _) => {
+                for (k, t) in self.targets.iter_mut().enumerate() {
                     *t = a(k) * self.cfg.max_torque;
                 }
             }
             _ => {}
         }
-        for j in 0..n {
-            match (&mut self.drive, self.cfg.action_mode) {
-                (Drive::Gait(g), ActionMode::Waveform) => {
-                    let from = from.expect("a gait drive has a command");
-                    let s = (j + 1) as f64 / n as f64;
-                    let alpha_w = 0.5 * (a(0) + 1.0);
-                    let phi_t = a(1) * self.cfg.phi_max;
-                    let cmd = GaitCommand {
-                        alpha_w: from.alpha_w + s * (alpha_w - from.alpha_w),
-                        phi_t: from.phi_t + s * (phi_t - from.phi_t),
-                    };
-                    g.advance(cmd, h)?;
-                }
-                (Drive::Gait(g), ActionMode::Heading) => {
-                    let pose = g.head_pose();
-                    let beta = ep.wm.frame([pose[1], pose[2]]).beta;
-                    let ctrl = ep
-                        .controller
-                        .as_mut()
-                        .expect("heading mode has a controller");
-                    let out = ctrl.step_heading(pose, beta + a(0) * self.cfg.heading_max)?;
-                    g.advance(out.command, h)?;
-                }
-                (Drive::Joint(s), _) => s.run(h)?,
-                (Drive::Torque(d), _) => d.advance(targets, h)?,
-                _ => unreachable!("the drive matches the action mode"),
+        Ok(())
+    }
+
+    /// Runs one decision's sub-steps; returns (along-track progress on the
+    /// starting segment (m), waypoints reached, wall touched).
+    fn decide(&mut self, action: &[f32]) -> Result<(f64, usize, bool)> {
+        self.command(action)?;
+        let n = self.n_sub;
+        let h = self.cfg.control_dt / n as f64;
+        let p0 = self.drive.head_pose();
+        let (w0, w1) = self.ep.as_ref().expect("checked by step").wm.segment();
+        let f0 = path_frame(w0, w1, [p0[1], p0[2]]);
+        let mut switched = 0;
+        let mut wall = false;
+        for _ in 0..n {
+            let ep = self.ep.as_mut().expect("checked by step");
+            match &mut self.drive {
+                Drive::Gait(g) => match ep.controller.as_mut() {
+                    // Heading mode: the loops re-command the gait every sub-step.
+                    Some(ctrl) => {
+                        let pose = g.head_pose();
+                        let beta = ep.wm.frame([pose[1], pose[2]]).beta;
+                        let a0 = f64::from(action[0].clamp(-1.0, 1.0));
+                        let out = ctrl.step_heading(pose, beta + a0 * self.cfg.heading_max)?;
+                        g.advance(out.command, h)?;
+                    }
+                    None => g.run(h)?,
+                },
+                Drive::Joint(s) => s.run(h)?,
+                Drive::Torque(d) => d.advance(&self.targets, h)?,
             }
             let p = self.drive.head_pose();
             if ep.wm.update([p[1], p[2]]) {
                 switched += 1;
             }
-            if let Some(v) = &self.vessel {
-                let poses = self.drive.link_poses()?;
-                if v.chain_clearance(&poses, &self.lengths, &self.radii) < 0.0 {
-                    wall = true;
-                }
+            if self.vessel.is_some() && self.wall_clearance()? < 0.0 {
+                wall = true;
             }
+            let ep = self.ep.as_ref().expect("checked by step");
             if wall || ep.wm.done() {
                 break;
             }
         }
         let p1 = self.drive.head_pose();
         let f1 = path_frame(w0, w1, [p1[1], p1[2]]);
+        let ep = self.ep.as_mut().expect("checked by step");
         ep.prev_pose = p0;
-        ep.prev_mean = ep.mean_angle;
-        ep.angles[ep.next] = p1[0];
-        ep.next = (ep.next + 1) % self.window;
-        ep.filled = (ep.filled + 1).min(self.window);
-        let (s, c) = ep.angles[..ep.filled]
-            .iter()
-            .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
-        // Unwrap the mean next to the previous one so its rate is continuous.
-        ep.mean_angle = ep.prev_mean + wrap_angle(s.atan2(c) - ep.prev_mean);
+        ep.push_angle(p1[0]);
         Ok((f1.along - f0.along, switched, wall))
     }
 
@@ -545,7 +598,7 @@ impl PathEnv {
         wall: bool,
         obs: &mut [f32],
     ) -> Result<PathOutcome> {
-        let (l, dt) = (self.body_length, self.cfg.control_dt);
+        let l = self.body_length;
         let power = match self.drive.power() {
             Ok(p) => p,
             Err(e) => return Ok(self.fail(e, obs)),
@@ -554,6 +607,8 @@ impl PathEnv {
             Ok(c) => c,
             Err(e) => return Ok(self.fail(e, obs)),
         };
+        let (e1, j1) = self.drive.energy();
+        let energy = (e1 - self.energy_mark.0, j1 - self.energy_mark.1);
         let ep = self.ep.as_ref().expect("checked by step");
         let p = self.drive.head_pose();
         let frame = ep.wm.frame([p[1], p[2]]);
@@ -563,7 +618,7 @@ impl PathEnv {
         let terms = [
             c.progress_weight * ds / l,
             -c.cross_track_weight * frame.cross.abs() / l,
-            -c.energy_weight * power.0.abs() * dt,
+            -c.energy_weight * energy.0,
             c.waypoint_bonus * switched as f64,
             if off { -c.corridor_penalty } else { 0.0 },
             if wall { -c.wall_penalty } else { 0.0 },
@@ -577,7 +632,7 @@ impl PathEnv {
             && self.cfg.max_episode_steps > 0
             && self.steps >= self.cfg.max_episode_steps;
         self.done = terminated || truncated;
-        self.write_info(terms, [success, off, wall], power, clearance);
+        self.write_info(terms, [success, off, wall], power, energy, clearance);
         Ok(PathOutcome {
             reward,
             terminated,
@@ -591,9 +646,9 @@ impl PathEnv {
         let pose = self.ep.as_ref().map(|ep| ep.prev_pose).unwrap_or_default();
         obs.fill(0.0);
         self.info = [0.0; PATH_N_INFO];
-        self.info[0] = pose[1];
-        self.info[1] = pose[2];
-        self.info[2] = pose[0];
+        self.info[path_info_index("x_position")] = pose[1];
+        self.info[path_info_index("y_position")] = pose[2];
+        self.info[path_info_index("theta_head")] = pose[0];
         self.info[I_STEPS] = self.steps as f64;
         self.info[I_FAILURE] = f64::from(Failure::Numerical as u8);
         PathOutcome {
@@ -614,7 +669,17 @@ impl PathEnv {
         }
     }
 
-    fn write_info(&mut self, terms: [f64; 6], flags: [bool; 3], power: (f64, f64), clear: f64) {
+    /// Writes the info record ([`PATH_INFO`]): reward `terms`, flags
+    /// (success, left corridor, wall), (joint power, dissipation) now (W), the
+    /// decision's (dissipated energy, joint work) (J) and the wall clearance (m).
+    fn write_info(
+        &mut self,
+        terms: [f64; 6],
+        flags: [bool; 3],
+        power: (f64, f64),
+        energy: (f64, f64),
+        clear: f64,
+    ) {
         let Some(ep) = &self.ep else { return };
         let p = self.drive.head_pose();
         let frame = ep.wm.frame([p[1], p[2]]);
@@ -641,6 +706,8 @@ impl PathEnv {
             frame.along,
             power.0,
             power.1,
+            energy.0,
+            energy.1,
             terms[0],
             terms[1],
             terms[2],
@@ -657,114 +724,8 @@ impl PathEnv {
             self.steps as f64,
             f64::from(Failure::None as u8),
         ];
+        debug_assert_eq!(PATH_INFO[9].name, "energy");
     }
-
-    /// Writes the observation; returns the wall clearance (m; +inf without a vessel).
-    fn observe(&mut self, obs: &mut [f32]) -> Result<f64> {
-        let (l, dt) = (self.body_length, self.cfg.control_dt);
-        self.drive.joint_state(&mut self.alpha, &mut self.rate)?;
-        let clearance = match &self.vessel {
-            Some(v) => {
-                let poses = self.drive.link_poses()?;
-                v.chain_clearance(&poses, &self.lengths, &self.radii)
-            }
-            None => f64::INFINITY,
-        };
-        let phase = self.cardiac_phase();
-        let Some(ep) = &self.ep else {
-            return Ok(clearance);
-        };
-        let p = self.drive.head_pose();
-        let q = [p[1], p[2]];
-        let frame = ep.wm.frame(q);
-        let (_, w1) = ep.wm.segment();
-        let theta = ep.mean_angle;
-        let los = los_heading(frame.beta, frame.cross, self.cfg.lookahead);
-        let (e1s, e1c) = wrap_angle(theta - frame.beta).sin_cos();
-        let (e2s, e2c) = wrap_angle(theta - los).sin_cos();
-        let (dx, dy) = (p[1] - ep.prev_pose[1], p[2] - ep.prev_pose[2]);
-        let (ts, tc) = theta.sin_cos();
-        let pts = ep.wm.path().points();
-        let k = ep.wm.target();
-        let turn = if k + 1 < pts.len() {
-            let b1 = (pts[k + 1][1] - pts[k][1]).atan2(pts[k + 1][0] - pts[k][0]);
-            wrap_angle(b1 - frame.beta)
-        } else {
-            0.0
-        };
-        let cmd = self.drive.command().unwrap_or(GaitCommand {
-            phi_t: 0.0,
-            alpha_w: 0.0,
-        });
-        let v = self
-            .drive
-            .swimmer()
-            .flow()
-            .sample(&Vector2::new(q[0], q[1]), self.drive.time());
-        let (hs, hc) = p[0].sin_cos();
-        let (lb, rb, ab) = (
-            f64::from(LENGTH_BOUND),
-            f64::from(RATE_BOUND),
-            f64::from(ANGLE_BOUND),
-        );
-        let vx = v.velocity.x;
-        let vy = v.velocity.y;
-        let base = [
-            (frame.cross / l).clamp(-lb, lb),
-            ((frame.length - frame.along) / l).clamp(-lb, lb),
-            e1s,
-            e1c,
-            e2s,
-            e2c,
-            ((dx * tc + dy * ts) / (dt * l)).clamp(-lb, lb),
-            ((-dx * ts + dy * tc) / (dt * l)).clamp(-lb, lb),
-            ((theta - ep.prev_mean) / dt).clamp(-rb, rb),
-            cmd.alpha_w,
-            (cmd.phi_t / self.cfg.phi_max).clamp(-1.0, 1.0),
-            turn.sin(),
-            turn.cos(),
-            ((q[0] - w1[0]).hypot(q[1] - w1[1]) / l).clamp(0.0, lb),
-            ((vx * hc + vy * hs) / l).clamp(-lb, lb),
-            ((-vx * hs + vy * hc) / l).clamp(-lb, lb),
-        ];
-        let nj = self.n_joints;
-        for (o, v) in obs.iter_mut().zip(base) {
-            *o = v as f32;
-        }
-        for k in 0..nj {
-            obs[PATH_BASE_OBS + k] = self.alpha[k].clamp(-ab, ab) as f32;
-            obs[PATH_BASE_OBS + nj + k] = self.rate[k].clamp(-rb, rb) as f32;
-        }
-        if self.vessel.is_some() {
-            let (s, c) = (2.0 * std::f64::consts::PI * phase).sin_cos();
-            let i = PATH_BASE_OBS + 2 * nj;
-            obs[i] = s as f32;
-            obs[i + 1] = c as f32;
-            obs[i + 2] = (clearance / l).clamp(-lb, lb) as f32;
-        }
-        if let Some(i) = obs.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Numerical(format!("observation {i} is not finite")));
-        }
-        Ok(clearance)
-    }
-}
-
-/// Lower and upper observation bounds of a [`PathEnv`] with `n_joints`
-/// joints, with the vessel entries if `vessel`.
-pub fn path_obs_bounds(n_joints: usize, vessel: bool) -> (Vec<f32>, Vec<f32>) {
-    let (lb, rb, ab) = (LENGTH_BOUND, RATE_BOUND, ANGLE_BOUND);
-    let mut hi = vec![
-        lb, lb, 1.0, 1.0, 1.0, 1.0, lb, lb, rb, 1.0, 1.0, 1.0, 1.0, lb, lb, lb,
-    ];
-    hi.extend(std::iter::repeat_n(ab, n_joints));
-    hi.extend(std::iter::repeat_n(rb, n_joints));
-    if vessel {
-        hi.extend([1.0, 1.0, lb]);
-    }
-    let mut lo: Vec<f32> = hi.iter().map(|v| -v).collect();
-    lo[9] = 0.0; // alpha_w
-    lo[13] = 0.0; // a distance
-    (lo, hi)
 }
 
 #[cfg(test)]
@@ -792,6 +753,7 @@ mod tests {
             let mut env = PathEnv::new(cfg).unwrap();
             let (lo, hi) = path_obs_bounds(6, vessel);
             assert_eq!(lo.len(), env.obs_dim());
+            assert_eq!(path_obs_names(6, vessel).len(), env.obs_dim());
             let mut obs = vec![0.0; env.obs_dim()];
             env.reset(Some(3), &mut obs).unwrap();
             for _ in 0..4 {

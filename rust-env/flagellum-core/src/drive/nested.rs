@@ -4,7 +4,7 @@
 //! PFL) and actuators (torque source, servo, DC motor) — the closed loop of
 //! [`crate::joint_control::run_tracking`], advanced one control interval at a time.
 
-use super::inner::{GaitCommand, InnerLoop};
+use crate::guidance::{GaitCommand, InnerLoop};
 use crate::actuator::Actuator;
 use crate::config::RobotConfig;
 use crate::error::{Error, Result};

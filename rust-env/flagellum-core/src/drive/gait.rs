@@ -1,0 +1,420 @@
+//! The prescribed waveform drive: the joints follow the discretized waveform
+//! exactly (ideal servos) under a gait command (phi_t, alpha_w) that moves
+//! along a smoothstep from one command to the next.
+
+use crate::config::RobotConfig;
+use crate::error::{Error, Result};
+use crate::guidance::{GaitCommand, InnerLoop};
+use crate::integrate::{OdeSystem, Stepper};
+use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
+use crate::waveform::{JointReference, WaveShape, WaveformReference};
+
+/// A command ramp: from (phi0, the previous wave) at `t0` to (phi1, the
+/// current wave) at `t0 + h`, along the smoothstep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ramp {
+    t0: f64,
+    h: f64,
+    phi0: f64,
+    phi1: f64,
+    /// The wave changed (alpha_w): blend the previous one into the current.
+    blend: bool,
+}
+
+/// The shape under a [`Ramp`]: phi_t = phi0 + s (phi1 - phi0) with its rate
+/// and acceleration on the joint next to the head, and for a change of
+/// alpha_w alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1), whose rate
+/// includes s' (A1 - A0) and whose acceleration 2 s' (A1' - A0') + s'' (A1 - A0).
+struct Ramped<'a> {
+    reference: &'a WaveformReference,
+    previous: &'a WaveformReference,
+    scratch: &'a mut ShapeBuffers,
+    ramp: Ramp,
+}
+
+impl ShapeSource for Ramped<'_> {
+    fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
+        out.eval(self.reference, t);
+        let r = self.ramp;
+        let (s, ds, dds) = smoothstep(t - r.t0, r.h);
+        if r.blend && s < 1.0 {
+            let b = &mut *self.scratch;
+            b.eval(self.previous, t);
+            for k in 0..out.alpha.len() {
+                let (a1, ad1, add1) = (out.alpha[k], out.alphadot[k], out.alphaddot[k]);
+                let (a0, ad0, add0) = (b.alpha[k], b.alphadot[k], b.alphaddot[k]);
+                out.alpha[k] = (1.0 - s) * a0 + s * a1;
+                out.alphadot[k] = (1.0 - s) * ad0 + s * ad1 + ds * (a1 - a0);
+                out.alphaddot[k] =
+                    (1.0 - s) * add0 + s * add1 + 2.0 * ds * (ad1 - ad0) + dds * (a1 - a0);
+            }
+        }
+        let last = out.alpha.len() - 1;
+        let dphi = r.phi1 - r.phi0;
+        out.alpha[last] += r.phi0 + dphi * s;
+        out.alphadot[last] += dphi * ds;
+        out.alphaddot[last] += dphi * dds;
+    }
+}
+
+/// Prescribed-shape joint level: the joints follow the discretized waveform
+/// exactly [4.13/4.16] with phi_t added to the joint next to the head; the
+/// body coordinates obey the unactuated balances ([`PrescribedOde`]), with the
+/// dissipated energy and the joint work integrated alongside.
+///
+/// A command is reached along a smoothstep s = S((t - t0) / h), S = 3 tau^2 -
+/// 2 tau^3, over its ramp ([`PrescribedLoop::begin`]): phi_t and the wave
+/// (blended from the old alpha_w to the new) with consistent joint rates and
+/// accelerations. A jump of the shape without its rate would move the tail
+/// without any reaction on the body and could propel the robot for free; a
+/// linear ramp would still make the joint rates jump at the ramp's ends, an
+/// impulse the medium-Re body dynamics (velocities as states) would miss.
+///
+/// Integration: fixed RK4 with step `sim.dt` by default; the path tasks set
+/// their accuracy-controlled rule ([`PrescribedLoop::set_stepper`]).
+#[derive(Debug, Clone)]
+pub struct PrescribedLoop {
+    swimmer: Swimmer,
+    /// phi_t and alpha_w of the config, restored by [`PrescribedLoop::restart`].
+    initial: GaitCommand,
+    reference: WaveformReference,
+    /// The wave at the ramp's starting alpha_w.
+    previous: WaveformReference,
+    /// Body state, then the energies (J).
+    state: Vec<f64>,
+    deriv: Vec<f64>,
+    stepper: Stepper,
+    t: f64,
+    ramp: Ramp,
+    shape: ShapeBuffers,
+    scratch: ShapeBuffers,
+}
+
+impl PrescribedLoop {
+    /// Builds the robot and its waveform from `cfg` (validated), starting at
+    /// rest in pose (theta_head, q) at t = 0 with phi_t = `cfg.waveform.phi_t`.
+    pub fn new(cfg: &RobotConfig, theta_head: f64, q: [f64; 2]) -> Result<PrescribedLoop> {
+        let mut lp = PrescribedLoop::with_swimmer(Swimmer::from_config(cfg)?, cfg)?;
+        lp.restart(theta_head, q, 0.0)?;
+        Ok(lp)
+    }
+
+    /// Builds the loop on an already built `swimmer` (its flow field, e.g. a
+    /// cardiovascular flow table, is kept as is) with the waveform and RK4 step
+    /// of `cfg`, at rest in the pose (0, [0, 0]) at t = 0; see [`PrescribedLoop::restart`].
+    pub fn with_swimmer(swimmer: Swimmer, cfg: &RobotConfig) -> Result<PrescribedLoop> {
+        let mut wave = cfg.waveform.clone();
+        let phi = wave.phi_t;
+        wave.phi_t = 0.0;
+        let reference = WaveformReference::new(&wave, &swimmer.links().length)?;
+        let previous = reference.clone();
+        let dim = swimmer.body_state_dim() + ENERGY_SLOTS;
+        let nj = swimmer.n_joints();
+        Ok(PrescribedLoop {
+            initial: GaitCommand {
+                phi_t: phi,
+                alpha_w: reference.alpha_w(),
+            },
+            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            state: vec![0.0; dim],
+            deriv: vec![0.0; dim],
+            swimmer,
+            reference,
+            previous,
+            t: 0.0,
+            ramp: Ramp {
+                t0: 0.0,
+                h: 1.0,
+                phi0: phi,
+                phi1: phi,
+                blend: false,
+            },
+            shape: ShapeBuffers::new(nj),
+            scratch: ShapeBuffers::new(nj),
+        })
+    }
+
+    /// Replaces the integration rule (its state dimension must be the body
+    /// state's plus [`ENERGY_SLOTS`]).
+    pub fn set_stepper(&mut self, stepper: Stepper) {
+        self.stepper = stepper;
+    }
+
+    /// Evaluates the fitting discretization from a table over one beat
+    /// ([`WaveformReference::tabulated`]); no change for projection.
+    pub fn tabulate(&mut self) {
+        self.reference = self.reference.clone().tabulated();
+        self.previous = self.reference.clone();
+    }
+
+    /// Starts over at time `t0` (s) with the head in pose (theta_head, q), the
+    /// body at rest (medium Re), the energies at zero and the config's phi_t
+    /// and alpha_w; the shape is the waveform's at `t0`, so a nonzero `t0`
+    /// starts mid-beat.
+    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        if !(theta_head.is_finite() && q[0].is_finite() && q[1].is_finite() && t0.is_finite()) {
+            return Err(Error::input(
+                "start",
+                "initial pose and time must be finite",
+            ));
+        }
+        self.state.fill(0.0);
+        self.state[0] = theta_head;
+        self.state[1] = q[0];
+        self.state[2] = q[1];
+        self.t = t0;
+        let phi = self.initial.phi_t;
+        self.ramp = Ramp {
+            t0,
+            h: 1.0,
+            phi0: phi,
+            phi1: phi,
+            blend: false,
+        };
+        self.reference.set_alpha_w(self.initial.alpha_w);
+        self.previous.set_alpha_w(self.initial.alpha_w);
+        self.stepper.reset();
+        Ok(())
+    }
+
+    /// Replaces the robot's fluid field.
+    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
+        self.swimmer.set_flow(flow);
+    }
+
+    /// The robot (geometry, fluid, flow).
+    pub fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    /// Starts a ramp from the command in force now to `cmd` over `h` s (phi_t
+    /// clamped to +-pi/2, alpha_w to [0, 1]); [`PrescribedLoop::run`] then
+    /// integrates it (past its end the command holds). Call it when the
+    /// previous ramp has ended.
+    pub fn begin(&mut self, cmd: GaitCommand, h: f64) -> Result<()> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::input("h", format!("must be > 0, got {h}")));
+        }
+        if !(cmd.phi_t.is_finite() && cmd.alpha_w.is_finite()) {
+            return Err(Error::Numerical(format!("non-finite gait command {cmd:?}")));
+        }
+        let phi1 = cmd
+            .phi_t
+            .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        let alpha0 = self.reference.alpha_w();
+        self.previous.set_alpha_w(alpha0);
+        self.reference.set_alpha_w(cmd.alpha_w);
+        let blend = self.reference.wave().shape() == WaveShape::Fractional
+            && self.reference.alpha_w() != alpha0;
+        self.ramp = Ramp {
+            t0: self.t,
+            h,
+            phi0: self.ramp.phi1,
+            phi1,
+            blend,
+        };
+        Ok(())
+    }
+
+    /// Integrates `dt` s of the ramp begun last.
+    pub fn run(&mut self, dt: f64) -> Result<()> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::input("dt", format!("must be > 0, got {dt}")));
+        }
+        let t0 = self.t;
+        let mut sys = PrescribedOde {
+            swimmer: &mut self.swimmer,
+            source: Ramped {
+                reference: &self.reference,
+                previous: &self.previous,
+                scratch: &mut self.scratch,
+                ramp: self.ramp,
+            },
+            shape: &mut self.shape,
+            energy: true,
+        };
+        self.stepper.advance(&mut sys, t0, &mut self.state, dt)?;
+        self.t = t0 + dt;
+        if self.state.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "non-finite body state at t = {}",
+                self.t
+            )));
+        }
+        Ok(())
+    }
+
+    fn source(&mut self) -> (Ramped<'_>, &mut ShapeBuffers, &mut Swimmer) {
+        (
+            Ramped {
+                reference: &self.reference,
+                previous: &self.previous,
+                scratch: &mut self.scratch,
+                ramp: self.ramp,
+            },
+            &mut self.shape,
+            &mut self.swimmer,
+        )
+    }
+
+    /// Joint angles and rates (rad, rad/s) now, tail joint first.
+    pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        let t = self.t;
+        let (mut src, shape, _) = self.source();
+        src.shape(t, shape);
+        (&self.shape.alpha, &self.shape.alphadot)
+    }
+
+    /// Writes every link's (theta_i, x_i, y_i) now (3 N values) into `out`,
+    /// using `z` (N+2) as scratch for the generalized coordinates.
+    pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
+        let t = self.t;
+        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        let (mut src, shape, sw) = self.source();
+        src.shape(t, shape);
+        sw.write_z(theta, q, &shape.alpha, z);
+        sw.write_link_poses(z, out)
+    }
+
+    /// Generalized coordinates z (link angles, head position) now.
+    pub fn coordinates(&mut self) -> Result<Vec<f64>> {
+        let (a, _) = self.joint_state();
+        let a = a.to_vec();
+        let s = &self.state;
+        self.swimmer.pose_to_z(s[0], [s[1], s[2]], &a)
+    }
+
+    /// The waveform's shape.
+    pub fn shape(&self) -> WaveShape {
+        self.reference.wave().shape()
+    }
+
+    /// phi_t (rad) now and the alpha_w of the current command.
+    pub fn command(&self) -> GaitCommand {
+        let r = self.ramp;
+        let (s, _, _) = smoothstep(self.t - r.t0, r.h);
+        GaitCommand {
+            phi_t: if s >= 1.0 {
+                r.phi1
+            } else {
+                r.phi0 + s * (r.phi1 - r.phi0)
+            },
+            alpha_w: self.reference.alpha_w(),
+        }
+    }
+
+    /// (Energy dissipated in the fluid, joint work) since the last restart (J),
+    /// integrated with the motion.
+    pub fn energy(&self) -> (f64, f64) {
+        let m = self.swimmer.body_state_dim();
+        (self.state[m], self.state[m + 1])
+    }
+}
+
+impl InnerLoop for PrescribedLoop {
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn head_pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+
+    fn period(&self) -> f64 {
+        self.reference.period()
+    }
+
+    fn n_joints(&self) -> usize {
+        self.swimmer.n_joints()
+    }
+
+    fn body_length(&self) -> f64 {
+        self.swimmer.body_length()
+    }
+
+    fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()> {
+        self.begin(cmd, h)?;
+        self.run(h)
+    }
+
+    fn power(&mut self) -> Result<(f64, f64)> {
+        let t = self.t;
+        let state = std::mem::take(&mut self.state);
+        let mut deriv = std::mem::take(&mut self.deriv);
+        let (src, shape, swimmer) = self.source();
+        let res = PrescribedOde {
+            swimmer,
+            source: src,
+            shape,
+            energy: true,
+        }
+        .rhs(t, &state, &mut deriv);
+        let m = self.swimmer.body_state_dim();
+        let out = (deriv[m + 1], deriv[m]);
+        self.state = state;
+        self.deriv = deriv;
+        res.map(|_| out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::builtin;
+    use crate::sim::{RunOptions, run_prescribed};
+    use crate::waveform::Discretization;
+
+    fn robot() -> RobotConfig {
+        let mut r = builtin("six_link").unwrap();
+        r.waveform.discretization = Discretization::Projection;
+        r.waveform.phi_t = 0.1;
+        r
+    }
+
+    #[test]
+    fn constant_command_matches_the_engines_prescribed_run() {
+        // Same RK4 step (1 ms), same reference: the same head pose after 2 periods.
+        let cfg = robot();
+        let mut lp = PrescribedLoop::new(&cfg, 0.3, [0.1, -0.2]).unwrap();
+        assert_eq!(lp.command().phi_t, 0.1);
+        for _ in 0..80 {
+            lp.advance(lp.command(), 0.05).unwrap();
+        }
+        assert!((lp.time() - 4.0).abs() < 1e-12);
+        let mut sw = Swimmer::from_config(&cfg).unwrap();
+        let reference = WaveformReference::new(&cfg.waveform, &sw.links().length).unwrap();
+        let opts = RunOptions {
+            periods: 2.0,
+            transient_periods: 0.0,
+            theta0: 0.3,
+            ..Default::default()
+        };
+        let (traj, _) = run_prescribed(&mut sw, &reference, &opts).unwrap();
+        let end = traj.head_pose.last().unwrap();
+        let p = lp.head_pose();
+        assert!((p[0] - end[0]).abs() < 1e-10, "{p:?} {end:?}");
+        // run_prescribed starts the head at the origin.
+        assert!((p[1] - 0.1 - end[1]).abs() < 1e-10 && (p[2] + 0.2 - end[2]).abs() < 1e-10);
+        // Low Re: joint power equals fluid dissipation at any instant.
+        let (pj, pd) = lp.power().unwrap();
+        assert!(pj > 0.0 && (pj - pd).abs() < 1e-10 * pd);
+    }
+
+    #[test]
+    fn ramps_phi_t_and_rejects_bad_steps() {
+        let mut lp = PrescribedLoop::new(&robot(), 0.0, [0.0, 0.0]).unwrap();
+        let cmd = GaitCommand {
+            phi_t: -0.2,
+            alpha_w: 0.5,
+        };
+        lp.advance(cmd, 0.05).unwrap();
+        assert_eq!(lp.command().phi_t, -0.2);
+        assert!(lp.advance(cmd, 0.0).is_err());
+        let bad = GaitCommand {
+            phi_t: f64::NAN,
+            alpha_w: 0.5,
+        };
+        assert!(matches!(lp.advance(bad, 0.05), Err(Error::Numerical(_))));
+        assert!(PrescribedLoop::new(&robot(), f64::INFINITY, [0.0, 0.0]).is_err());
+    }
+}

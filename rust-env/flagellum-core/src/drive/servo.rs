@@ -1,0 +1,202 @@
+//! Ideal joint servos that move every joint from its angle to a commanded
+//! reference along a smoothstep over an interval (prescribed shape).
+
+use crate::config::RobotConfig;
+use crate::error::{Error, Result};
+use crate::integrate::{OdeSystem, Stepper};
+use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
+
+/// The joints from `from` at `t0` to `to` at `t0 + h`:
+/// `alpha(t) = a0 + (a1 - a0) S(tau)`, `S = 3 tau^2 - 2 tau^3`, `tau = (t - t0) / h`,
+/// held at `to` afterwards.
+struct Smoothstep<'a> {
+    from: &'a [f64],
+    to: &'a [f64],
+    t0: f64,
+    h: f64,
+}
+
+impl ShapeSource for Smoothstep<'_> {
+    fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
+        let (s, ds, dds) = smoothstep(t - self.t0, self.h);
+        for k in 0..out.alpha.len() {
+            let d = self.to[k] - self.from[k];
+            out.alpha[k] = self.from[k] + d * s;
+            out.alphadot[k] = d * ds;
+            out.alphaddot[k] = d * dds;
+        }
+    }
+}
+
+/// Ideal joint servos tracking piecewise-smoothstep references: angles, rates
+/// and accelerations are continuous except the acceleration at the interval
+/// ends, and the rate is zero there, so the reaction on the body is always
+/// the one of a consistent motion. The body follows by [`PrescribedOde`],
+/// with the dissipated energy and joint work integrated alongside.
+#[derive(Debug, Clone)]
+pub struct JointServo {
+    swimmer: Swimmer,
+    state: Vec<f64>,
+    deriv: Vec<f64>,
+    stepper: Stepper,
+    t: f64,
+    /// The current interval: from `angles` at `t0` to `target` at `t0 + h`.
+    angles: Vec<f64>,
+    target: Vec<f64>,
+    t0: f64,
+    h: f64,
+    shape: ShapeBuffers,
+}
+
+impl JointServo {
+    /// Replaces the robot's fluid field.
+    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
+        self.swimmer.set_flow(flow);
+    }
+
+    /// The robot of `cfg` (built `swimmer`), straight and at rest at t = 0,
+    /// integrated by fixed RK4 steps of `sim.dt` (see [`JointServo::set_stepper`]).
+    pub fn new(swimmer: Swimmer, cfg: &RobotConfig) -> Result<JointServo> {
+        let nj = swimmer.n_joints();
+        let dim = swimmer.body_state_dim() + ENERGY_SLOTS;
+        Ok(JointServo {
+            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            state: vec![0.0; dim],
+            deriv: vec![0.0; dim],
+            swimmer,
+            t: 0.0,
+            angles: vec![0.0; nj],
+            target: vec![0.0; nj],
+            t0: 0.0,
+            h: 1.0,
+            shape: ShapeBuffers::new(nj),
+        })
+    }
+
+    /// Replaces the integration rule (body state plus [`ENERGY_SLOTS`]).
+    pub fn set_stepper(&mut self, stepper: Stepper) {
+        self.stepper = stepper;
+    }
+
+    /// The robot.
+    pub fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    /// Time now (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Head pose (theta_N rad, q_x m, q_y m) now.
+    pub fn head_pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+
+    /// Starts over straight and at rest, head pose (theta_head, q), time `t0`,
+    /// energies zero.
+    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) {
+        self.state.fill(0.0);
+        self.state[0] = theta_head;
+        self.state[1] = q[0];
+        self.state[2] = q[1];
+        self.t = t0;
+        self.t0 = t0;
+        self.angles.fill(0.0);
+        self.target.fill(0.0);
+        self.shape = ShapeBuffers::new(self.angles.len());
+        self.stepper.reset();
+    }
+
+    /// Starts an interval of `h` s that moves every joint from its angle now to
+    /// `target` (rad) along a smoothstep; [`JointServo::run`] then integrates it.
+    pub fn begin(&mut self, target: &[f64], h: f64) -> Result<()> {
+        if target.len() != self.target.len() || target.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "joint targets must be {} finite values",
+                self.target.len()
+            )));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::input("h", format!("must be > 0, got {h}")));
+        }
+        self.joint_state();
+        self.angles.copy_from_slice(&self.shape.alpha);
+        self.target.copy_from_slice(target);
+        self.t0 = self.t;
+        self.h = h;
+        Ok(())
+    }
+
+    /// Integrates `dt` s of the interval begun last (the joints hold their
+    /// target past its end).
+    pub fn run(&mut self, dt: f64) -> Result<()> {
+        let t = self.t;
+        let mut sys = PrescribedOde {
+            swimmer: &mut self.swimmer,
+            source: Smoothstep {
+                from: &self.angles,
+                to: &self.target,
+                t0: self.t0,
+                h: self.h,
+            },
+            shape: &mut self.shape,
+            energy: true,
+        };
+        self.stepper.advance(&mut sys, t, &mut self.state, dt)?;
+        self.t = t + dt;
+        if self.state.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "non-finite body state at t = {}",
+                self.t
+            )));
+        }
+        Ok(())
+    }
+
+    /// Joint angles and rates (rad, rad/s) now.
+    pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        let t = self.t;
+        let mut src = Smoothstep {
+            from: &self.angles,
+            to: &self.target,
+            t0: self.t0,
+            h: self.h,
+        };
+        src.shape(t, &mut self.shape);
+        (&self.shape.alpha, &self.shape.alphadot)
+    }
+
+    /// Writes every link's (theta_i, x_i, y_i) now into `out` (3 N), `z` (N+2) scratch.
+    pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
+        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        self.joint_state();
+        self.swimmer.write_z(theta, q, &self.shape.alpha, z);
+        self.swimmer.write_link_poses(z, out)
+    }
+
+    /// (Energy dissipated in the fluid, joint work) since the restart (J).
+    pub fn energy(&self) -> (f64, f64) {
+        let m = self.swimmer.body_state_dim();
+        (self.state[m], self.state[m + 1])
+    }
+
+    /// (Joint power, fluid dissipation) now (W).
+    pub fn power(&mut self) -> Result<(f64, f64)> {
+        let t = self.t;
+        let mut sys = PrescribedOde {
+            swimmer: &mut self.swimmer,
+            source: Smoothstep {
+                from: &self.angles,
+                to: &self.target,
+                t0: self.t0,
+                h: self.h,
+            },
+            shape: &mut self.shape,
+            energy: true,
+        };
+        sys.rhs(t, &self.state, &mut self.deriv)?;
+        let m = self.swimmer.body_state_dim();
+        Ok((self.deriv[m + 1], self.deriv[m]))
+    }
+}

@@ -1,0 +1,219 @@
+//! Joint torques on the torque-driven dynamics, with one-sided spring stops
+//! at the joint limits (the `Swim` task and the path tasks' `torque` mode).
+
+use crate::config::{Model, RobotConfig};
+use crate::error::{Error, Result};
+use crate::integrate::{OdeSystem, Stepper};
+use crate::swimmer::{ENERGY_SLOTS, Swimmer};
+
+/// The torque-driven ODE with the joint torques `action_torque` held and
+/// spring stops at +-`limit` rad of stiffness `stiffness` N m/rad: the torque
+/// acting at joint k is `u_k - stiffness (|alpha_k| - limit) sign(alpha_k)`
+/// beyond the limit. With `energy` the state carries [`ENERGY_SLOTS`] more
+/// entries: the energy dissipated in the fluid and the work of the acting
+/// joint torques (J), integrated with the motion. The acting torques of the
+/// last evaluation are left in `total`.
+pub struct LimitedTorque<'a> {
+    /// The robot.
+    pub swimmer: &'a mut Swimmer,
+    /// Joint torques of the action (N m).
+    pub action_torque: &'a [f64],
+    /// Acting torques, action plus stops (N m), written.
+    pub total: &'a mut [f64],
+    /// Joint limit (rad).
+    pub limit: f64,
+    /// Stop stiffness (N m/rad).
+    pub stiffness: f64,
+    /// Integrate the energies.
+    pub energy: bool,
+}
+
+impl OdeSystem for LimitedTorque<'_> {
+    fn dim(&self) -> usize {
+        self.swimmer.state_dim() + if self.energy { ENERGY_SLOTS } else { 0 }
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+        for (k, u) in self.total.iter_mut().enumerate() {
+            let alpha = y[k + 1] - y[k];
+            let excess = alpha.abs() - self.limit;
+            *u = self.action_torque[k];
+            if excess > 0.0 {
+                *u -= self.stiffness * excess * alpha.signum();
+            }
+        }
+        let d = self.swimmer.state_dim();
+        self.swimmer
+            .torque_rhs(t, &y[..d], self.total, &mut dydt[..d])?;
+        if self.energy {
+            let m = self.swimmer.n_links() + 2;
+            let zdot: &[f64] = match self.swimmer.model() {
+                Model::LowRe => &dydt[..m],
+                Model::MediumRe => &y[m..2 * m],
+            };
+            // Copy the rates out: power_totals reuses the swimmer's workspace.
+            let mut rates = [0.0; 64];
+            let (p_diss, p_joint) = if m <= rates.len() {
+                rates[..m].copy_from_slice(zdot);
+                self.swimmer
+                    .power_totals(t, &y[..m], &rates[..m], self.total)
+            } else {
+                let rates = zdot.to_vec();
+                self.swimmer.power_totals(t, &y[..m], &rates, self.total)
+            };
+            dydt[d] = p_diss;
+            dydt[d + 1] = p_joint;
+        }
+        Ok(())
+    }
+}
+
+/// Joint torques on the torque-driven dynamics, with spring stops at the
+/// joint limits, the energies integrated alongside.
+#[derive(Debug, Clone)]
+pub struct TorqueDrive {
+    swimmer: Swimmer,
+    state: Vec<f64>,
+    deriv: Vec<f64>,
+    stepper: Stepper,
+    t: f64,
+    torque: Vec<f64>,
+    total: Vec<f64>,
+    limit: f64,
+    stiffness: f64,
+}
+
+impl TorqueDrive {
+    /// The robot of `cfg` (built `swimmer`); joint stops at +-`limit` rad with
+    /// stiffness `stiffness` N m/rad; fixed RK4 steps of `sim.dt` until
+    /// [`TorqueDrive::set_stepper`].
+    pub fn new(
+        swimmer: Swimmer,
+        cfg: &RobotConfig,
+        limit: f64,
+        stiffness: f64,
+    ) -> Result<TorqueDrive> {
+        let dim = swimmer.state_dim() + ENERGY_SLOTS;
+        let nj = swimmer.n_joints();
+        Ok(TorqueDrive {
+            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            state: vec![0.0; dim],
+            deriv: vec![0.0; dim],
+            swimmer,
+            t: 0.0,
+            torque: vec![0.0; nj],
+            total: vec![0.0; nj],
+            limit,
+            stiffness,
+        })
+    }
+
+    /// Replaces the integration rule (state plus [`ENERGY_SLOTS`]).
+    pub fn set_stepper(&mut self, stepper: Stepper) {
+        self.stepper = stepper;
+    }
+
+    /// Replaces the robot's fluid field.
+    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
+        self.swimmer.set_flow(flow);
+    }
+
+    /// The robot.
+    pub fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    /// Time now (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Head pose (theta_N rad, q_x m, q_y m) now.
+    pub fn head_pose(&self) -> [f64; 3] {
+        let n = self.swimmer.n_links();
+        [self.state[n - 1], self.state[n], self.state[n + 1]]
+    }
+
+    /// Starts over straight and at rest, head pose (theta_head, q), time `t0`.
+    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        let alpha = vec![0.0; self.swimmer.n_joints()];
+        let z = self.swimmer.initial_state(theta_head, q, &alpha)?;
+        self.state.fill(0.0);
+        self.state[..z.len()].copy_from_slice(&z);
+        self.torque.fill(0.0);
+        self.t = t0;
+        self.stepper.reset();
+        Ok(())
+    }
+
+    /// Holds the joint torques `torque` (N m) for `h` s.
+    pub fn advance(&mut self, torque: &[f64], h: f64) -> Result<()> {
+        self.torque.copy_from_slice(torque);
+        let t = self.t;
+        let mut sys = LimitedTorque {
+            swimmer: &mut self.swimmer,
+            action_torque: &self.torque,
+            total: &mut self.total,
+            limit: self.limit,
+            stiffness: self.stiffness,
+            energy: true,
+        };
+        self.stepper.advance(&mut sys, t, &mut self.state, h)?;
+        self.t = t + h;
+        if self.state.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "non-finite state at t = {}",
+                self.t
+            )));
+        }
+        Ok(())
+    }
+
+    /// Evaluates the right-hand side now: `deriv` then holds the state's rate
+    /// and `total` the acting torques.
+    fn evaluate(&mut self) -> Result<()> {
+        let mut sys = LimitedTorque {
+            swimmer: &mut self.swimmer,
+            action_torque: &self.torque,
+            total: &mut self.total,
+            limit: self.limit,
+            stiffness: self.stiffness,
+            energy: true,
+        };
+        sys.rhs(self.t, &self.state, &mut self.deriv)
+    }
+
+    /// Writes the joint angles (rad) and rates (rad/s) now, tail joint first.
+    pub fn joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
+        self.evaluate()?;
+        let m = self.swimmer.n_links() + 2;
+        let zdot = match self.swimmer.model() {
+            Model::LowRe => &self.deriv[..m],
+            Model::MediumRe => &self.state[m..2 * m],
+        };
+        for k in 0..alpha.len() {
+            alpha[k] = self.state[k + 1] - self.state[k];
+            rate[k] = zdot[k + 1] - zdot[k];
+        }
+        Ok(())
+    }
+
+    /// Writes every link's (theta_i, x_i, y_i) now into `out` (3 N values).
+    pub fn write_link_poses(&mut self, out: &mut [f64]) -> Result<()> {
+        let m = self.swimmer.n_links() + 2;
+        self.swimmer.write_link_poses(&self.state[..m], out)
+    }
+
+    /// (Energy dissipated in the fluid, joint work) since the restart (J).
+    pub fn energy(&self) -> (f64, f64) {
+        let d = self.swimmer.state_dim();
+        (self.state[d], self.state[d + 1])
+    }
+
+    /// (Total joint power of the acting torques, fluid dissipation) now (W).
+    pub fn power(&mut self) -> Result<(f64, f64)> {
+        self.evaluate()?;
+        let d = self.swimmer.state_dim();
+        Ok((self.deriv[d + 1], self.deriv[d]))
+    }
+}

@@ -1,0 +1,58 @@
+//! How a path task integrates a decision, per drive (docs/benchmarks.md,
+//! "Integration of the path tasks").
+//!
+//! Every rule integrates each sub-step (`inner_dt`, where the waypoints, the
+//! wall and the heading loop are sampled) on its own, so a step never
+//! straddles the kink of a command ramp. Checked against a fixed RK4 step of
+//! 1e-4 s (`tests/env_accuracy.rs`): 40 seeded random decisions of every mode
+//! and task stay within 1e-5 m and 1e-5 rad of it.
+//!
+//! * `waveform` and `joint` (low Re, prescribed shape): fixed RK4 with
+//!   [`WAVEFORM_STEPS`] / [`JOINT_STEPS`] steps per sub-step. The body
+//!   ODE is not stiff (its state only integrates the balance's rates), and
+//!   its smoothness is set by the beat and by the one smoothstep per decision.
+//! * `heading`: the heading loop re-commands the gait at every sub-step, so the
+//!   command ramps over 0.05 s and its second derivative is 100x larger:
+//!   [`HEADING_STEPS`] steps per sub-step.
+//! * `torque`: the spring stops make the dynamics stiff where they engage
+//!   (stiffness / rotational drag ~ 10^3 1/s) and non-smooth at the limit,
+//!   where a fixed step loses its order: adaptive Dormand-Prince 5(4) with
+//!   [`TORQUE_RTOL`] / [`TORQUE_ATOL`], which takes long steps while the
+//!   joints are inside their limits and short ones at a stop.
+//! * medium Re (any mode): adaptive, as the body's inertia may be stiff for a
+//!   small robot.
+//!
+//! `fixed_dt` forces fixed RK4 of that step in every mode (the reference).
+
+use super::super::nav_config::{ActionMode, PathFollowingConfig};
+use crate::config::Model;
+use crate::error::Result;
+use crate::integrate::Stepper;
+
+/// RK4 steps per sub-step in the waveform mode.
+pub const WAVEFORM_STEPS: f64 = 2.0;
+/// RK4 steps per sub-step in the heading mode.
+pub const HEADING_STEPS: f64 = 8.0;
+/// RK4 steps per sub-step in the joint mode.
+pub const JOINT_STEPS: f64 = 4.0;
+/// Relative tolerance of the torque mode's adaptive steps.
+pub const TORQUE_RTOL: f64 = 1e-9;
+/// Absolute tolerance of the torque mode's adaptive steps (rad, m, J).
+pub const TORQUE_ATOL: f64 = 1e-11;
+
+/// The stepper of a drive with a `dim`-component state.
+pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
+    let sub = cfg.control_dt / (cfg.control_dt / cfg.inner_dt).round().max(1.0);
+    if let Some(h) = cfg.fixed_dt {
+        return Stepper::fixed(dim, h);
+    }
+    if cfg.robot.model == Model::MediumRe {
+        return Ok(Stepper::adaptive(dim, TORQUE_RTOL, TORQUE_ATOL, sub));
+    }
+    match cfg.action_mode {
+        ActionMode::Waveform => Stepper::fixed(dim, sub / WAVEFORM_STEPS),
+        ActionMode::Heading => Stepper::fixed(dim, sub / HEADING_STEPS),
+        ActionMode::Joint => Stepper::fixed(dim, sub / JOINT_STEPS),
+        ActionMode::Torque => Ok(Stepper::adaptive(dim, TORQUE_RTOL, TORQUE_ATOL, sub)),
+    }
+}

@@ -1,0 +1,83 @@
+//! The path tasks' accuracy-controlled integration against the reference, a
+//! fixed RK4 step of 1e-4 s (issue 9): from a seeded state, 40 decisions of
+//! seeded random actions with the defaults stay within 1e-5 m of head position
+//! and 1e-5 rad of head angle of it, in every action mode of both tasks. And
+//! the energy integrated over every physics step equals the fine-step one.
+
+use flagellum_core::env::{ActionMode, PathEnv, PathFollowingConfig, path_info_index};
+use rand::{RngExt, SeedableRng};
+
+/// (theta_head, x, y) and the decision's dissipated energy after each of 40 decisions.
+fn run(mut cfg: PathFollowingConfig, fixed_dt: Option<f64>) -> Vec<[f64; 4]> {
+    cfg.fixed_dt = fixed_dt;
+    cfg.max_episode_steps = 0;
+    cfg.corridor = 100.0;
+    let mut env = PathEnv::new(cfg).unwrap();
+    let mut obs = vec![0.0; env.obs_dim()];
+    env.reset(Some(7), &mut obs).unwrap();
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(11);
+    let idx = ["theta_head", "x_position", "y_position", "energy"].map(path_info_index);
+    let mut out = vec![];
+    for _ in 0..40 {
+        let a: Vec<f32> = (0..env.action_dim())
+            .map(|_| rng.random_range(-1.0f32..=1.0))
+            .collect();
+        let o = env.step(&a, &mut obs).unwrap();
+        assert!(o.reward.is_finite());
+        out.push(idx.map(|i| env.info()[i]));
+        if o.terminated || o.truncated {
+            break;
+        }
+    }
+    out
+}
+
+fn check(cfg: PathFollowingConfig, label: &str) {
+    let reference = run(cfg.clone(), Some(1e-4));
+    let default = run(cfg, None);
+    assert_eq!(reference.len(), default.len(), "{label}: episode lengths");
+    assert!(reference.len() >= 20, "{label}: ended after {} decisions", reference.len());
+    let (mut pos, mut ang, mut energy, mut total) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (r, d) in reference.iter().zip(&default) {
+        ang = ang.max((r[0] - d[0]).abs());
+        pos = pos.max((r[1] - d[1]).hypot(r[2] - d[2]));
+        energy = energy.max((r[3] - d[3]).abs());
+        total += r[3];
+    }
+    assert!(pos < 1e-5, "{label}: head position off by {pos:e} m");
+    assert!(ang < 1e-5, "{label}: head angle off by {ang:e} rad");
+    // The energy of a decision to 1e-6 of the episode's.
+    assert!(total > 0.0 && energy < 1e-6 * total, "{label}: energy off by {energy:e} J of {total:e}");
+}
+
+#[test]
+fn path_following_default_integration_matches_the_fine_step() {
+    for mode in [
+        ActionMode::Waveform,
+        ActionMode::Heading,
+        ActionMode::Joint,
+        ActionMode::Torque,
+    ] {
+        let cfg = PathFollowingConfig {
+            action_mode: mode,
+            ..PathFollowingConfig::default()
+        };
+        check(cfg, &format!("PathFollowing {mode:?}"));
+    }
+}
+
+#[test]
+fn vessel_navigation_default_integration_matches_the_fine_step() {
+    for mode in [
+        ActionMode::Waveform,
+        ActionMode::Heading,
+        ActionMode::Joint,
+        ActionMode::Torque,
+    ] {
+        let cfg = PathFollowingConfig {
+            action_mode: mode,
+            ..PathFollowingConfig::vessel_navigation()
+        };
+        check(cfg, &format!("VesselNavigation {mode:?}"));
+    }
+}
