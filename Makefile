@@ -2,6 +2,8 @@
 #   make demo   - the main job: swim every built-in robot, the 6-link speed table, LOS path
 #                 following on the thesis path, a settled heart beat, env throughput
 #   make test   - lint, Rust tests (unit + physics invariants) and Python tests
+#   make test-thesis - the torque-driven thesis path (docs/guidance.md section 4, ~6 min of
+#                 CPU; bounded by a 30 min timeout), outside `make test`; .ci/run runs both
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
 #   make build  - (re)build the Python extension into the project's virtual environment
@@ -12,7 +14,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
-.PHONY: build demo test test-rust test-py lint fmt bench clean
+.PHONY: build demo test test-rust test-py test-thesis lint fmt bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +57,11 @@ test-py: build
 	if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; exit $$code
 
 test: lint test-rust test-py
+
+# The one #[ignore]d test: Figure 6.7's path with PID + DC motors (3.2 million controller
+# samples). `timeout` fails the step if it hangs or slows down past 30 min.
+test-thesis:
+	timeout 1800 $(CARGO) test -p flagellum-core --release --test guidance_torque -- --ignored thesis
 
 bench:
 	$(CARGO) bench -p flagellum-core --bench step --bench env

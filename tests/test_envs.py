@@ -215,24 +215,69 @@ def test_rgb_array_render_and_record_video(tmp_path):
     assert list((tmp_path / "videos").glob("*.mp4"))
 
 
+def _head_and_axis_in_frame(env: SwimEnv, size: int) -> tuple[np.ndarray, float]:
+    """Where the frame must show the head's centre (col, row) and the x axis (row).
+
+    From the camera render.py documents, not from its code: the view is centred on the
+    mean link position and spans 2.5 body lengths (purcell: 3 x 0.1 m) over ``size`` px.
+    """
+    poses = env.link_poses()
+    m_per_px = 2.5 * 0.3 / size
+    centre = poses[:, 1:3].mean(axis=0)
+    mid = (size - 1) / 2
+    _, hx, hy = poses[-1]
+    head = np.array([mid + (hx - centre[0]) / m_per_px, mid - (hy - centre[1]) / m_per_px])
+    return head, mid + centre[1] / m_per_px
+
+
 def test_rgb_array_frames_follow_the_motion():
-    env = SwimEnv(render_mode="rgb_array", width=100, height=100)
+    from flagellum.envs.render import AXIS, HEAD
+
+    size = 200
+    env = SwimEnv(render_mode="rgb_array", width=size, height=size)
     env.reset(seed=0)
-    f0 = env.render()
-    for _ in range(5):
-        env.step(np.array([1.0, -1.0], dtype=np.float32))
-    assert not np.array_equal(f0, env.render())
+    seen = []
+    for _ in range(3):
+        frame = env.render()
+        head, axis_row = _head_and_axis_in_frame(env, size)
+        rows, cols = np.nonzero((frame == HEAD).all(axis=-1))
+        # The head capsule (26.7 x 6.7 px) is centred on the head link's centre; the
+        # black joint dot on its rear end shifts the red pixels' centroid < 1 px.
+        np.testing.assert_allclose([cols.mean(), rows.mean()], head, atol=1.5)
+        # The fixed x axis (world y = 0) is the 2 px band of rows around axis_row.
+        axis_rows = np.nonzero((frame[:, 0] == AXIS).all(axis=-1))[0]
+        assert axis_rows.size and np.abs(axis_rows - axis_row).max() <= 1.0
+        seen.append(head)
+        for _ in range(25):
+            env.step(np.array([1.0, -1.0], dtype=np.float32))
+    # The stroke moved the head across the frame between the checks.
+    assert np.abs(np.diff(seen, axis=0)).max() > 3.0
 
 
-def test_human_render_runs_headless(monkeypatch):
+def test_human_render_shows_the_rgb_frames_headless():
     pytest.importorskip("matplotlib")
     import matplotlib
 
     matplotlib.use("Agg")
-    env = SwimEnv(render_mode="human", width=64, height=64)
-    env.reset(seed=0)
-    env.step(np.zeros(2, dtype=np.float32))
-    env.close()
+    import matplotlib.pyplot as plt
+
+    human = SwimEnv(render_mode="human", width=64, height=48)
+    rgb = SwimEnv(render_mode="rgb_array", width=64, height=48)
+    act = np.array([0.8, -0.3], dtype=np.float32)
+    human.reset(seed=5)
+    rgb.reset(seed=5)
+    for _ in range(3):
+        human.step(act)
+        rgb.step(act)
+    # The window shows exactly the frame rgb_array returns for the same state.
+    viewer = human._viewer
+    assert viewer is not None
+    shown = np.asarray(viewer._im.get_array())
+    np.testing.assert_array_equal(shown, rgb.render())
+    number = viewer._fig.number
+    assert plt.fignum_exists(number)
+    human.close()
+    assert not plt.fignum_exists(number) and human._viewer is None
 
 
 def test_sb3_vecenv_adapter_terminal_observation():

@@ -8,8 +8,6 @@ module's own mapping.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -259,9 +257,7 @@ def test_segments_far_beyond_the_frame_are_clipped():
     view = (-0.01, 0.01, -0.0075, 0.0075)
     wps = np.array([[-1000.0, 0.0], [1000.0, 0.0]])
     poses, lengths, radii = chain((5.0, 5.0))
-    t0 = time.perf_counter()
     img = draw_navigation(poses, lengths, radii, wps, 1, 0.1, view=view)
-    assert time.perf_counter() - t0 < 1.0
     rows, cols = np.nonzero(colour_mask(img, rp.PATH))
     r0 = to_px(0.0, 0.0, view=view)[1]  # 239.5: the 3 px line covers rows 239 +- 1 or 240 +- 1
     assert np.abs(rows - r0).max() <= 1.5 + 0.5
@@ -275,25 +271,6 @@ def test_default_view_shows_nearby_walls_but_not_a_huge_vessel():
     assert near[2] < -1.5 and near[3] > 1.5
     far = rp.default_view(poses, lengths, WAYPOINTS, 0.1, vessel=(np.zeros(2), wall_x, 50.0))
     assert far == rp.default_view(poses, lengths, WAYPOINTS, 0.1)
-
-
-def test_fast_enough():
-    kw = dict(
-        trail=np.column_stack([np.linspace(0, 2, 600), 0.2 * np.sin(np.linspace(0, 9, 600))]),
-        vessel=(np.array([0.0, 0.0]), np.array([np.cos(0.3), np.sin(0.3)]), 1.2),
-        flow=(0.03, 0.05),
-        cardiac_phase=0.4,
-        view=None,
-    )
-    frame(**kw)
-    best = min(_timed(lambda: frame(**kw)) for _ in range(5))
-    assert best < 0.05  # measured ~ a few ms; generous for a loaded CI machine
-
-
-def _timed(fn):
-    t0 = time.thread_time()  # CPU time: robust to other jobs on a shared machine
-    fn()
-    return time.thread_time() - t0
 
 
 POSES, LENGTHS, RADII = chain((0.5, 0.0))

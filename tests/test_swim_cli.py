@@ -20,27 +20,39 @@ def run_cli(capsys, *args: str) -> dict:
     return json.loads(out)
 
 
+# Body lengths from the configs' link lengths (README's robot table), not from the run.
+BODY_LENGTH = {"six_link": 0.7, "purcell": 0.3, "ipmc_3link": 0.03}
+
+
 @pytest.mark.parametrize("robot", builtin_names())
 @pytest.mark.parametrize("waveform", WAVEFORMS)
 def test_swim_json_for_every_builtin_and_waveform(capsys, robot, waveform):
     out = run_cli(capsys, robot, "--waveform", waveform, "--periods", "3")
-    for key in [
-        "mean_speed",
-        "net_displacement",
-        "net_rotation",
-        "period",
-        "periods_measured",
-        "body_length",
-    ]:
-        assert key in out
-    dx, dy = out["net_displacement"]
-    duration = out["periods_measured"] * out["period"]
+    frequency = Robot(robot).config["waveform"]["frequency"]
+    assert out["period"] == pytest.approx(1.0 / frequency, rel=1e-12)
     assert out["periods_measured"] == pytest.approx(2.0)
-    assert out["mean_speed"] == pytest.approx(np.hypot(dx, dy) / duration, rel=1e-12)
+    assert out["body_length"] == pytest.approx(BODY_LENGTH[robot], rel=1e-12)
+    assert out["speed_body_lengths"] == pytest.approx(out["mean_speed"] / BODY_LENGTH[robot])
     assert out["mean_speed"] > 0
     if out["model"] == "low_re":
         # Straight-line swimming: a symmetric wave (phi_t = 0) does not turn the robot.
         assert abs(out["net_rotation"]) < 1e-6
+
+
+@pytest.mark.parametrize("robot", builtin_names())
+def test_swim_summary_is_the_trajectory_s_net_motion(capsys, robot):
+    # The summary against the raw trajectory of the same run: the head's net motion from
+    # the end of the discarded first period to the end (README: "net head displacement
+    # over the measured periods divided by their duration").
+    out = run_cli(capsys, robot, "--periods", "3")
+    traj = Robot(robot).swim(periods=3).trajectory
+    t, head = traj["time"], traj["head_pose"]
+    first = int(np.argmin(np.abs(t - out["period"])))
+    assert t[first] == pytest.approx(out["period"], rel=1e-9)
+    d = head[-1, 1:] - head[first, 1:]
+    np.testing.assert_allclose(out["net_displacement"], d, rtol=1e-9, atol=1e-15)
+    assert out["net_rotation"] == pytest.approx(head[-1, 0] - head[first, 0], abs=1e-12)
+    assert out["mean_speed"] == pytest.approx(np.hypot(*d) / (t[-1] - t[first]), rel=1e-9)
 
 
 def test_medium_re_start_up_turn_decays():

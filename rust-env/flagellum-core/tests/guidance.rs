@@ -4,6 +4,7 @@
 //! controller's own output: geometry, symmetry, the open-loop speed map or
 //! MODEL.md's published turning rate.
 
+use approx::assert_relative_eq;
 use flagellum_core::Error;
 use flagellum_core::config::{RobotConfig, builtin};
 use flagellum_core::guidance::{
@@ -53,7 +54,12 @@ fn positive_phi_t_turns_counter_clockwise_at_the_published_rate() {
         dz
     );
     assert!(dp > 0.0 && dm < 0.0, "dp = {dp}, dm = {dm}");
-    assert!((0.1..0.4).contains(&rate), "rate = {rate} deg/s");
+    // MODEL.md's "roughly 0.2 deg/s" within 10 %: tight enough to tell the
+    // projection discretization from the fitting one (0.31 deg/s).
+    assert_relative_eq!(rate, 0.2, max_relative = 0.1);
+    // And the measured 0.206 deg/s docs/guidance.md reports: a deterministic
+    // fixed-step run, so 1 % only allows for floating-point summation order.
+    assert_relative_eq!(rate, 0.206, max_relative = 0.01);
     // Mirror symmetry: the harmonic wave's mirror image is the same wave half a
     // period later, so -phi_t turns by the opposite amount (up to the start-up).
     assert!((dp + dm).abs() < 0.05 * dp.abs(), "dp = {dp}, dm = {dm}");

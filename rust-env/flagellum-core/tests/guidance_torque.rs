@@ -123,24 +123,50 @@ fn pid_dc_motor_at_table_6_1_gains_follows_a_turning_path() {
     assert!(e > pid.metrics.energy / m.gear_efficiency, "{e} J");
 }
 
+/// docs/guidance.md section 4: Figure 6.7's path with the PID through DC
+/// motors. About 6 min of CPU (3.2 million controller samples), so it is
+/// `#[ignore]`d in `make test` and run by its own bounded step in `.ci/run`
+/// (`make test-thesis`).
 #[test]
-#[ignore = "the thesis path takes ~6 min of CPU; run for docs/guidance.md section 4"]
+#[ignore = "the thesis path takes ~6 min of CPU; `make test-thesis` (run by .ci/run)"]
 fn thesis_path_with_pid_and_dc_motor() {
     let robot = six_link();
     let cfg = FollowConfig::default();
     let ideal = run_follow(&robot, &cfg).unwrap();
-    let t = std::time::Instant::now();
+    let m = DcMotor::default();
     let pid = run_follow_torque(
         &robot,
         &cfg,
         &ControllerSpec::thesis_pid(),
-        Actuator::DcMotor(DcMotor::default()),
+        Actuator::DcMotor(m),
         1e-4,
     )
     .unwrap();
-    println!("wall {:.0} s", t.elapsed().as_secs_f64());
     report("ideal", &ideal);
     report("pid+dc", &pid);
-    println!("max head gap {:.3e} m", max_head_gap(&ideal, &pid));
-    assert!(pid.metrics.completed);
+    let gap = max_head_gap(&ideal, &pid);
+    println!("max head gap {gap:.3e} m");
+    // The PID tracks the joints to ~3e-3 rad, so the guidance sees the robot
+    // of the ideal-servo run: every waypoint, the same time and joint work to
+    // 1 % (measured 320.55 vs 319.50 s, 1.896 vs 1.897 J), the head within
+    // 5 cm of the ideal run's over the 10.8 m swum (measured 3.3 cm).
+    let (i, p) = (&ideal.metrics, &pid.metrics);
+    assert!(i.completed && p.completed);
+    assert_eq!((i.reached, p.reached), (i.total, p.total));
+    assert!(
+        (p.time - i.time).abs() < 0.01 * i.time,
+        "{} vs {} s",
+        p.time,
+        i.time
+    );
+    assert!(
+        (p.energy - i.energy).abs() < 0.01 * i.energy,
+        "{} vs {} J",
+        p.energy,
+        i.energy
+    );
+    assert!(gap < 0.05, "head gap {gap} m");
+    // The motors deliver the joint work through the gearbox and lose heat.
+    let e = p.electrical_energy.expect("motor energy");
+    assert!(e > p.energy / m.gear_efficiency, "{e} J");
 }

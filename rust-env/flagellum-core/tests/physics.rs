@@ -4,6 +4,7 @@
 
 mod common;
 
+use approx::{assert_abs_diff_eq, assert_relative_eq};
 use common::*;
 use flagellum_core::config::Model;
 use flagellum_core::sim::{RunOptions, run_prescribed};
@@ -125,10 +126,7 @@ fn reversing_a_stroke_reverses_the_displacement() {
     let inv = se2_inverse(g);
     assert!(g[1].hypot(g[2]) > 1e-3, "forward stroke swims");
     for c in 0..3 {
-        assert!(
-            (h[c] - inv[c]).abs() < 1e-9,
-            "component {c}: {h:?} vs {inv:?}"
-        );
+        assert_abs_diff_eq!(h[c], inv[c], epsilon = 1e-9);
     }
 }
 
@@ -150,7 +148,7 @@ fn translating_or_rotating_the_start_rotates_and_translates_the_trajectory() {
         y0 + s * g[1] + c * g[2],
     ];
     for k in 0..3 {
-        assert!((h[k] - expect[k]).abs() < 1e-10, "{h:?} vs {expect:?}");
+        assert_abs_diff_eq!(h[k], expect[k], epsilon = 1e-10);
     }
 }
 
@@ -207,10 +205,7 @@ fn prescribed_joint_power_equals_dissipation() {
         let joint: f64 = traj.joint_power[s * 6..(s + 1) * 6].iter().sum();
         let diss = traj.dissipated_power[s];
         assert!(diss >= 0.0);
-        assert!(
-            (joint - diss).abs() < 1e-9 * diss.max(1e-9),
-            "sample {s}: {joint} vs {diss}"
-        );
+        assert_relative_eq!(joint, diss, max_relative = 1e-9, epsilon = 1e-18);
     }
 }
 

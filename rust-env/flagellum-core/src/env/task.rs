@@ -94,53 +94,81 @@ impl BatchTask for PathEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::{PathFollowingConfig, SwimConfig};
+    use crate::config::builtin;
+    use crate::env::{ActionMode, PathFollowingConfig, SwimConfig};
 
-    /// Steps `env` through the trait and a clone of it through its own
-    /// methods (via `own`), asserting equal observations, outcomes and infos.
-    fn same_as_own<E: BatchTask>(
+    /// Drives `env` through [`BatchTask`] only and checks the contract the
+    /// batch relies on against numbers that do not come from the trait:
+    /// the dimensions of the robot and mode, reseeding versus continuing the
+    /// generator, and truncation (not termination) at the time limit after
+    /// `limit` decisions.
+    fn obeys_the_batch_contract<E: BatchTask>(
         mut env: E,
-        own: impl Fn(&mut E, &[f32], &mut [f32]) -> StepOutcome,
-        steps: usize,
+        obs_dim: usize,
+        action_dim: usize,
+        limit: u64,
     ) {
-        let (d, a) = (env.obs_dim(), env.action_dim());
-        let mut twin = env.clone();
-        let (mut o1, mut o2) = (vec![0f32; d], vec![0f32; d]);
-        env.reset(Some(3), &mut o1).unwrap();
-        twin.reset(Some(3), &mut o2).unwrap();
-        assert_eq!(o1, o2);
+        assert_eq!(env.obs_dim(), obs_dim);
+        assert_eq!(env.action_dim(), action_dim);
+        let mut first = vec![0f32; obs_dim];
+        let mut obs = vec![0f32; obs_dim];
+        env.reset(Some(3), &mut first).unwrap();
         assert_eq!(env.info().len(), env.n_info());
-        for k in 0..steps {
-            let act: Vec<f32> = (0..a).map(|j| ((k + j) as f32 * 0.7).sin()).collect();
-            let r1 = env.step(&act, &mut o1).unwrap();
-            let r2 = own(&mut twin, &act, &mut o2);
-            assert_eq!((r1, &o1, env.info()), (r2, &o2, twin.info()));
+        // `None` continues the stream: a new random start.
+        env.reset(None, &mut obs).unwrap();
+        assert_ne!(obs, first);
+        // `Some(seed)` reseeds: the same start again.
+        env.reset(Some(3), &mut obs).unwrap();
+        assert_eq!(obs, first);
+        let act = vec![0.5f32; action_dim];
+        for k in 1..=limit {
+            let out = env.step(&act, &mut obs).unwrap();
+            assert!(out.reward.is_finite());
+            assert!(!out.terminated, "decision {k}");
+            assert_eq!(out.truncated, k == limit, "decision {k}");
+            assert_eq!(env.info().len(), env.n_info());
         }
+        assert_ne!(obs, first);
     }
 
     #[test]
-    fn swim_delegates_to_its_own_methods() {
-        let env = SwimEnv::new(SwimConfig::default()).unwrap();
-        assert_eq!(BatchTask::obs_dim(&env), 2 * 3 + 3);
-        assert_eq!(BatchTask::n_info(&env), super::super::swim::N_INFO);
-        same_as_own(env, |e, a, o| SwimEnv::step(e, a, o).unwrap(), 20);
+    fn swim_obeys_the_batch_contract() {
+        // A 5-link robot: 2 N + 3 = 13 observations, N - 1 = 4 joint torques.
+        let mut robot = builtin("purcell").unwrap();
+        robot.body.n_links = 5;
+        let cfg = SwimConfig {
+            robot,
+            max_episode_steps: 4,
+            ..SwimConfig::default()
+        };
+        obeys_the_batch_contract(SwimEnv::new(cfg).unwrap(), 13, 4, 4);
     }
 
     #[test]
-    fn path_delegates_to_its_own_methods() {
-        let env = PathEnv::new(PathFollowingConfig::default()).unwrap();
-        assert_eq!(BatchTask::n_info(&env), super::super::path::PATH_N_INFO);
-        same_as_own(
-            env,
-            |e, a, o| {
-                let p = PathEnv::step(e, a, o).unwrap();
-                StepOutcome {
-                    reward: p.reward,
-                    terminated: p.terminated,
-                    truncated: p.truncated,
-                }
-            },
-            3,
-        );
+    fn path_obeys_the_batch_contract() {
+        // The 7-link robot in joint mode: the base observation plus the 6
+        // joint angles and rates; one reference per joint.
+        let cfg = PathFollowingConfig {
+            action_mode: ActionMode::Joint,
+            max_episode_steps: 2,
+            ..PathFollowingConfig::default()
+        };
+        let env = PathEnv::new(cfg).unwrap();
+        obeys_the_batch_contract(env, crate::env::PATH_BASE_OBS + 2 * 6, 6, 2);
+    }
+
+    #[test]
+    fn path_outcome_keeps_its_flags() {
+        let end = |terminated, truncated| {
+            StepOutcome::from(PathOutcome {
+                reward: -0.25,
+                terminated,
+                truncated,
+            })
+        };
+        let t = end(true, false);
+        assert_eq!((t.reward, t.terminated, t.truncated), (-0.25, true, false));
+        let t = end(false, true);
+        assert_eq!((t.reward, t.terminated, t.truncated), (-0.25, false, true));
     }
 }
