@@ -18,7 +18,6 @@ pub mod fluid;
 pub mod fractional;
 pub mod guidance;
 pub mod integrate;
-pub mod ipmc_robot;
 pub mod joint_control;
 pub mod sim;
 pub mod swimmer;

@@ -1,6 +1,6 @@
 //! The IPMC robot's per-link tracking (Table 6.6) and its swimming speed.
 
-use flagellum_core::ipmc_robot::{
+use flagellum_core::joint_control::ipmc::{
     CarangiformReference, IpmcController, IpmcTrackingOptions, gait_from_deflections, swim_gait,
     track_robot,
 };

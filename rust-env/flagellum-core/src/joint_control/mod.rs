@@ -2,17 +2,31 @@
 //! closed-loop joint-tracking simulation: each actuated joint follows its
 //! reference alpha_ref(t) through a sampled controller (zero-order hold) and
 //! an actuator, the robot integrated by RK4.
+//!
+//! * `pid.rs`, `pdmu.rs`, `pfl.rs`: the control laws;
+//! * `spec.rs`: which controller with which parameters ([`ControllerSpec`]),
+//!   building the laws from it;
+//! * `plant.rs`: the swimmer plus actuator as the ODE the loop integrates;
+//! * `closed_loop.rs`: the sampled loop, one controller sample at a time;
+//! * `tracking.rs`: a whole run ([`run_tracking`]), its trace and summary;
+//! * [`ipmc`]: the IPMC robot's per-link loops (its own controllers on the
+//!   identified link models, Table 6.6) and the swimming they produce.
 
+mod closed_loop;
+pub mod ipmc;
 mod pdmu;
 mod pfl;
 mod pid;
+mod plant;
+mod spec;
 mod tracking;
 
+pub(crate) use closed_loop::{ClosedLoop, Sample};
 pub use pdmu::{FracDerivative, PdMu};
 pub use pfl::{JointResponse, Pfl};
 pub use pid::Pid;
-pub(crate) use tracking::{ClosedLoop, Sample};
-pub use tracking::{ControllerSpec, TrackingOptions, TrackingSummary, TrackingTrace, run_tracking};
+pub use spec::ControllerSpec;
+pub use tracking::{TrackingOptions, TrackingSummary, TrackingTrace, run_tracking};
 
 use crate::error::{Error, Result};
 

@@ -13,6 +13,7 @@
 
 mod chain;
 mod dynamics;
+pub mod params;
 
 pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
 pub use dynamics::PowerReport;

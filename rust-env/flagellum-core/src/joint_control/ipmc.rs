@@ -20,11 +20,11 @@
 
 use num_complex::Complex64;
 
+use super::Pid;
 use crate::actuator::IpmcLink;
 use crate::config::RobotConfig;
 use crate::error::{Error, Result, require_positive};
 use crate::fractional::{Oustaloup, OustaloupFilter};
-use crate::joint_control::Pid;
 use crate::sim::{Integrator, RunOptions, SwimSummary, run_prescribed};
 use crate::swimmer::Swimmer;
 use crate::waveform::GaitTable;
