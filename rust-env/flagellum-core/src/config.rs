@@ -265,3 +265,37 @@ pub fn from_json_text<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
 pub fn from_json_value<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T> {
     serde_path_to_error::deserialize(value).map_err(json_path_error)
 }
+
+/// Deserializes a parameter object given by name (a controller's, an
+/// actuator's): `params` null is empty and a null value is an absent key (its
+/// default); errors are [`Error::InvalidInput`] naming `what.KEY`.
+pub fn from_params<T: serde::de::DeserializeOwned>(
+    what: &str,
+    params: &serde_json::Value,
+) -> Result<T> {
+    let obj: serde_json::Map<String, serde_json::Value> = match params {
+        serde_json::Value::Null => serde_json::Map::new(),
+        serde_json::Value::Object(m) => m
+            .iter()
+            .filter(|(_, v)| !v.is_null())
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect(),
+        _ => return Err(Error::input(what, "must be a JSON object")),
+    };
+    serde_path_to_error::deserialize(serde_json::Value::Object(obj)).map_err(|e| {
+        let path = e.path().to_string();
+        let msg = e.into_inner().to_string();
+        // An unknown key fails at the object itself: name the key from serde's message.
+        let key = match path.as_str() {
+            "." => msg
+                .strip_prefix("unknown field `")
+                .and_then(|rest| rest.split('`').next())
+                .map(str::to_string),
+            p => Some(p.to_string()),
+        };
+        match key {
+            Some(k) => Error::input(format!("{what}.{k}"), msg),
+            None => Error::input(what, msg),
+        }
+    })
+}

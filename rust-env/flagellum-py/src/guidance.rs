@@ -1,18 +1,18 @@
 //! The nested path-following controller: closed-loop runs (path following,
 //! turning and heading trials) and the controller itself as a stepping object.
 
-use crate::joint_control::{actuator, controller, parse};
+use crate::joint_control::{actuator, controller};
 use flagellum_core::config::RobotConfig;
 use flagellum_core::guidance::{
     ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, SpeedConfig,
     SpeedPi, TrialConfig, from_json, run_follow, run_follow_torque, run_trial,
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::ToPyResult;
+use flagellum_core::Error;
 
 fn rows<'py, const C: usize>(
     py: Python<'py>,
@@ -66,8 +66,8 @@ fn follow<'py>(
     let res = match controller_name {
         None => py.detach(|| run_follow(&robot, &cfg)).py()?,
         Some(name) => {
-            let spec = controller(name, &parse(controller_json, "controller")?, robot.model)?;
-            let act = actuator(actuator_name, &parse(actuator_json, "actuator")?)?;
+            let spec = controller(name, controller_json, robot.model)?;
+            let act = actuator(actuator_name, actuator_json)?;
             py.detach(|| run_follow_torque(&robot, &cfg, &spec, act, ts))
                 .py()?
         }
@@ -140,10 +140,11 @@ impl PyNestedController {
             None => None,
             Some(w) => {
                 if w.shape()[1] != 2 {
-                    return Err(PyValueError::new_err(format!(
-                        "invalid input `waypoints`: expected shape (K, 2), got {:?}",
-                        w.shape()
-                    )));
+                    return Err(Error::input(
+                        "waypoints",
+                        format!("expected shape (K, 2), got {:?}", w.shape()),
+                    ))
+                    .py();
                 }
                 let a = w.as_array();
                 let pts: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();

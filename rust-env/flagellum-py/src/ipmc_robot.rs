@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::ToPyResult;
+use flagellum_core::Error;
 
 /// Tracks Table 6.5's references on the three IPMC links under `controller`
 /// (`pid`, `fi` = C_I*, or `ideal` = no tracking error) and swims `ipmc_3link`
@@ -34,9 +35,11 @@ fn ipmc_robot_run<'py>(
         "fi" => Some(IpmcController::thesis_fractional()),
         "ideal" => None,
         other => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "controller: expected pid, fi or ideal, got `{other}`"
-            )));
+            return Err(Error::input(
+                "controller",
+                format!("expected pid, fi or ideal, got `{other}`"),
+            ))
+            .py();
         }
     };
     // The ideal case runs the PID only to get the sample times and references.

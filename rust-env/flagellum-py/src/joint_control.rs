@@ -1,11 +1,16 @@
-//! Closed-loop joint tracking through a controller and an actuator.
+//! Closed-loop joint tracking through a controller and an actuator. The
+//! controller and actuator specs (names, parameters, defaults) are the core's
+//! ([`ControllerSpec::from_params`], [`Actuator::from_params`]); this file
+//! only converts.
 
-use flagellum_core::actuator::{Actuator, DcMotor, Servo};
+use flagellum_core::Error;
+use flagellum_core::actuator::Actuator;
 use flagellum_core::config::{Model, RobotConfig};
-use flagellum_core::joint_control::{ControllerSpec, PdMu, Pid, TrackingOptions, run_tracking};
+use flagellum_core::joint_control::{
+    ControllerSpec, JointController, TrackingOptions, run_tracking,
+};
 use flagellum_core::swimmer::Swimmer;
 use numpy::{IntoPyArray, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
@@ -13,139 +18,22 @@ use serde_json::Value;
 use crate::ToPyResult;
 use crate::waveform::PyWaveform;
 
-fn num(v: &Value, key: &str, default: f64) -> PyResult<f64> {
-    match v.get(key) {
-        None | Some(Value::Null) => Ok(default),
-        Some(x) => x.as_f64().ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "invalid input `controller.{key}`: must be a number"
-            ))
-        }),
-    }
+/// A parameter object (JSON text) as a JSON value; the core checks and reads it.
+fn params(json: &str, what: &str) -> PyResult<Value> {
+    serde_json::from_str(json)
+        .map_err(|e| Error::input(what, e.to_string()))
+        .py()
 }
 
-fn check_keys(v: &Value, allowed: &[&str], what: &str) -> PyResult<()> {
-    if let Some(obj) = v.as_object() {
-        for k in obj.keys() {
-            if !allowed.contains(&k.as_str()) {
-                return Err(PyValueError::new_err(format!(
-                    "invalid input `{what}.{k}`: unknown parameter; expected one of {}",
-                    allowed.join(", ")
-                )));
-            }
-        }
-    }
-    Ok(())
+/// The controller `name` with its parameters (JSON text; missing ones take the
+/// core's defaults, [`ControllerSpec::from_params`]).
+pub(crate) fn controller(name: &str, json: &str, model: Model) -> PyResult<ControllerSpec> {
+    ControllerSpec::from_params(name, &params(json, "controller")?, model).py()
 }
 
-/// Controller spec from a name and a JSON object of parameters (thesis defaults).
-pub(crate) fn controller(name: &str, p: &Value, model: Model) -> PyResult<ControllerSpec> {
-    match name {
-        "pid" => {
-            check_keys(p, &["kp", "ki", "kd", "tf"], "controller")?;
-            let ControllerSpec::Pid { kp, ki, kd, tf } = ControllerSpec::thesis_pid() else {
-                unreachable!()
-            };
-            Ok(ControllerSpec::Pid {
-                kp: num(p, "kp", kp)?,
-                ki: num(p, "ki", ki)?,
-                kd: num(p, "kd", kd)?,
-                tf: num(p, "tf", tf)?,
-            })
-        }
-        "pdmu" => {
-            check_keys(
-                p,
-                &["kp", "kd", "mu", "method", "window", "w_b", "w_h", "n"],
-                "controller",
-            )?;
-            let ControllerSpec::PdMuOustaloup {
-                kp,
-                kd,
-                mu,
-                w_b,
-                w_h,
-                n,
-            } = ControllerSpec::thesis_pdmu()
-            else {
-                unreachable!()
-            };
-            let (kp, kd, mu) = (num(p, "kp", kp)?, num(p, "kd", kd)?, num(p, "mu", mu)?);
-            match p
-                .get("method")
-                .and_then(Value::as_str)
-                .unwrap_or("oustaloup")
-            {
-                "oustaloup" => Ok(ControllerSpec::PdMuOustaloup {
-                    kp,
-                    kd,
-                    mu,
-                    w_b: num(p, "w_b", w_b)?,
-                    w_h: num(p, "w_h", w_h)?,
-                    n: num(p, "n", n as f64)? as usize,
-                }),
-                "gl" => Ok(ControllerSpec::PdMuGl {
-                    kp,
-                    kd,
-                    mu,
-                    window: num(p, "window", 1000.0)? as usize,
-                }),
-                other => Err(PyValueError::new_err(format!(
-                    "invalid input `controller.method`: `{other}`; expected oustaloup or gl"
-                ))),
-            }
-        }
-        "pfl" => {
-            check_keys(p, &["kp", "kd"], "controller")?;
-            let (kp, kd) = match model {
-                Model::LowRe => (20.0, 0.0),
-                Model::MediumRe => (400.0, 40.0),
-            };
-            Ok(ControllerSpec::Pfl {
-                kp: num(p, "kp", kp)?,
-                kd: num(p, "kd", kd)?,
-            })
-        }
-        other => Err(PyValueError::new_err(format!(
-            "invalid input `controller`: unknown controller `{other}`; expected one of pid, pdmu, pfl"
-        ))),
-    }
-}
-
-pub(crate) fn actuator(name: &str, p: &Value) -> PyResult<Actuator> {
-    let a = match name {
-        "torque" => {
-            check_keys(p, &[], "actuator")?;
-            Actuator::Torque
-        }
-        "servo" => {
-            check_keys(p, &["gain", "tau"], "actuator")?;
-            Actuator::Servo(Servo {
-                gain: num(p, "gain", 1.0)?,
-                tau: num(p, "tau", 0.05)?,
-            })
-        }
-        "dc" => {
-            let m: DcMotor = serde_json::from_value(p.clone())
-                .map_err(|e| PyValueError::new_err(format!("invalid input `actuator`: {e}")))?;
-            Actuator::DcMotor(m)
-        }
-        other => return Actuator::from_name(other).py(),
-    };
-    a.validate().py()?;
-    Ok(a)
-}
-
-pub(crate) fn parse(json: &str, what: &str) -> PyResult<Value> {
-    let v: Value = serde_json::from_str(json)
-        .map_err(|e| PyValueError::new_err(format!("invalid input `{what}`: {e}")))?;
-    if v.is_object() || v.is_null() {
-        Ok(v)
-    } else {
-        Err(PyValueError::new_err(format!(
-            "invalid input `{what}`: must be a JSON object"
-        )))
-    }
+/// The actuator `name` with its parameters (JSON text; [`Actuator::from_params`]).
+pub(crate) fn actuator(name: &str, json: &str) -> PyResult<Actuator> {
+    Actuator::from_params(name, &params(json, "actuator")?).py()
 }
 
 /// Runs the closed-loop joint tracking of a robot (config JSON) on a waveform
@@ -172,12 +60,8 @@ fn run_joint_tracking<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let cfg = RobotConfig::from_json(config_json).py()?;
     let mut swimmer = Swimmer::from_config(&cfg).py()?;
-    let spec = controller(
-        controller_name,
-        &parse(controller_json, "controller")?,
-        cfg.model,
-    )?;
-    let act = actuator(actuator_name, &parse(actuator_json, "actuator")?)?;
+    let spec = controller(controller_name, controller_json, cfg.model)?;
+    let act = actuator(actuator_name, actuator_json)?;
     let opts = TrackingOptions {
         duration,
         ts,
@@ -230,17 +114,12 @@ fn run_joint_tracking<'py>(
     Ok((tr, sm))
 }
 
-enum Channel {
-    Pid(Pid),
-    PdMu(PdMu),
-}
-
 /// One sampled joint controller channel (`pid` or `pdmu`, parameters as in
 /// [`run_joint_tracking`]): error in, command out, for offline tuning on
 /// identified actuator models.
 #[pyclass(name = "JointController", module = "flagellum._core")]
 pub struct PyJointController {
-    inner: Channel,
+    inner: JointController,
 }
 
 #[pymethods]
@@ -253,49 +132,19 @@ impl PyJointController {
         ts: f64,
         limit: Option<f64>,
     ) -> PyResult<Self> {
-        let spec = controller(
-            controller_name,
-            &parse(controller_json, "controller")?,
-            Model::LowRe,
-        )?;
-        let inner = match spec {
-            ControllerSpec::Pid { kp, ki, kd, tf } => {
-                Channel::Pid(Pid::new(kp, ki, kd, tf, ts, limit).py()?)
-            }
-            ControllerSpec::PdMuGl { kp, kd, mu, window } => {
-                Channel::PdMu(PdMu::with_gl(kp, kd, mu, ts, window, limit).py()?)
-            }
-            ControllerSpec::PdMuOustaloup {
-                kp,
-                kd,
-                mu,
-                w_b,
-                w_h,
-                n,
-            } => Channel::PdMu(PdMu::with_oustaloup(kp, kd, mu, ts, w_b, w_h, n, limit).py()?),
-            ControllerSpec::Pfl { .. } => {
-                return Err(PyValueError::new_err(
-                    "invalid input `controller`: pfl needs the robot model; use run_joint_tracking",
-                ));
-            }
-        };
+        let spec = controller(controller_name, controller_json, Model::LowRe)?;
+        let inner = JointController::new(&spec, ts, limit).py()?;
         Ok(PyJointController { inner })
     }
 
     /// One sample: error in, command out.
     fn step(&mut self, e: f64) -> f64 {
-        match &mut self.inner {
-            Channel::Pid(c) => c.step(e),
-            Channel::PdMu(c) => c.step(e),
-        }
+        self.inner.step(e)
     }
 
     /// Clears the controller's memory.
     fn reset(&mut self) {
-        match &mut self.inner {
-            Channel::Pid(c) => c.reset(),
-            Channel::PdMu(c) => c.reset(),
-        }
+        self.inner.reset()
     }
 }
 

@@ -2,11 +2,11 @@
 
 use flagellum_core::fluid::{Flow, FlowConfig, Physiological};
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::ToPyResult;
+use flagellum_core::Error;
 
 /// Scale factors (platform = factor x physiological) that keep the Reynolds
 /// and Womersley numbers: dict with `length`, `velocity`, `time`, `flow_rate`.
@@ -21,7 +21,8 @@ fn similarity_scales<'py>(
     density: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let phys: Physiological = serde_json::from_str(physiological_json)
-        .map_err(|e| PyValueError::new_err(format!("invalid config field `similarity`: {e}")))?;
+        .map_err(|e| Error::config("similarity", e.to_string()))
+        .py()?;
     let s = phys.scales_to(radius, viscosity, density).py()?;
     let d = PyDict::new(py);
     d.set_item("length", s.length)?;
@@ -44,9 +45,9 @@ impl PyFlowField {
     /// the bad field.
     #[new]
     fn new(flow_json: &str, viscosity: f64, density: f64) -> PyResult<Self> {
-        let cfg: FlowConfig = serde_json::from_str(flow_json).map_err(|e| {
-            PyValueError::new_err(format!("invalid config field `fluid.flow`: {e}"))
-        })?;
+        let cfg: FlowConfig = serde_json::from_str(flow_json)
+            .map_err(|e| Error::config("fluid.flow", e.to_string()))
+            .py()?;
         Ok(PyFlowField {
             inner: cfg.build_in(viscosity, density).py()?,
         })
@@ -63,13 +64,14 @@ impl PyFlowField {
         t: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         if points.shape()[1] != 2 {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `points`: expected shape (P, 2), got {:?}",
-                points.shape()
-            )));
+            return Err(Error::input(
+                "points",
+                format!("expected shape (P, 2), got {:?}", points.shape()),
+            ))
+            .py();
         }
         if !t.is_finite() {
-            return Err(PyValueError::new_err("invalid input `t`: must be finite"));
+            return Err(Error::input("t", "must be finite")).py();
         }
         let a = points.as_array();
         let n = a.shape()[0];
@@ -82,9 +84,7 @@ impl PyFlowField {
         for row in a.rows() {
             let p = nalgebra::Vector2::new(row[0], row[1]);
             if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(PyValueError::new_err(
-                    "invalid input `points`: must be finite",
-                ));
+                return Err(Error::input("points", "must be finite")).py();
             }
             let s = self.inner.sample(&p, t);
             v.extend([s.velocity.x, s.velocity.y]);
@@ -114,9 +114,7 @@ impl PyFlowField {
     fn flow_rate(&self, t: f64) -> PyResult<(f64, f64)> {
         match self.inner.vessel() {
             Some(v) => Ok(v.flow_rate(t)),
-            None => Err(PyValueError::new_err(
-                "invalid input `flow`: not a vessel field",
-            )),
+            None => Err(Error::input("flow", "not a vessel field")).py(),
         }
     }
 }

@@ -2,10 +2,10 @@
 
 use flagellum_core::waveform::{GaitTable, JointReference, WaveParams, WaveformReference};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::ToPyResult;
+use flagellum_core::Error;
 
 /// Joint angles, rates and accelerations as three numpy arrays.
 type Triple<'py> = (
@@ -40,7 +40,8 @@ impl PyWaveform {
     #[new]
     fn new(params_json: &str, link_lengths: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
         let p: WaveParams = serde_json::from_str(params_json)
-            .map_err(|e| PyValueError::new_err(format!("invalid config field `waveform`: {e}")))?;
+            .map_err(|e| Error::config("waveform", e.to_string()))
+            .py()?;
         p.validate("waveform").py()?;
         let inner = WaveformReference::new(&p, link_lengths.as_slice()?).py()?;
         Ok(PyWaveform { inner })
@@ -67,7 +68,7 @@ impl PyWaveform {
     #[setter]
     fn set_alpha_w(&mut self, v: f64) -> PyResult<()> {
         if !v.is_finite() {
-            return Err(PyValueError::new_err("alpha_w must be finite, in [0, 1]"));
+            return Err(Error::input("alpha_w", "must be finite, in [0, 1]")).py();
         }
         self.inner.set_alpha_w(v);
         Ok(())
@@ -82,9 +83,7 @@ impl PyWaveform {
     #[setter]
     fn set_phi_t(&mut self, v: f64) -> PyResult<()> {
         if !v.is_finite() {
-            return Err(PyValueError::new_err(
-                "phi_t must be finite, in [-pi/2, pi/2]",
-            ));
+            return Err(Error::input("phi_t", "must be finite, in [-pi/2, pi/2]")).py();
         }
         self.inner.set_phi_t(v);
         Ok(())
@@ -131,10 +130,11 @@ impl PyGait {
         let shape = angles.shape();
         let (rows, cols) = (shape[0], shape[1]);
         if rows != times.len() {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `gait.angles`: {rows} rows but {} times",
-                times.len()
-            )));
+            return Err(Error::input(
+                "gait.angles",
+                format!("{rows} rows but {} times", times.len()),
+            ))
+            .py();
         }
         let flat: Vec<f64> = angles.as_array().iter().copied().collect();
         let inner = GaitTable::new(times.as_slice()?, &flat, cols, period).py()?;

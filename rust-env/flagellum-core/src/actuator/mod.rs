@@ -11,18 +11,33 @@ pub use ipmc::{IpmcFilter, IpmcLink, crossover_and_margin};
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::from_params as parse_params;
 use crate::error::{Error, Result, require_positive};
 
 /// First-order servo [4.34]: alphadot(s) / nu(s) = k_l / (tau_l s + 1). An
 /// ideal velocity servo: the joint rate follows the command whatever the load.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Servo {
-    /// Gain k_l ((rad/s) per unit command).
+    /// Gain k_l ((rad/s) per unit command), > 0. Default 1.
     pub gain: f64,
-    /// Time constant tau_l (s).
+    /// Time constant tau_l (s), > 0. Default 0.05.
     pub tau: f64,
 }
+
+impl Default for Servo {
+    fn default() -> Self {
+        Servo {
+            gain: 1.0,
+            tau: 0.05,
+        }
+    }
+}
+
+/// The torque actuator takes no parameters.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoParams {}
 
 impl Servo {
     /// Checks gain and time constant are finite and > 0.
@@ -55,16 +70,32 @@ impl Actuator {
     pub fn from_name(name: &str) -> Result<Actuator> {
         match name {
             "torque" => Ok(Actuator::Torque),
-            "servo" => Ok(Actuator::Servo(Servo {
-                gain: 1.0,
-                tau: 0.05,
-            })),
+            "servo" => Ok(Actuator::Servo(Servo::default())),
             "dc" | "dc_motor" => Ok(Actuator::DcMotor(DcMotor::default())),
             other => Err(Error::input(
                 "actuator",
                 format!("unknown actuator `{other}`; expected one of torque, servo, dc"),
             )),
         }
+    }
+
+    /// The actuator named `name` (`torque`, `servo`, `dc`) with the parameters
+    /// of `params`, a JSON object (or null) whose missing or null keys take the
+    /// defaults of [`Servo`] and [`DcMotor`] (Table 5.2); the torque actuator
+    /// takes none. Checked ([`Actuator::validate`]); errors name `actuator` or
+    /// `actuator.KEY`.
+    pub fn from_params(name: &str, params: &serde_json::Value) -> Result<Actuator> {
+        let a = match name {
+            "torque" => {
+                parse_params::<NoParams>("actuator", params)?;
+                Actuator::Torque
+            }
+            "servo" => Actuator::Servo(parse_params("actuator", params)?),
+            "dc" | "dc_motor" => Actuator::DcMotor(parse_params("actuator", params)?),
+            other => return Actuator::from_name(other),
+        };
+        a.validate()?;
+        Ok(a)
     }
 
     /// Checks the parameters.

@@ -189,10 +189,7 @@ impl ClosedLoop {
         };
         let e: Vec<f64> = (0..nj).map(|k| a[k] - alpha[k]).collect();
         match &mut self.law {
-            Law::Pid(c) => {
-                (0..nj).for_each(|k| cmd[k] = if act[k] { c[k].step(e[k]) } else { 0.0 })
-            }
-            Law::PdMu(c) => {
+            Law::Channels(c) => {
                 (0..nj).for_each(|k| cmd[k] = if act[k] { c[k].step(e[k]) } else { 0.0 })
             }
             Law::Pfl(p) => {

@@ -25,7 +25,7 @@ pub(crate) use closed_loop::{ClosedLoop, Sample};
 pub use pdmu::{FracDerivative, PdMu};
 pub use pfl::{JointResponse, Pfl};
 pub use pid::Pid;
-pub use spec::ControllerSpec;
+pub use spec::{ControllerSpec, JointController, PdMuMethod, PdMuParams, PflParams, PidParams};
 pub use tracking::{TrackingOptions, TrackingSummary, TrackingTrace, run_tracking};
 
 use crate::error::{Error, Result};
