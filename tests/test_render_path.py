@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from flagellum.envs import raster
 from flagellum.envs import render_path as rp
 from flagellum.envs.render_path import draw_navigation
 
@@ -141,7 +142,7 @@ def test_tilted_vessel_walls_on_predicted_rows():
 
 
 def red_centroid(img):
-    rows, cols = np.nonzero(colour_mask(img, rp.HEAD))
+    rows, cols = np.nonzero(colour_mask(img, raster.HEAD))
     return np.array([cols.mean(), rows.mean()])
 
 
@@ -149,7 +150,7 @@ def test_head_pixels_at_the_mapped_head_and_follow_a_known_offset():
     img0 = frame(robot_at=(0.5, -1.0), heading=0.3)
     c0 = red_centroid(img0)
     assert np.allclose(c0, to_px(0.5, -1.0), atol=1.0)
-    assert colour_mask(img0, rp.TAIL).any()
+    assert colour_mask(img0, raster.TAIL).any()
     offset = np.array([0.137, 0.061])
     img1 = frame(robot_at=(0.5 + offset[0], -1.0 + offset[1]), heading=0.3)
     assert not np.array_equal(img0, img1)
@@ -162,7 +163,7 @@ def test_robot_at_least_two_pixels_wide_in_a_large_view():
     wps = np.array([[0.0, 0.0], [60.0, 30.0]])
     img = draw_navigation(poses, lengths, radii, wps, 1, 0.1, view=(-5, 65, -20, 40))
     col = round(to_px(10.0, 0.0, view=(-5, 65, -20, 40))[0])
-    assert colour_mask(img[:, col : col + 1], rp.HEAD).sum() >= 2
+    assert colour_mask(img[:, col : col + 1], raster.HEAD).sum() >= 2
 
 
 def test_trail_drawn():
@@ -377,7 +378,7 @@ def test_any_frame_size_with_everything_on(w, h):
         view=VIEW,
     )
     assert img.shape == (h, w, 3) and img.dtype == np.uint8
-    assert not colour_mask(img, rp.HEAD).any()
+    assert not colour_mask(img, raster.HEAD).any()
 
 
 def test_navigation_renderer_trail_and_fixed_view():

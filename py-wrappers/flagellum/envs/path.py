@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
+from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
 from ._config import link_radii, path_config, path_defaults
 from .render_path import NavigationRenderer
 
@@ -22,8 +23,6 @@ BOOL_KEYS = frozenset({"success", "left_corridor", "wall_hit"})
 FAILURES = ("", "numerical")
 ACTION_MODES = ("waveform", "heading", "joint", "torque")
 
-#: The task fields PathFollowing accepts as keyword arguments, with their defaults.
-PATH_DEFAULTS: dict[str, Any] = path_defaults("path_following")
 #: The task fields VesselNavigation accepts as keyword arguments, with their defaults.
 VESSEL_DEFAULTS: dict[str, Any] = path_defaults("vessel_navigation")
 

@@ -1,20 +1,21 @@
-"""Top-view rasterizer of a swimmer (pure numpy, no display needed).
+"""Top view of the ``Swim`` task (pure numpy, no display needed) and the human-mode viewer.
 
 The camera follows the robot's mean link position; a grid of lines every quarter
 body length fixed in the fluid shows the motion, the x axis (the direction the
-``Swim`` task rewards) is darker, the head is drawn in red and the tail links in blue.
+``Swim`` task rewards) is darker, the head is drawn in red and the tail links in blue
+(:func:`.raster.draw_links`, shared with the navigation scene of :mod:`.render_path`).
+:class:`HumanViewer` shows the frames of either renderer in a matplotlib window.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-BACKGROUND = np.array([245, 245, 240], dtype=np.uint8)
-GRID = np.array([215, 215, 210], dtype=np.uint8)
+from .raster import BACKGROUND, GRID, HEAD, JOINT, TAIL, PixelMap, draw_links
+
 AXIS = np.array([150, 150, 150], dtype=np.uint8)
-TAIL = np.array([40, 90, 200], dtype=np.uint8)
-HEAD = np.array([210, 50, 40], dtype=np.uint8)
-JOINT = np.array([20, 20, 20], dtype=np.uint8)
+
+__all__ = ["AXIS", "BACKGROUND", "GRID", "HEAD", "JOINT", "TAIL", "HumanViewer", "draw_swimmer"]
 
 
 def draw_swimmer(
@@ -47,23 +48,8 @@ def draw_swimmer(
     img[:, gx] = GRID
     img[gy, :] = GRID
     img[np.abs(ys) < 1.0 * m_per_px, :] = AXIS
-    px, py = np.meshgrid(xs, ys)
-    n = len(lengths)
-    ends = []
-    for i in range(n):
-        th, x, y = poses[i]
-        t = np.array([np.cos(th), np.sin(th)])
-        a = np.array([x, y]) - 0.5 * lengths[i] * t
-        b = np.array([x, y]) + 0.5 * lengths[i] * t
-        ends.append(b)
-        ab = b - a
-        s = np.clip(((px - a[0]) * ab[0] + (py - a[1]) * ab[1]) / (ab @ ab), 0.0, 1.0)
-        d2 = (px - a[0] - s * ab[0]) ** 2 + (py - a[1] - s * ab[1]) ** 2
-        r = max(radii[i], 1.5 * m_per_px)
-        img[d2 <= r * r] = HEAD if i == n - 1 else TAIL
-    for b in ends[:-1]:
-        d2 = (px - b[0]) ** 2 + (py - b[1]) ** 2
-        img[d2 <= (2.0 * m_per_px) ** 2] = JOINT
+    pm = PixelMap(float(centre[0]), float(centre[1]), m_per_px, width, height)
+    draw_links(img, pm, poses, lengths, radii, 1.5, 2.0)
     return img
 
 

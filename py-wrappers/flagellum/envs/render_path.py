@@ -6,22 +6,33 @@ highlighted) with their acceptance circles, the head's trail, the robot (head re
 blue, as :mod:`.render`), the vessel's walls with the lumen shaded, and in the top-right
 corner a flow panel: an arrow along the flow whose length is the centre-line speed over
 the beat's largest speed, the speed in text, and a bar filled to the cardiac phase. A
-scale bar (one grid step, labelled) sits bottom-left. Every primitive is a numpy mask over
-its pixel bounding box, or a stamp along a densely sampled, frame-clipped polyline, so a
-640x480 frame takes ~5-10 ms (docs/render_path.md). :class:`.render.HumanViewer` shows these
+scale bar (one grid step, labelled) sits bottom-left. The view logic and the scene are
+here; the pixels are painted by :mod:`.raster`'s primitives (numpy masks over pixel
+bounding boxes, stamps along frame-clipped polylines), so a 640x480 frame takes ~5-10 ms
+(docs/render_path.md). :class:`.render.HumanViewer` shows these
 frames as is; :class:`NavigationRenderer` keeps an env's trail and view between frames.
 """
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass
-
 import numpy as np
 
-from .render import BACKGROUND, GRID, HEAD, JOINT, TAIL
+from .raster import (
+    BACKGROUND,
+    GRID,
+    PixelMap,
+    capsule,
+    draw_links,
+    rect,
+    rings,
+    segments,
+    stroke,
+    text,
+    text_width,
+    triangle,
+)
 
-#: The scene's RGB colours (the robot's HEAD and TAIL and the GRID come from :mod:`.render`).
+#: The scene's RGB colours (the robot's HEAD and TAIL and the GRID come from :mod:`.raster`).
 LUMEN = np.array([222, 234, 248], dtype=np.uint8)
 WALL = np.array([150, 70, 70], dtype=np.uint8)
 PATH = np.array([70, 70, 70], dtype=np.uint8)
@@ -41,40 +52,6 @@ _PALETTE = np.stack([BACKGROUND, LUMEN, GRID, WALL])
 
 #: Smallest robot radius drawn, in pixels (the robot stays at least 2 px wide).
 MIN_ROBOT_RADIUS_PX = 1.25
-
-
-@dataclass(frozen=True)
-class PixelMap:
-    """World (m) to pixel mapping: column j at x = cx + (j - (W-1)/2) m_per_px, row i at
-    y = cy - (i - (H-1)/2) m_per_px (y up in the world, rows down in the image)."""
-
-    cx: float
-    cy: float
-    m_per_px: float
-    width: int
-    height: int
-
-    @classmethod
-    def from_view(cls, view: tuple[float, float, float, float], width: int, height: int):
-        """Equal-aspect map showing at least ``view`` = (xmin, xmax, ymin, ymax), centred on it."""
-        xmin, xmax, ymin, ymax = view
-        mpp = max((xmax - xmin) / width, (ymax - ymin) / height)
-        return cls(0.5 * (xmin + xmax), 0.5 * (ymin + ymax), mpp, width, height)
-
-    def to_px(self, xy: np.ndarray) -> np.ndarray:
-        """World points (..., 2) in m to (..., 2) float pixel coordinates (column, row)."""
-        xy = np.asarray(xy, dtype=np.float64)
-        col = (xy[..., 0] - self.cx) / self.m_per_px + (self.width - 1) / 2
-        row = (self.height - 1) / 2 - (xy[..., 1] - self.cy) / self.m_per_px
-        return np.stack([col, row], axis=-1)
-
-    def xs(self) -> np.ndarray:
-        """World x (m) of every pixel column."""
-        return self.cx + (np.arange(self.width) - (self.width - 1) / 2) * self.m_per_px
-
-    def ys(self) -> np.ndarray:
-        """World y (m) of every pixel row."""
-        return self.cy - (np.arange(self.height) - (self.height - 1) / 2) * self.m_per_px
 
 
 # ---------------------------------------------------------------- input checks
@@ -132,176 +109,6 @@ def _check_vessel(vessel):
     return (a, d / nd, _scalar("vessel", radius, 0.0, strict=True))
 
 
-# ---------------------------------------------------------------- primitives
-
-
-def _fill(img: np.ndarray, r0: int, c0: int, mask: np.ndarray, colour: np.ndarray) -> None:
-    """Paints ``colour`` where ``mask`` (a window whose top-left pixel is (r0, c0)) is set."""
-    h, w = img.shape[:2]
-    rr0, cc0 = max(r0, 0), max(c0, 0)
-    rr1, cc1 = min(r0 + mask.shape[0], h), min(c0 + mask.shape[1], w)
-    if rr1 <= rr0 or cc1 <= cc0:
-        return
-    sub = mask[rr0 - r0 : rr1 - r0, cc0 - c0 : cc1 - c0]
-    img[rr0:rr1, cc0:cc1][sub] = colour
-
-
-def _capsule(img: np.ndarray, a: np.ndarray, b: np.ndarray, r: float, colour) -> None:
-    """Fills the pixels within ``r`` px of segment a-b (pixel coordinates (col, row))."""
-    lo = np.floor(np.minimum(a, b) - r).astype(int)
-    hi = np.ceil(np.maximum(a, b) + r).astype(int)
-    h, w = img.shape[:2]
-    if hi[0] < 0 or hi[1] < 0 or lo[0] >= w or lo[1] >= h:
-        return
-    lo = np.maximum(lo, 0)
-    hi = np.minimum(hi, [w - 1, h - 1])
-    cols = np.arange(lo[0], hi[0] + 1, dtype=np.float64)[None, :]
-    rows = np.arange(lo[1], hi[1] + 1, dtype=np.float64)[:, None]
-    ab = b - a
-    den = float(ab @ ab)
-    if den > 0:
-        s = np.clip(((cols - a[0]) * ab[0] + (rows - a[1]) * ab[1]) / den, 0.0, 1.0)
-    else:
-        s = np.zeros((1, 1))
-    d2 = (cols - a[0] - s * ab[0]) ** 2 + (rows - a[1] - s * ab[1]) ** 2
-    _fill(img, lo[1], lo[0], d2 <= r * r, colour)
-
-
-@functools.lru_cache(maxsize=16)
-def _stamp(radius: float) -> tuple[np.ndarray, np.ndarray]:
-    k = int(np.ceil(radius))
-    dr, dc = np.mgrid[-k : k + 1, -k : k + 1]
-    keep = dr**2 + dc**2 <= radius * radius + 1e-9
-    return dr[keep], dc[keep]
-
-
-def _clip_segments(p0: np.ndarray, p1: np.ndarray, lo: float, hi_c: float, hi_r: float):
-    """Liang-Barsky clipping of segments p0-p1 (M, 2) to the box [lo, hi_c] x [lo, hi_r];
-    returns the clipped ends and a mask of the segments with a visible part."""
-    d = p1 - p0
-    t0 = np.zeros(len(p0))
-    t1 = np.ones(len(p0))
-    keep = np.ones(len(p0), dtype=bool)
-    for axis, hi in ((0, hi_c), (1, hi_r)):
-        for p, q in ((-d[:, axis], p0[:, axis] - lo), (d[:, axis], hi - p0[:, axis])):
-            par = p == 0
-            keep &= ~(par & (q < 0))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = np.where(par, 0.0, q / np.where(par, 1.0, p))
-            t0 = np.where(~par & (p < 0), np.maximum(t0, t), t0)
-            t1 = np.where(~par & (p > 0), np.minimum(t1, t), t1)
-    keep &= t0 <= t1
-    return p0 + t0[:, None] * d, p0 + t1[:, None] * d, keep
-
-
-def _stroke(img: np.ndarray, pts: np.ndarray, radius: float, colour) -> None:
-    """Draws the polyline ``pts`` (M, 2) px as a ~(2 radius + 1) px wide line."""
-    pts = np.asarray(pts, dtype=np.float64)
-    if len(pts) == 0:
-        return
-    if len(pts) == 1:
-        pts = np.concatenate([pts, pts])
-    _segments(img, pts[:-1], pts[1:], radius, colour)
-
-
-def _segments(img: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float, colour) -> None:
-    """Draws the segments a-b (M, 2) px ~(2 radius + 1) px wide: clips them to the frame,
-    samples them every half pixel and stamps a disc at every sample."""
-    h, w = img.shape[:2]
-    m = radius + 1.0
-    a, b, keep = _clip_segments(a, b, -m, w - 1 + m, h - 1 + m)
-    a, b = a[keep], b[keep]
-    if len(a) == 0:
-        return
-    counts = np.ceil(np.hypot(*(b - a).T) / 0.5).astype(np.int64) + 1
-    seg = np.repeat(np.arange(len(a)), counts)
-    first = np.cumsum(counts) - counts
-    f = (np.arange(counts.sum()) - first[seg]) / np.maximum(counts[seg] - 1, 1)
-    q = a[seg] + f[:, None] * (b - a)[seg]
-    c = np.rint(q[:, 0]).astype(np.int64)
-    r = np.rint(q[:, 1]).astype(np.int64)
-    dr, dc = _stamp(radius)
-    rr = (r[:, None] + dr[None, :]).ravel()
-    cc = (c[:, None] + dc[None, :]).ravel()
-    ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-    img[rr[ok], cc[ok]] = colour
-
-
-def _rings(img, centres: np.ndarray, r: float, radius: float, colour) -> None:
-    """Circles of ``r`` px around every centre (M, 2) px, as one batch of chords."""
-    if r < 1.0 or len(centres) == 0:
-        return
-    n = int(np.clip(2 * np.pi * r / 2.0, 16, 4096))
-    t = np.linspace(0.0, 2 * np.pi, n + 1)
-    circle = r * np.stack([np.cos(t), np.sin(t)], axis=1)
-    pts = centres[:, None, :] + circle[None, :, :]
-    _segments(img, pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2), radius, colour)
-
-
-def _triangle(img, p0, p1, p2, colour) -> None:
-    pts = np.array([p0, p1, p2], dtype=np.float64)
-    lo = np.floor(pts.min(axis=0)).astype(int)
-    hi = np.ceil(pts.max(axis=0)).astype(int)
-    cols = np.arange(lo[0], hi[0] + 1, dtype=np.float64)[None, :]
-    rows = np.arange(lo[1], hi[1] + 1, dtype=np.float64)[:, None]
-
-    def edge(a, b):
-        return (b[0] - a[0]) * (rows - a[1]) - (b[1] - a[1]) * (cols - a[0])
-
-    e = [edge(pts[0], pts[1]), edge(pts[1], pts[2]), edge(pts[2], pts[0])]
-    inside = ((e[0] >= 0) & (e[1] >= 0) & (e[2] >= 0)) | ((e[0] <= 0) & (e[1] <= 0) & (e[2] <= 0))
-    _fill(img, lo[1], lo[0], inside, colour)
-
-
-def _rect(img, r0: int, c0: int, h: int, w: int, colour) -> None:
-    _fill(img, r0, c0, np.ones((max(h, 0), max(w, 0)), dtype=bool), colour)
-
-
-# 5-row bitmap glyphs for the labels (digits, sign, units).
-_GLYPHS = {
-    "0": ["###", "#.#", "#.#", "#.#", "###"],
-    "1": [".#.", "##.", ".#.", ".#.", "###"],
-    "2": ["###", "..#", "###", "#..", "###"],
-    "3": ["###", "..#", "###", "..#", "###"],
-    "4": ["#.#", "#.#", "###", "..#", "..#"],
-    "5": ["###", "#..", "###", "..#", "###"],
-    "6": ["###", "#..", "###", "#.#", "###"],
-    "7": ["###", "..#", "..#", "..#", "..#"],
-    "8": ["###", "#.#", "###", "#.#", "###"],
-    "9": ["###", "#.#", "###", "..#", "###"],
-    ".": [".", ".", ".", ".", "#"],
-    "-": ["...", "...", "###", "...", "..."],
-    "+": ["...", ".#.", "###", ".#.", "..."],
-    " ": ["..", "..", "..", "..", ".."],
-    "/": ["..#", "..#", ".#.", "#..", "#.."],
-    "m": [".....", ".....", "##.#.", "#.#.#", "#.#.#"],
-    "s": ["...", ".##", "#..", "..#", "##."],
-    "a": ["...", "##.", "..#", "#.#", "###"],
-    "b": ["#..", "#..", "##.", "#.#", "##."],
-    "e": ["...", ".#.", "#.#", "##.", ".##"],
-    "f": [".##", "#..", "##.", "#..", "#.."],
-    "l": ["#", "#", "#", "#", "#"],
-    "o": ["...", ".#.", "#.#", "#.#", ".#."],
-    "t": [".#.", "###", ".#.", ".#.", "..#"],
-    "w": [".....", ".....", "#...#", "#.#.#", ".#.#."],
-}
-_GLYPH_MASKS = {k: np.array([[c == "#" for c in row] for row in v]) for k, v in _GLYPHS.items()}
-
-
-def _text(img, r0: int, c0: int, text: str, colour, scale: int = 1) -> int:
-    """Writes ``text`` with its top-left at (r0, c0); returns the width used (px)."""
-    gap = np.zeros((5, 1), dtype=bool)
-    mask = np.concatenate([m for ch in text for m in (_GLYPH_MASKS[ch], gap)], axis=1)
-    if scale > 1:
-        mask = np.kron(mask, np.ones((scale, scale), dtype=bool))
-    _fill(img, r0, c0, mask, colour)
-    return mask.shape[1]
-
-
-def _text_width(text: str, scale: int = 1) -> int:
-    return sum((_GLYPH_MASKS[ch].shape[1] + 1) * scale for ch in text)
-
-
 def nice_step(span: float) -> float:
     """The grid step (m): the smallest 1, 2 or 5 times a power of ten >= ``span`` / 6."""
     raw = span / 6.0
@@ -354,31 +161,31 @@ def _flow_panel(img, direction_px, flow, cardiac_phase) -> None:
     bar_y = y0 + (2 * lmax + 2 * pad + 8 if has_flow else pad)
     text_y = bar_y + 10
     ph = (text_y + 5 + pad if has_flow else bar_y + 6 + pad) - y0
-    _rect(img, y0, x0, ph, pw, PANEL_EDGE)
-    _rect(img, y0 + 1, x0 + 1, ph - 2, pw - 2, PANEL)
+    rect(img, y0, x0, ph, pw, PANEL_EDGE)
+    rect(img, y0 + 1, x0 + 1, ph - 2, pw - 2, PANEL)
     if has_flow:
         speed, vmax = flow
         centre = arrow_anchor_px(w, h)
         frac = 0.0 if vmax <= 0 else float(np.clip(speed / vmax, -1.0, 1.0))
         length = frac * lmax
-        _capsule(img, centre, centre, 1.5, TEXT)
+        capsule(img, centre, centre, 1.5, TEXT)
         if abs(length) >= 1.0:
             u = direction_px * np.sign(length)
             tip = centre + abs(length) * u
             head = min(8.0, abs(length))
             base = tip - head * u
             nrm = np.array([-u[1], u[0]])
-            _stroke(img, np.array([centre, base]), 1.0, ARROW)
-            _triangle(img, tip, base + 0.5 * head * nrm, base - 0.5 * head * nrm, ARROW)
+            stroke(img, np.array([centre, base]), 1.0, ARROW)
+            triangle(img, tip, base + 0.5 * head * nrm, base - 0.5 * head * nrm, ARROW)
         label = f"{speed * 1e3:+.1f} mm/s" if max(vmax, abs(speed)) < 0.1 else f"{speed:+.3f} m/s"
-        _text(img, text_y, x0 + (pw - _text_width(label)) // 2, label, TEXT)
-        _text(img, y0 + pad - 2, x0 + pad - 2, "flow", TEXT)
+        text(img, text_y, x0 + (pw - text_width(label)) // 2, label, TEXT)
+        text(img, y0 + pad - 2, x0 + pad - 2, "flow", TEXT)
     if cardiac_phase is not None:
-        lw = _text(img, bar_y, x0 + pad, "beat", TEXT) + 3
+        lw = text(img, bar_y, x0 + pad, "beat", TEXT) + 3
         bx, bw = x0 + pad + lw, pw - 2 * pad - lw
-        _rect(img, bar_y - 1, bx, 7, bw, PANEL_EDGE)
-        _rect(img, bar_y, bx + 1, 5, bw - 2, PANEL)
-        _rect(img, bar_y, bx + 1, 5, round(cardiac_phase * (bw - 2)), PHASE)
+        rect(img, bar_y - 1, bx, 7, bw, PANEL_EDGE)
+        rect(img, bar_y, bx + 1, 5, bw - 2, PANEL)
+        rect(img, bar_y, bx + 1, 5, round(cardiac_phase * (bw - 2)), PHASE)
 
 
 def arrow_max_px(width: int, height: int) -> int:
@@ -503,28 +310,20 @@ def draw_navigation(
 
     wp_px = pm.to_px(waypoints)
     done = np.arange(1, k1) < target  # segment i ends at waypoint i + 1
-    _segments(img, wp_px[:-1][done], wp_px[1:][done], 1.0, PATH_DONE)
-    _segments(img, wp_px[:-1][~done], wp_px[1:][~done], 1.0, PATH)
-    _rings(img, wp_px[target:], acceptance_radius / mpp, 0.6, ACCEPTANCE)
+    segments(img, wp_px[:-1][done], wp_px[1:][done], 1.0, PATH_DONE)
+    segments(img, wp_px[:-1][~done], wp_px[1:][~done], 1.0, PATH)
+    rings(img, wp_px[target:], acceptance_radius / mpp, 0.6, ACCEPTANCE)
     if trail is not None and len(trail):
-        _stroke(img, pm.to_px(trail), 0.6, TRAIL)
+        stroke(img, pm.to_px(trail), 0.6, TRAIL)
     dot = max(3.0, min(width, height) / 160)
     for i in range(k1):
         if i == target:
             continue
-        _capsule(img, wp_px[i], wp_px[i], dot, WAYPOINT_DONE if i < target else WAYPOINT)
+        capsule(img, wp_px[i], wp_px[i], dot, WAYPOINT_DONE if i < target else WAYPOINT)
     if target < k1:
-        _capsule(img, wp_px[target], wp_px[target], 1.6 * dot, TARGET)
+        capsule(img, wp_px[target], wp_px[target], 1.6 * dot, TARGET)
 
-    t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
-    ends_a = pm.to_px(poses[:, 1:3] - 0.5 * lengths[:, None] * t)
-    ends_b = pm.to_px(poses[:, 1:3] + 0.5 * lengths[:, None] * t)
-    r_px = np.maximum(radii / mpp, MIN_ROBOT_RADIUS_PX)
-    for i in range(n):
-        _capsule(img, ends_a[i], ends_b[i], r_px[i], HEAD if i == n - 1 else TAIL)
-    if n > 1 and r_px.min() >= 3.0:
-        for i in range(n - 1):
-            _capsule(img, ends_b[i], ends_b[i], 1.5, JOINT)
+    draw_links(img, pm, poses, lengths, radii, MIN_ROBOT_RADIUS_PX, 1.5, joints_from_radius_px=3.0)
 
     if flow is not None or cardiac_phase is not None:
         dvec = vessel[1] if vessel is not None else np.array([1.0, 0.0])
@@ -535,10 +334,10 @@ def draw_navigation(
     label = f"{np.format_float_positional(step, trim='-')} m"
     r_bar, c_bar = height - 12, 12
     if bar + 24 < width:
-        _rect(img, r_bar - 1, c_bar, 3, round(bar), TEXT)
-        _rect(img, r_bar - 5, c_bar, 9, 2, TEXT)
-        _rect(img, r_bar - 5, c_bar + round(bar) - 2, 9, 2, TEXT)
-        _text(img, r_bar - 18, c_bar + (round(bar) - _text_width(label, 2)) // 2, label, TEXT, 2)
+        rect(img, r_bar - 1, c_bar, 3, round(bar), TEXT)
+        rect(img, r_bar - 5, c_bar, 9, 2, TEXT)
+        rect(img, r_bar - 5, c_bar + round(bar) - 2, 9, 2, TEXT)
+        text(img, r_bar - 18, c_bar + (round(bar) - text_width(label, 2)) // 2, label, TEXT, 2)
     return img
 
 
