@@ -4,6 +4,7 @@
 //! (heading mode), the Poiseuille profile in the observation, the cardiac
 //! phase clock, the wall and the travel direction (VesselNavigation).
 
+use approx::assert_abs_diff_eq;
 use flagellum_core::env::{
     ActionMode, PATH_BASE_OBS, PATH_INFO_KEYS, PathEnv, PathFollowingConfig, TravelDirection,
 };
@@ -156,26 +157,19 @@ fn settle(a: f32) -> (f64, f64) {
 #[test]
 fn heading_mode_reaches_its_heading_and_speed_set_points() {
     // Offsets +-0.5 heading_max = +-pi/6 from the path direction, speed PI at
-    // 25 mm/s. The heading law [4.54] is proportional: a constant turning
-    // bias d of the gait (its recoil veer) leaves the same steady error
-    // d / (G K_ph) at either set-point, so the two headings differ by exactly
-    // the set-points' difference, 2 pi/6, and straddle it symmetrically.
+    // 25 mm/s. Each settled heading must sit on its own set-point; the
+    // proportional heading law [4.54] leaves a small steady error, measured
+    // 0.016 and 0.011 rad (both short of the offset); asserted 0.03 rad
+    // (1.7 deg) each. The speed loop has an integral: 25 mm/s within 4 mm/s
+    // (measured 25.1).
     let (up, v_up) = settle(0.5);
     let (down, v_down) = settle(-0.5);
     let target = std::f64::consts::FRAC_PI_6;
     println!("heading +: {up:.4} rad, -: {down:.4} rad; speed {v_up:.4}, {v_down:.4} m/s");
-    assert!(
-        ((up - down) / 2.0 - target).abs() < 0.05,
-        "half-difference {} vs {target}",
-        (up - down) / 2.0
-    );
-    assert!(
-        ((up + down) / 2.0).abs() < 0.15,
-        "bias {}",
-        (up + down) / 2.0
-    );
+    assert_abs_diff_eq!(up, target, epsilon = 0.03);
+    assert_abs_diff_eq!(down, -target, epsilon = 0.03);
     for v in [v_up, v_down] {
-        assert!((v - 0.025).abs() < 0.004, "mean speed {v} vs 0.025");
+        assert_abs_diff_eq!(v, 0.025, epsilon = 0.004);
     }
 }
 
