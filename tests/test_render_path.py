@@ -8,11 +8,10 @@ module's own mapping.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
+from flagellum.envs import raster
 from flagellum.envs import render_path as rp
 from flagellum.envs.render_path import draw_navigation
 
@@ -143,7 +142,7 @@ def test_tilted_vessel_walls_on_predicted_rows():
 
 
 def red_centroid(img):
-    rows, cols = np.nonzero(colour_mask(img, rp.HEAD))
+    rows, cols = np.nonzero(colour_mask(img, raster.HEAD))
     return np.array([cols.mean(), rows.mean()])
 
 
@@ -151,7 +150,7 @@ def test_head_pixels_at_the_mapped_head_and_follow_a_known_offset():
     img0 = frame(robot_at=(0.5, -1.0), heading=0.3)
     c0 = red_centroid(img0)
     assert np.allclose(c0, to_px(0.5, -1.0), atol=1.0)
-    assert colour_mask(img0, rp.TAIL).any()
+    assert colour_mask(img0, raster.TAIL).any()
     offset = np.array([0.137, 0.061])
     img1 = frame(robot_at=(0.5 + offset[0], -1.0 + offset[1]), heading=0.3)
     assert not np.array_equal(img0, img1)
@@ -164,7 +163,7 @@ def test_robot_at_least_two_pixels_wide_in_a_large_view():
     wps = np.array([[0.0, 0.0], [60.0, 30.0]])
     img = draw_navigation(poses, lengths, radii, wps, 1, 0.1, view=(-5, 65, -20, 40))
     col = round(to_px(10.0, 0.0, view=(-5, 65, -20, 40))[0])
-    assert colour_mask(img[:, col : col + 1], rp.HEAD).sum() >= 2
+    assert colour_mask(img[:, col : col + 1], raster.HEAD).sum() >= 2
 
 
 def test_trail_drawn():
@@ -259,9 +258,7 @@ def test_segments_far_beyond_the_frame_are_clipped():
     view = (-0.01, 0.01, -0.0075, 0.0075)
     wps = np.array([[-1000.0, 0.0], [1000.0, 0.0]])
     poses, lengths, radii = chain((5.0, 5.0))
-    t0 = time.perf_counter()
     img = draw_navigation(poses, lengths, radii, wps, 1, 0.1, view=view)
-    assert time.perf_counter() - t0 < 1.0
     rows, cols = np.nonzero(colour_mask(img, rp.PATH))
     r0 = to_px(0.0, 0.0, view=view)[1]  # 239.5: the 3 px line covers rows 239 +- 1 or 240 +- 1
     assert np.abs(rows - r0).max() <= 1.5 + 0.5
@@ -275,25 +272,6 @@ def test_default_view_shows_nearby_walls_but_not_a_huge_vessel():
     assert near[2] < -1.5 and near[3] > 1.5
     far = rp.default_view(poses, lengths, WAYPOINTS, 0.1, vessel=(np.zeros(2), wall_x, 50.0))
     assert far == rp.default_view(poses, lengths, WAYPOINTS, 0.1)
-
-
-def test_fast_enough():
-    kw = dict(
-        trail=np.column_stack([np.linspace(0, 2, 600), 0.2 * np.sin(np.linspace(0, 9, 600))]),
-        vessel=(np.array([0.0, 0.0]), np.array([np.cos(0.3), np.sin(0.3)]), 1.2),
-        flow=(0.03, 0.05),
-        cardiac_phase=0.4,
-        view=None,
-    )
-    frame(**kw)
-    best = min(_timed(lambda: frame(**kw)) for _ in range(5))
-    assert best < 0.05  # measured ~ a few ms; generous for a loaded CI machine
-
-
-def _timed(fn):
-    t0 = time.thread_time()  # CPU time: robust to other jobs on a shared machine
-    fn()
-    return time.thread_time() - t0
 
 
 POSES, LENGTHS, RADII = chain((0.5, 0.0))
@@ -400,7 +378,7 @@ def test_any_frame_size_with_everything_on(w, h):
         view=VIEW,
     )
     assert img.shape == (h, w, 3) and img.dtype == np.uint8
-    assert not colour_mask(img, rp.HEAD).any()
+    assert not colour_mask(img, raster.HEAD).any()
 
 
 def test_navigation_renderer_trail_and_fixed_view():

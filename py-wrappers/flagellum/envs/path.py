@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
+from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
 from ._config import link_radii, path_config, path_defaults
 from ._info import InfoSchema
 from .render_path import NavigationRenderer
@@ -24,8 +25,6 @@ INT_KEYS = INFO.int_keys
 BOOL_KEYS = INFO.bool_keys
 ACTION_MODES = ("waveform", "heading", "joint", "torque")
 
-#: The task fields PathFollowing accepts as keyword arguments, with their defaults.
-PATH_DEFAULTS: dict[str, Any] = path_defaults("path_following")
 #: The task fields VesselNavigation accepts as keyword arguments, with their defaults.
 VESSEL_DEFAULTS: dict[str, Any] = path_defaults("vessel_navigation")
 
