@@ -4,7 +4,10 @@
 //! (the `torque_low_re` bench case); `step_count env - STEPS` runs STEPS
 //! `Swim-v0` decisions (the `env_step` bench case); `step_count batch M,T STEPS`
 //! runs STEPS batch steps of M `Swim-v0` envs on T threads (CPU time with
-//! `perf stat -e task-clock`). Count with
+//! `perf stat -e task-clock`); `step_count path TASK-MODE[-DT] STEPS` runs
+//! STEPS decisions of a path task (TASK `pf` or `vessel`, MODE an action
+//! mode, DT an optional fixed RK4 step forcing the old integration, e.g.
+//! `pf-waveform-0.001`). Count with
 //!
 //! ```text
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
@@ -45,6 +48,38 @@ fn main() {
             rk4.integrate(&mut sys, 0.0, &mut y, 1e-3, steps)
                 .expect("step");
             println!("{y:?}");
+        }
+        "path" => {
+            use flagellum_core::env::{ActionMode, PathEnv, PathFollowingConfig};
+            let spec: Vec<&str> = args[2].split('-').collect();
+            let mut cfg = match spec[0] {
+                "vessel" => PathFollowingConfig::vessel_navigation(),
+                _ => PathFollowingConfig::default(),
+            };
+            cfg.action_mode = match spec[1] {
+                "heading" => ActionMode::Heading,
+                "joint" => ActionMode::Joint,
+                "torque" => ActionMode::Torque,
+                _ => ActionMode::Waveform,
+            };
+            cfg.fixed_dt = spec.get(2).map(|d| d.parse().expect("DT"));
+            cfg.max_episode_steps = 0;
+            cfg.corridor = 100.0;
+            let mut env = PathEnv::new(cfg).expect("env");
+            let mut obs = vec![0f32; env.obs_dim()];
+            env.reset(Some(1), &mut obs).expect("reset");
+            let mut r = 0.0;
+            for k in 0..steps {
+                let a: Vec<f32> = (0..env.action_dim())
+                    .map(|j| (0.7 * k as f32 + 1.3 * j as f32).sin())
+                    .collect();
+                let out = env.step(&a, &mut obs).expect("step");
+                r += out.reward;
+                if out.terminated || out.truncated {
+                    env.reset(None, &mut obs).expect("reset");
+                }
+            }
+            println!("{r}");
         }
         "env" => {
             let cfg = SwimConfig {

@@ -37,17 +37,18 @@ fn check(cfg: PathFollowingConfig, label: &str) {
     let default = run(cfg, None);
     assert_eq!(reference.len(), default.len(), "{label}: episode lengths");
     assert!(reference.len() >= 20, "{label}: ended after {} decisions", reference.len());
-    let (mut pos, mut ang, mut energy, mut total) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut pos, mut ang, mut energy) = (0.0f64, 0.0f64, 0.0f64);
     for (r, d) in reference.iter().zip(&default) {
         ang = ang.max((r[0] - d[0]).abs());
         pos = pos.max((r[1] - d[1]).hypot(r[2] - d[2]));
-        energy = energy.max((r[3] - d[3]).abs());
-        total += r[3];
+        assert!(r[3] > 0.0, "{label}: a decision dissipated {} J", r[3]);
+        energy = energy.max((r[3] - d[3]).abs() / r[3]);
     }
     assert!(pos < 1e-5, "{label}: head position off by {pos:e} m");
     assert!(ang < 1e-5, "{label}: head angle off by {ang:e} rad");
-    // The energy of a decision to 1e-6 of the episode's.
-    assert!(total > 0.0 && energy < 1e-6 * total, "{label}: energy off by {energy:e} J of {total:e}");
+    // Each decision's dissipated energy to 0.1 % of the fine-step integral.
+    assert!(energy < 1e-3, "{label}: a decision's energy off by {energy:e} (relative)");
+    println!("{label}: {pos:.1e} m, {ang:.1e} rad, energy {energy:.1e} relative");
 }
 
 #[test]

@@ -30,15 +30,15 @@ use crate::error::Result;
 use crate::integrate::Stepper;
 
 /// RK4 steps per sub-step in the waveform mode.
-pub const WAVEFORM_STEPS: f64 = 2.0;
+pub const WAVEFORM_STEPS: f64 = 1.0;
 /// RK4 steps per sub-step in the heading mode.
 pub const HEADING_STEPS: f64 = 8.0;
 /// RK4 steps per sub-step in the joint mode.
-pub const JOINT_STEPS: f64 = 4.0;
+pub const JOINT_STEPS: f64 = 2.0;
 /// Relative tolerance of the torque mode's adaptive steps.
-pub const TORQUE_RTOL: f64 = 1e-9;
+pub const TORQUE_RTOL: f64 = 1e-8;
 /// Absolute tolerance of the torque mode's adaptive steps (rad, m, J).
-pub const TORQUE_ATOL: f64 = 1e-11;
+pub const TORQUE_ATOL: f64 = 1e-10;
 
 /// The stepper of a drive with a `dim`-component state.
 pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
