@@ -418,6 +418,25 @@ impl Flow {
         }
     }
 
+    /// The field at every point of `pos` at time `t` into `out` (a vessel's
+    /// flow rate, a spline lookup, is evaluated once for all of them).
+    #[inline]
+    pub fn sample_points(&self, pos: &[Vector2<f64>], t: f64, out: &mut [FlowSample]) {
+        match self {
+            Flow::Vessel(v) => {
+                let (u, du) = v.mean_velocity(t);
+                for (p, o) in pos.iter().zip(out.iter_mut()) {
+                    *o = v.sample_at(p, u, du);
+                }
+            }
+            _ => {
+                for (p, o) in pos.iter().zip(out.iter_mut()) {
+                    *o = self.sample(p, t);
+                }
+            }
+        }
+    }
+
     /// The field at point `p` and time `t`.
     #[inline]
     pub fn sample(&self, p: &Vector2<f64>, t: f64) -> FlowSample {

@@ -241,9 +241,18 @@ impl FlowField for Vessel {
     /// v = u(s, t) e, dv/dt = U'(t) f(s) e, grad v = U f'(s) e n^T (1/s).
     #[inline]
     fn sample(&self, p: &Vector2<f64>, t: f64) -> FlowSample {
+        let (u, du) = self.mean_velocity(t);
+        self.sample_at(p, u, du)
+    }
+}
+
+impl Vessel {
+    /// The field at `p` given the mean velocity U and dU/dt of the instant
+    /// ([`Vessel::mean_velocity`], the same for every point of one instant).
+    #[inline]
+    pub fn sample_at(&self, p: &Vector2<f64>, u: f64, du: f64) -> FlowSample {
         let s = self.offset(p);
         let (f, df) = self.shape(s);
-        let (u, du) = self.mean_velocity(t);
         let e = self.dir;
         let n = self.normal;
         let g = u * df;

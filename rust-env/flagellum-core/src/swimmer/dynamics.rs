@@ -50,9 +50,7 @@ impl Swimmer {
         self.geometry.frames(theta, &mut ws.tangent, &mut ws.normal);
         if !self.flow.is_rest() {
             self.geometry.positions(q, &ws.tangent, &mut ws.pos);
-            for i in 0..n {
-                ws.flow[i] = self.flow.sample(&ws.pos[i], t);
-            }
+            self.flow.sample_points(&ws.pos[..n], t, &mut ws.flow[..n]);
         }
     }
 

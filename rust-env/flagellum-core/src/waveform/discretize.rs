@@ -273,7 +273,7 @@ impl WaveformReference {
     /// the finite-difference steps accurate at large t.
     #[inline]
     fn reduce(&self, t: f64) -> f64 {
-        t.rem_euclid(self.wave.period())
+        super::wrap_period(t, self.wave.period())
     }
 
     /// Analytic relative angles and their first two time derivatives for the

@@ -27,6 +27,21 @@ use crate::error::{Error, Result, require_in_range, require_positive};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
+/// `t` reduced to [0, period) by `t - period floor(t / period)` (a floor
+/// and a multiply, where `rem_euclid`'s exact `fmod` is a slow software
+/// routine on the hot path; the two agree to a few ulps of t).
+#[inline]
+pub fn wrap_period(t: f64, period: f64) -> f64 {
+    let r = t - period * (t / period).floor();
+    if r >= period {
+        r - period
+    } else if r < 0.0 {
+        r + period
+    } else {
+        r
+    }
+}
+
 /// Amplitude growth law of the travelling wave (MODEL.md section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -61,7 +61,7 @@ impl PeriodicSpline {
     #[inline]
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let n = self.values.len() - 1;
-        let tau = t.rem_euclid(self.period);
+        let tau = crate::waveform::wrap_period(t, self.period);
         let i = self
             .times
             .partition_point(|&ti| ti <= tau)
