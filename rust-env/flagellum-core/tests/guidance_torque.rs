@@ -149,7 +149,7 @@ fn thesis_path_with_pid_and_dc_motor() {
     // The PID tracks the joints to ~3e-3 rad, so the guidance sees the robot
     // of the ideal-servo run: every waypoint, the same time and joint work to
     // 1 % (measured 320.55 vs 319.50 s, 1.896 vs 1.897 J), the head within
-    // 5 cm of the ideal run's over the 10.8 m swum (measured 3.3 cm).
+    // 5 cm of the ideal run's over the 10.8 m swum (measured 2.5 cm).
     let (i, p) = (&ideal.metrics, &pid.metrics);
     assert!(i.completed && p.completed);
     assert_eq!((i.reached, p.reached), (i.total, p.total));
