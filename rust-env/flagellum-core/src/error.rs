@@ -1,7 +1,9 @@
 //! Typed errors of the core. Bad input names the field and the allowed range;
 //! numerical failure says what failed. The Python binding maps
 //! [`Error::InvalidConfig`] / [`Error::InvalidInput`] to `ValueError` and
-//! [`Error::Numerical`] to `RuntimeError`.
+//! [`Error::Numerical`] to `RuntimeError` and [`Error::Interrupted`] to
+//! `KeyboardInterrupt`. Numbers in messages go through [`fmt_num`], so a huge
+//! or tiny value prints as `1e300`, not as 301 digits.
 
 use thiserror::Error as ThisError;
 
@@ -27,6 +29,9 @@ pub enum Error {
     /// The numerics failed (non-finite state, singular matrix, step size underflow).
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// The call was cancelled (Ctrl-C) through [`crate::interrupt`].
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// Result alias of the core.
@@ -57,7 +62,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::config(
             field,
-            format!("must be a finite number > 0, got {value}"),
+            format!("must be a finite number > 0, got {}", fmt_num(value)),
         ))
     }
 }
@@ -69,7 +74,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::config(
             field,
-            format!("must be a finite number >= 0, got {value}"),
+            format!("must be a finite number >= 0, got {}", fmt_num(value)),
         ))
     }
 }
@@ -81,7 +86,38 @@ pub fn require_in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<()>
     } else {
         Err(Error::config(
             field,
-            format!("must be a finite number in [{lo}, {hi}], got {value}"),
+            format!(
+                "must be a finite number in [{}, {}], got {}",
+                fmt_num(lo),
+                fmt_num(hi),
+                fmt_num(value)
+            ),
         ))
+    }
+}
+
+/// A number for a message: plain for 1e-4 <= |v| < 1e7 (and 0), else in
+/// scientific notation (`1e-9`, `1e300`); NaN and infinities as Rust prints them.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() || a == 0.0 || (1e-4..1e7).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(fmt_num(1e300), "1e300");
+        assert_eq!(fmt_num(1e-9), "1e-9");
+        assert_eq!(fmt_num(0.25), "0.25");
+        assert_eq!(fmt_num(f64::NAN), "NaN");
+        let e = require_in_range("sim.dt", f64::MAX, 1e-6, 1.0).unwrap_err();
+        assert!(e.to_string().len() < 100, "{e}");
     }
 }

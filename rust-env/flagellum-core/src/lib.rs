@@ -18,6 +18,7 @@ pub mod fluid;
 pub mod fractional;
 pub mod guidance;
 pub mod integrate;
+pub mod interrupt;
 pub mod ipmc_robot;
 pub mod joint_control;
 pub mod sim;

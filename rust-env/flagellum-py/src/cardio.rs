@@ -34,7 +34,7 @@ fn cvs_settled_beat<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = CvsParams::from_json(params_json).py()?;
     let n = CvsNumerics::from_json(numerics_json).py()?;
-    let b = py.detach(|| settled_beat(&p, &n)).py()?;
+    let b = crate::interrupt::detach(py, || settled_beat(&p, &n))?;
     let d = PyDict::new(py);
     d.set_item("indices", indices_dict(py, &b.indices)?)?;
     d.set_item("previous", indices_dict(py, &b.previous)?)?;
@@ -116,7 +116,7 @@ fn cvs_platform_beat<'py>(
     let p = CvsParams::from_json(params_json).py()?;
     let cfg = PlatformConfig::from_json(platform_json).py()?;
     let n = CvsNumerics::from_json(numerics_json).py()?;
-    let b = py.detach(|| platform_beat(&p, &cfg, &n)).py()?;
+    let b = crate::interrupt::detach(py, || platform_beat(&p, &cfg, &n))?;
     let d = PyDict::new(py);
     d.set_item("indices", indices_dict(py, &b.indices)?)?;
     d.set_item("mse_mmHg2", b.mse_mmhg2)?;

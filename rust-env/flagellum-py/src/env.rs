@@ -264,7 +264,7 @@ macro_rules! batch_class {
             ) -> PyResult<()> {
                 let seeds = seeds.as_ref().map(|s| s.as_slice()).transpose()?;
                 let inner = &mut self.inner;
-                with_buffers!(buffers, b, py.detach(|| inner.reset(seeds, &mut b)).py())
+                with_buffers!(buffers, b, crate::interrupt::detach(py, || inner.reset(seeds, &mut b)))
             }
 
             /// Steps every environment with `actions` (M, action_dim) float32,
@@ -277,7 +277,7 @@ macro_rules! batch_class {
             ) -> PyResult<()> {
                 let a = actions.as_slice()?;
                 let inner = &mut self.inner;
-                with_buffers!(buffers, b, py.detach(|| inner.step(a, &mut b)).py())
+                with_buffers!(buffers, b, crate::interrupt::detach(py, || inner.step(a, &mut b)))
             }
 
             $($extra)*
@@ -484,7 +484,7 @@ impl PyPathEnv {
         let a = action.as_slice()?.to_vec();
         let mut buf = vec![0f32; self.inner.obs_dim()];
         let inner = &mut self.inner;
-        let out = py.detach(|| inner.step(&a, &mut buf)).py()?;
+        let out = crate::interrupt::detach(py, || inner.step(&a, &mut buf))?;
         let msg = self.inner.failure_message().map(str::to_string);
         Ok((
             PyArray1::from_vec(py, buf),

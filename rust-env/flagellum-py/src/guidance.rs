@@ -64,12 +64,11 @@ fn follow<'py>(
     let robot = RobotConfig::from_json(robot_json).py()?;
     let cfg: FollowConfig = from_json(follow_json).py()?;
     let res = match controller_name {
-        None => py.detach(|| run_follow(&robot, &cfg)).py()?,
+        None => crate::interrupt::detach(py, || run_follow(&robot, &cfg))?,
         Some(name) => {
             let spec = controller(name, &parse(controller_json, "controller")?, robot.model)?;
             let act = actuator(actuator_name, &parse(actuator_json, "actuator")?)?;
-            py.detach(|| run_follow_torque(&robot, &cfg, &spec, act, ts))
-                .py()?
+            crate::interrupt::detach(py, || run_follow_torque(&robot, &cfg, &spec, act, ts))?
         }
     };
     let d = PyDict::new(py);
@@ -101,7 +100,7 @@ fn follow<'py>(
 fn trial<'py>(py: Python<'py>, robot_json: &str, trial_json: &str) -> PyResult<Bound<'py, PyDict>> {
     let robot = RobotConfig::from_json(robot_json).py()?;
     let cfg: TrialConfig = from_json(trial_json).py()?;
-    let rec = py.detach(|| run_trial(&robot, &cfg)).py()?;
+    let rec = crate::interrupt::detach(py, || run_trial(&robot, &cfg))?;
     record_dict(py, rec)
 }
 

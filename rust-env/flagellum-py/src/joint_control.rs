@@ -187,9 +187,8 @@ fn run_joint_tracking<'py>(
         theta0,
     };
     let wave = reference.inner.clone();
-    let (trace, summary) = py
-        .detach(|| run_tracking(&mut swimmer, &wave, &spec, act, &opts))
-        .py()?;
+    let (trace, summary) =
+        crate::interrupt::detach(py, || run_tracking(&mut swimmer, &wave, &spec, act, &opts))?;
     let nj = swimmer.n_joints();
     let s = trace.time.len();
     let tr = PyDict::new(py);

@@ -2,13 +2,15 @@
 //! module `flagellum._core`. This crate only checks arguments, converts numpy
 //! buffers, releases the GIL around long work and maps errors:
 //! [`flagellum_core::Error::InvalidConfig`] and `InvalidInput` become
-//! `ValueError`, `Numerical` becomes `RuntimeError`.
+//! `ValueError`, `Numerical` becomes `RuntimeError`, `Interrupted` (Ctrl-C,
+//! see `interrupt`) becomes `KeyboardInterrupt`.
 
 mod cardio;
 mod config;
 mod env;
 mod fractional;
 mod guidance;
+mod interrupt;
 mod ipmc;
 mod ipmc_robot;
 mod joint_control;
@@ -17,7 +19,7 @@ mod vessel;
 mod waveform;
 
 use flagellum_core::Error;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 /// Maps a core error to the Python exception it stands for.
@@ -27,6 +29,7 @@ pub(crate) fn to_py(e: Error) -> PyErr {
             PyValueError::new_err(e.to_string())
         }
         Error::Numerical(_) => PyRuntimeError::new_err(e.to_string()),
+        Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
     }
 }
 

@@ -3,6 +3,7 @@
 
 use flagellum_core::config::{Model, RobotConfig};
 use flagellum_core::integrate::Rk4;
+use flagellum_core::interrupt;
 use flagellum_core::sim::{Integrator, RunOptions, TorqueSystem, run_prescribed, run_torque};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
@@ -33,6 +34,39 @@ fn finite_slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'
         )));
     }
     Ok(s)
+}
+
+/// A count argument (Python or numpy integer) >= `min`, as a ValueError naming it otherwise.
+fn count_arg(name: &str, v: &Bound<'_, PyAny>, min: i64) -> PyResult<u64> {
+    match v.extract::<i64>() {
+        Ok(n) if n >= min && !v.is_instance_of::<pyo3::types::PyBool>() => Ok(n as u64),
+        _ => Err(PyValueError::new_err(format!(
+            "invalid input `{name}`: must be an integer >= {min}, got {}",
+            v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into())
+        ))),
+    }
+}
+
+fn finite_arg(name: &str, v: f64) -> PyResult<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "invalid input `{name}`: must be a finite number, got {v}"
+        )))
+    }
+}
+
+/// A torque-driven step size: the range of `sim.dt`, [1e-9, 1] s.
+fn step_size(h: f64) -> PyResult<f64> {
+    flagellum_core::error::require_in_range("dt", h, 1e-9, 1.0)
+        .map_err(|_| {
+            PyValueError::new_err(format!(
+                "invalid input `dt`: must be a finite number in [1e-9, 1] s (the range of sim.dt), got {}",
+                flagellum_core::error::fmt_num(h)
+            ))
+        })
+        .map(|()| h)
 }
 
 fn array2<'py>(
@@ -156,24 +190,22 @@ impl PySwimmer {
     /// Advances the torque-driven state by `n_steps` RK4 steps of `dt`
     /// (default: the config's) with the torques held; returns the new state.
     /// Releases the GIL.
-    #[pyo3(signature = (state, torque, n_steps=1, dt=None, t=0.0))]
+    #[pyo3(signature = (state, torque, n_steps=None, dt=None, t=0.0))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         state: PyReadonlyArray1<'_, f64>,
         torque: PyReadonlyArray1<'_, f64>,
-        n_steps: usize,
+        n_steps: Option<&Bound<'py, PyAny>>,
         dt: Option<f64>,
         t: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let mut y = finite_slice("state", &state)?.to_vec();
         let u = finite_slice("torque", &torque)?.to_vec();
-        let h = dt.unwrap_or(self.dt);
-        if !(h.is_finite() && h > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `dt`: must be > 0, got {h}"
-            )));
-        }
+        let n_steps = n_steps.map_or(Ok(1), |n| count_arg("n_steps", n, 0))?;
+        let h = step_size(dt.unwrap_or(self.dt))?;
+        finite_arg("t", t)?;
+        interrupt::check_work("n_steps", n_steps as f64, "this call").py()?;
         if u.len() != self.inner.n_joints() {
             return Err(PyValueError::new_err(format!(
                 "invalid input `torque`: expected {} values, got {}",
@@ -182,15 +214,15 @@ impl PySwimmer {
             )));
         }
         let inner = &mut self.inner;
-        py.detach(|| {
+        crate::interrupt::detach(py, || {
             let mut rk = Rk4::new(y.len());
             let mut sys = TorqueSystem {
                 swimmer: inner,
                 torque: &u,
             };
-            rk.integrate(&mut sys, t, &mut y, h, n_steps).map(|_| ())
-        })
-        .py()?;
+            rk.integrate(&mut sys, t, &mut y, h, n_steps as usize)
+                .map(|_| ())
+        })?;
         Ok(y.into_pyarray(py))
     }
 
@@ -198,13 +230,13 @@ impl PySwimmer {
     /// row held for `substeps` RK4 steps of `dt` (default: the config's).
     /// Returns a dict: `time` (K+1,), `state` (K+1, state_dim), `joint_power`
     /// (K, N-1) and `dissipated_power` (K,) at each interval's start. Releases the GIL.
-    #[pyo3(signature = (state, torques, substeps=1, dt=None))]
+    #[pyo3(signature = (state, torques, substeps=None, dt=None))]
     fn rollout<'py>(
         &mut self,
         py: Python<'py>,
         state: PyReadonlyArray1<'_, f64>,
         torques: PyReadonlyArray2<'_, f64>,
-        substeps: usize,
+        substeps: Option<&Bound<'py, PyAny>>,
         dt: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let y0 = finite_slice("state", &state)?.to_vec();
@@ -215,10 +247,13 @@ impl PySwimmer {
                 torques.shape()
             )));
         }
+        let substeps = substeps.map_or(Ok(1), |n| count_arg("substeps", n, 1))? as usize;
         let u: Vec<f64> = torques.as_array().iter().copied().collect();
-        let h = dt.unwrap_or(self.dt);
+        let h = step_size(dt.unwrap_or(self.dt))?;
+        let work = torques.shape()[0] as f64 * substeps as f64;
+        interrupt::check_work("torques", work, "K rows x substeps").py()?;
         let inner = &mut self.inner;
-        let tr = py.detach(|| run_torque(inner, &y0, &u, substeps, h)).py()?;
+        let tr = crate::interrupt::detach(py, || run_torque(inner, &y0, &u, substeps, h))?;
         let k = tr.dissipated_power.len();
         let dim = self.inner.state_dim();
         let d = PyDict::new(py);
@@ -314,8 +349,11 @@ impl PySwimmer {
             RefArg::Wave(w) => &w.inner,
             RefArg::Gait(g) => &g.inner,
         };
+        if samples_per_period > 0 {
+            interrupt::check_prescribed(&opts, r.period(), self.inner.n_links()).py()?;
+        }
         let inner = &mut self.inner;
-        let (traj, sum) = py.detach(|| run_prescribed(inner, r, &opts)).py()?;
+        let (traj, sum) = crate::interrupt::detach(py, || run_prescribed(inner, r, &opts))?;
         let n = self.inner.n_links();
         let nj = n - 1;
         let s = traj.time.len();

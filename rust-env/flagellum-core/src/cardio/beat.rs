@@ -78,6 +78,41 @@ impl SettledBeat {
     }
 }
 
+/// Refuses a settled beat with a negative pressure or volume: the parameters
+/// (most often `v0` at or above the ventricle's volume, or an initial state far
+/// from a physical one) describe no physical circulation.
+fn refuse_unphysical(p: &CvsParams, s: &BeatSamples) -> Result<()> {
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let lvv = min(&s.lvv);
+    if lvv < p.v0 {
+        return Err(Error::config(
+            "v0",
+            format!(
+                "the settled beat's left-ventricular volume falls to {} ml, below V_0 = {} ml (a negative LV pressure): lower v0 or raise initial.lvv",
+                crate::error::fmt_num(lvv),
+                crate::error::fmt_num(p.v0)
+            ),
+        ));
+    }
+    // Tolerance: an RK4 sample may dip a hair below zero where a valve closes.
+    for (k, name) in [(1, "left atrial"), (2, "descending-aorta"), (3, "ascending-aorta"), (5, "carotid")] {
+        if k == 5 && !p.carotid {
+            continue;
+        }
+        let m = min(&s.x[k]);
+        if m < -0.5 {
+            return Err(Error::config(
+                "cvs",
+                format!(
+                    "the parameters give a negative {name} pressure ({} mmHg) in the settled beat: not a physical state; check the resistances, compliances, v0 and initial.*",
+                    crate::error::fmt_num(m)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Integrates `numerics.beats` beats from `p.initial` and returns the last one
 /// sampled every `t_c / n` s, n = ceil(t_c / min(dt_max, 1e-4)).
 ///
@@ -86,7 +121,13 @@ pub fn settled_beat(p: &CvsParams, numerics: &CvsNumerics) -> Result<SettledBeat
     p.validate()?;
     numerics.validate()?;
     let t_c = p.period();
-    let n = (t_c / numerics.dt_max.min(1e-4)).ceil() as usize;
+    let per_beat = (t_c / numerics.dt_max.min(1e-4)).ceil();
+    crate::interrupt::check_work(
+        "numerics.dt_max",
+        numerics.beats as f64 * per_beat,
+        "numerics.beats x t_c / dt_max",
+    )?;
+    let n = per_beat as usize;
     let dt = t_c / n as f64;
     let mut elastance = Elastance::new(p.elastance, p.shapes, p.e_max, p.e_min, p.delta, p.hr)?;
     if p.elastance == ElastanceKind::MittagLeffler {
@@ -136,6 +177,7 @@ pub fn settled_beat(p: &CvsParams, numerics: &CvsNumerics) -> Result<SettledBeat
         )));
     }
     let samples = beats.pop().expect("two beats recorded");
+    refuse_unphysical(p, &samples)?;
     let prev = beats.pop().expect("two beats recorded");
     Ok(SettledBeat {
         params: p.clone(),

@@ -17,9 +17,9 @@ use crate::error::{Error, Result, require_in_range, require_positive};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialState {
-    /// Left-ventricular volume LVV (ml), > V_0 is not required but must be finite. Default 140.
+    /// Left-ventricular volume LVV (ml), in (V_0, 1000]. Default 140.
     pub lvv: f64,
-    /// Left atrial pressure LAP, x2 (mmHg). Default 5.
+    /// Left atrial pressure LAP, x2 (mmHg), in [0, 1000] like every initial pressure. Default 5.
     pub lap: f64,
     /// Descending-aorta pressure AP, x3 (mmHg). Default 90.
     pub ap: f64,
@@ -93,7 +93,7 @@ pub struct CvsParams {
     /// Minimum (diastolic) elastance E_min (mmHg/ml), > 0. Default 0.06.
     #[serde(alias = "E_min")]
     pub e_min: f64,
-    /// Unstressed LV volume V_0 (ml), >= 0. Default 10.
+    /// Unstressed LV volume V_0 (ml), in [0, 500] and below `initial.lvv`. Default 10.
     #[serde(alias = "V_0", alias = "V0")]
     pub v0: f64,
     /// Heart rate HR (beats per minute), in [20, 250]. Default 75.
@@ -167,6 +167,8 @@ impl CvsParams {
             ("e_min", self.e_min),
         ] {
             require_positive(name, v)?;
+            // Plausibility: Table 5.5's values are 1e-3..10; 1e3 leaves room for sweeps.
+            require_in_range(name, v, 0.0, PARAM_MAX)?;
         }
         if !(self.e_max.is_finite() && self.e_max > self.e_min) {
             return Err(Error::config(
@@ -177,7 +179,7 @@ impl CvsParams {
                 ),
             ));
         }
-        require_in_range("v0", self.v0, 0.0, 1e4)?;
+        require_in_range("v0", self.v0, 0.0, V0_MAX)?;
         require_in_range("hr", self.hr, 20.0, 250.0)?;
         if !(self.delta.is_finite() && self.delta > 0.0 && self.delta <= 1.0) {
             return Err(Error::config(
@@ -188,15 +190,29 @@ impl CvsParams {
         self.shapes.validate("shapes")?;
         let s = &self.initial;
         for (name, v) in [
-            ("initial.lvv", s.lvv),
-            ("initial.lap", s.lap),
-            ("initial.ap", s.ap),
-            ("initial.aop", s.aop),
-            ("initial.lcp", s.lcp),
             ("initial.f", s.f),
             ("initial.lcf", s.lcf),
         ] {
             require_in_range(name, v, -1e4, 1e4)?;
+        }
+        // Volumes and pressures of a physical state are not negative.
+        for (name, v) in [
+            ("initial.lap", s.lap),
+            ("initial.ap", s.ap),
+            ("initial.aop", s.aop),
+            ("initial.lcp", s.lcp),
+        ] {
+            require_in_range(name, v, 0.0, 1e3)?;
+        }
+        if !(s.lvv.is_finite() && s.lvv > self.v0 && s.lvv <= 1e3) {
+            return Err(Error::config(
+                "initial.lvv",
+                format!(
+                    "must be a finite volume in (v0 = {}, 1000] ml (a negative LV pressure otherwise), got {}",
+                    crate::error::fmt_num(self.v0),
+                    crate::error::fmt_num(s.lvv)
+                ),
+            ));
         }
         Ok(())
     }
@@ -234,14 +250,25 @@ pub enum Method {
     DormandPrince,
 }
 
+/// Largest resistance, compliance, inertance or E_min accepted (plausibility:
+/// Table 5.5's values lie in 1e-3..10 in the thesis's mmHg/ml/s units).
+pub const PARAM_MAX: f64 = 1e3;
+
+/// Largest unstressed LV volume V_0 (ml) accepted (an adult LV holds about 150 ml).
+pub const V0_MAX: f64 = 500.0;
+
+/// Smallest `dt_max` (s): a beat of at most 3 s (HR >= 20) is then at most 3e6
+/// steps and samples (the step size floor relative to the period).
+pub const DT_MAX_FLOOR: f64 = 1e-6;
+
 /// Numerics of a run: integrator, step, number of beats.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CvsNumerics {
     /// Integrator. Default RK4.
     pub method: Method,
-    /// Largest step (s), in (0, 1.5e-4] for RK4 (stability of the ejection
-    /// phase), in (0, 0.01] for Dormand-Prince (step cap and sampling interval). Default 1e-4.
+    /// Largest step (s), in [1e-6, 1.5e-4] for RK4 (stability of the ejection
+    /// phase), in [1e-6, 0.01] for Dormand-Prince (step cap and sampling interval). Default 1e-4.
     pub dt_max: f64,
     /// Relative tolerance of Dormand-Prince, in (0, 1e-2]. Default 1e-9.
     pub rtol: f64,
@@ -279,12 +306,13 @@ impl CvsNumerics {
             Method::Rk4 => 1.5e-4,
             Method::DormandPrince => 0.01,
         };
-        if !(self.dt_max.is_finite() && self.dt_max > 0.0 && self.dt_max <= cap) {
+        if !(self.dt_max.is_finite() && self.dt_max >= DT_MAX_FLOOR && self.dt_max <= cap) {
             return Err(Error::config(
                 "numerics.dt_max",
                 format!(
-                    "must be a finite number in (0, {cap}] for {:?}, got {}",
-                    self.method, self.dt_max
+                    "must be a finite number in [{DT_MAX_FLOOR:e}, {cap}] for {:?}, got {}",
+                    self.method,
+                    crate::error::fmt_num(self.dt_max)
                 ),
             ));
         }

@@ -27,6 +27,7 @@ use super::task::BatchTask;
 /// tasks of at least this many, so a worker's wake-up never costs more than its work.
 const MIN_CHUNK: usize = 8;
 use crate::error::{Error, Result};
+use crate::interrupt;
 
 /// When a finished environment of a batch is reset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -289,15 +290,38 @@ impl<E: BatchTask> BatchEnv<E> {
         }
         let (d, a, mode) = (self.obs_dim, self.act_dim, self.mode);
         match &self.pool {
-            Some(pool) if self.slots.len() > MIN_CHUNK => pool.install(|| {
-                self.slots
-                    .par_iter_mut()
-                    .zip(actions.par_chunks(a))
-                    .zip(b.obs.par_chunks_mut(d))
-                    .zip(b.final_obs.par_chunks_mut(d))
-                    .with_min_len(MIN_CHUNK)
-                    .for_each(|(((slot, act), obs), fin)| slot.step(mode, act, obs, fin));
-            }),
+            Some(pool) if self.slots.len() > MIN_CHUNK => {
+                // The workers carry the caller's cancellation token; a caller
+                // inside an interrupt scope keeps polling (Ctrl-C) meanwhile.
+                let token = interrupt::token();
+                let slots = &mut self.slots;
+                let (obs, fin) = (&mut *b.obs, &mut *b.final_obs);
+                let mut work = || {
+                    slots
+                        .par_iter_mut()
+                        .zip(actions.par_chunks(a))
+                        .zip(obs.par_chunks_mut(d))
+                        .zip(fin.par_chunks_mut(d))
+                        .with_min_len(MIN_CHUNK)
+                        .for_each_init(
+                            || interrupt::TokenGuard::install(token.as_ref()),
+                            |_, (((slot, act), obs), fin)| slot.step(mode, act, obs, fin),
+                        );
+                };
+                if token.is_some() {
+                    let latch = interrupt::Latch::default();
+                    let done = &latch;
+                    pool.in_place_scope(move |s| {
+                        s.spawn(move |_| {
+                            let _set = done.set_on_drop();
+                            work();
+                        });
+                        interrupt::wait_polling(done);
+                    });
+                } else {
+                    pool.install(work);
+                }
+            }
             _ => {
                 for (((slot, act), obs), fin) in self
                     .slots

@@ -281,6 +281,7 @@ impl DormandPrince {
                 )));
             }
             steps += 1;
+            crate::interrupt::check()?;
 
             // Shorten the step to land exactly on t1 (avoiding a tiny remainder).
             let last = t + 1.01 * h >= t1;

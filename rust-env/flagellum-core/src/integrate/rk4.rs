@@ -66,6 +66,7 @@ impl Rk4 {
         y: &mut [f64],
         h: f64,
     ) -> Result<()> {
+        crate::interrupt::check()?;
         let half = 0.5 * h;
 
         sys.rhs(t, y, &mut self.k1)?;
