@@ -69,29 +69,28 @@ def test_sigint_stops_a_long_call_within_a_second(case: str) -> None:
         print("usable", flush=True)
         """
     )
-    child = subprocess.Popen(
+    with subprocess.Popen(
         [sys.executable, "-c", script],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-    )
-    try:
-        assert child.stdout is not None
-        line = child.stdout.readline()
-        assert line.strip() == "ready", line + child.stderr.read()
-        time.sleep(0.5)  # well inside the long call
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        line = child.stdout.readline()
-        latency = time.monotonic() - sent
-        assert line.startswith("interrupted"), line + child.stderr.read()
-        assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} s after SIGINT"
-        # read the rest through the same buffered reader (communicate() would skip
-        # what readline() already buffered)
-        out = child.stdout.read()
-        assert child.wait(timeout=60) == 0, child.stderr.read()
-        assert "usable" in out, child.stderr.read()
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+    ) as child:
+        try:
+            assert child.stdout is not None and child.stderr is not None
+            line = child.stdout.readline()
+            assert line.strip() == "ready", line + child.stderr.read()
+            time.sleep(0.5)  # well inside the long call
+            sent = time.monotonic()
+            child.send_signal(signal.SIGINT)
+            line = child.stdout.readline()
+            latency = time.monotonic() - sent
+            assert line.startswith("interrupted"), line + child.stderr.read()
+            assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} s after SIGINT"
+            # read the rest through the same buffered reader (communicate() would skip
+            # what readline() already buffered)
+            out = child.stdout.read()
+            assert child.wait(timeout=60) == 0, child.stderr.read()
+            assert "usable" in out, child.stderr.read()
+        finally:
+            if child.poll() is None:
+                child.kill()
