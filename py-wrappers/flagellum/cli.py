@@ -23,6 +23,7 @@ from .commands import cvs as _cvs
 from .commands import follow as _follow
 from .commands import joint_tracking
 from .commands import platform as _platform
+from .commands import soak as _soak
 from .commands import vessel as _vessel
 from .config import builtin_names
 from .gait import read_gait_csv
@@ -72,6 +73,7 @@ _PLUGINS: list[Callable[[Any], None]] = [
     _platform.register,
     _vessel.register,
     _baseline.register,
+    _soak.register,
 ]
 
 

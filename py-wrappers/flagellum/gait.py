@@ -9,6 +9,14 @@ import numpy as np
 from . import _core
 
 
+def _numeric_row(line: str) -> bool:
+    try:
+        [float(v) for v in line.split(",")]
+    except ValueError:
+        return False
+    return True
+
+
 def read_gait_csv(path: str | Path, n_joints: int, period: float | None = None) -> _core.Gait:
     """Reads a gait CSV (``#`` comments and one header row allowed) for a robot with ``n_joints``."""
     path = Path(path)
@@ -17,12 +25,18 @@ def read_gait_csv(path: str | Path, n_joints: int, period: float | None = None) 
     lines = [
         ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")
     ]
-    if lines and any(c.isalpha() for c in lines[0].replace("e", "").replace("E", "")):
-        lines = lines[1:]  # header row
+    if lines and not _numeric_row(lines[0]):
+        lines = lines[1:]  # header row (a row of numbers, NaN included, is data)
     try:
         rows = [[float(v) for v in ln.split(",")] for ln in lines]
     except ValueError as e:
         raise ValueError(f"invalid input `gait`: {path}: {e}") from None
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            if not np.isfinite(v):
+                raise ValueError(
+                    f"invalid input `gait`: {path}: data row {i}, column {j} is not finite ({v})"
+                )
     widths = {len(r) for r in rows}
     if len(widths) > 1:
         raise ValueError(

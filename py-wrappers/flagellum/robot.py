@@ -34,6 +34,17 @@ class SwimResult:
     trajectory: dict[str, np.ndarray]
 
 
+def _vector(name: str, x: Any, n: int | None = None) -> np.ndarray:
+    """A 1-D float64 input, else ``ValueError`` naming it (not numpy's TypeError)."""
+    a = np.asarray(x)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"invalid input `{name}`: expected real numbers, got dtype {a.dtype}")
+    if a.ndim != 1 or (n is not None and a.shape[0] != n):
+        want = f"({n},)" if n is not None else "a 1-D array"
+        raise ValueError(f"invalid input `{name}`: expected shape {want}, got {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 class Robot:
     """A simulated robot from a config (built-in name, file or dict) with overrides.
 
@@ -127,8 +138,8 @@ class Robot:
     ) -> np.ndarray:
         """Torque-driven dynamics: ``n_steps`` RK4 steps with the joint torques (N m) held."""
         return self.swimmer.step(
-            np.ascontiguousarray(state, dtype=np.float64),
-            np.ascontiguousarray(torque, dtype=np.float64),
+            _vector("state", state, self.swimmer.state_dim),
+            _vector("torque", torque, self.n_joints),
             n_steps,
             dt,
             t,
@@ -142,9 +153,15 @@ class Robot:
         Returns ``time`` (K+1,), ``state`` (K+1, state_dim), ``joint_power`` (K, N-1) and
         ``dissipated_power`` (K,) (W, at each interval's start).
         """
+        u = np.asarray(torques)
+        if u.dtype.kind not in "iuf" or u.ndim != 2:
+            raise ValueError(
+                f"invalid input `torques`: expected a real (K, {self.n_joints}) array, "
+                f"got shape {u.shape} of dtype {u.dtype}"
+            )
         return self.swimmer.rollout(
-            np.ascontiguousarray(state, dtype=np.float64),
-            np.ascontiguousarray(torques, dtype=np.float64),
+            _vector("state", state, self.swimmer.state_dim),
+            np.ascontiguousarray(u, dtype=np.float64),
             substeps,
             dt,
         )

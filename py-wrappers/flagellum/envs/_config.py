@@ -11,8 +11,10 @@ import json
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+import numpy as np
+
 from .. import _core
-from ..config import ConfigLike, load_config, parse_overrides, resolve_parameters
+from ..config import ConfigLike, load_config, parse_overrides, resolve_parameters, to_json
 
 #: The task fields a ``Swim`` environment accepts as keyword arguments, with their defaults.
 SWIM_DEFAULTS: dict[str, Any] = {
@@ -63,7 +65,7 @@ def swim_config(
     :data:`SWIM_DEFAULTS` (``None`` keeps the default).
     """
     cfg = _task_config("Swim", SWIM_DEFAULTS, robot, {}, robot_overrides, model, task)
-    return json.dumps(cfg, allow_nan=True), cfg["robot"]
+    return to_json(cfg, _core.SwimEnv), cfg["robot"]
 
 
 def link_radii(robot_cfg: Mapping[str, Any]) -> list[float]:
@@ -112,5 +114,14 @@ def path_config(
     cfg = _task_config(name, path_defaults(scene), robot, overrides, robot_overrides, model, task)
     if scene == "vessel_navigation":
         cfg.setdefault("vessel", {})
-    cfg["max_episode_steps"] = int(max_episode_steps or 0)
-    return json.dumps(cfg, allow_nan=True), cfg["robot"]
+    cfg["max_episode_steps"] = _count("max_episode_steps", max_episode_steps or 0)
+    return to_json(cfg, lambda text: _core.PathEnv(text, scene)), cfg["robot"]
+
+
+def _count(name: str, value: Any) -> int:
+    """A non-negative integer argument (Python or numpy), else ``ValueError`` naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"invalid config field `{name}`: expected an integer >= 0, got {value!r}")
+    if value < 0:
+        raise ValueError(f"invalid config field `{name}`: must be an integer >= 0, got {value}")
+    return int(value)

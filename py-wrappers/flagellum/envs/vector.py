@@ -38,6 +38,38 @@ def default_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Most worker threads a batch accepts: more than this many per usable core only adds overhead.
+MAX_THREADS_PER_CORE = 4
+
+
+def check_count(name: str, value: Any, lo: int, hi: int) -> int:
+    """An integer argument (Python or numpy) in [lo, hi], else ``ValueError`` naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"invalid input `{name}`: expected an integer, got {value!r:.60}")
+    if not lo <= value <= hi:
+        raise ValueError(f"invalid input `{name}`: must be an integer in [{lo}, {hi}], got {value}")
+    return int(value)
+
+
+def check_actions(actions: Any, num_envs: int, action_dim: int) -> np.ndarray:
+    """The actions of a batch step as a contiguous float32 (M, d) array.
+
+    Accepts only shape (M, d) (or (M,) when d = 1) of a real numeric dtype (integer or
+    float); a transposed (d, M) or flat (M*d,) array, strings, complex, boolean and object
+    arrays raise ``ValueError`` rather than being silently reshaped or parsed."""
+    a = np.asarray(actions)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(
+            f"invalid input `actions`: expected a real numeric array (integer or float), "
+            f"got dtype {a.dtype}"
+        )
+    m, d = num_envs, action_dim
+    if not (a.shape == (m, d) or (d == 1 and a.shape == (m,))):
+        allowed = f"({m}, {d})" + (f" or ({m},)" if d == 1 else "")
+        raise ValueError(f"invalid input `actions`: expected shape {allowed}, got {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float32).reshape(m, d)
+
+
 class NativeBatch:
     """A Rust batch with its numpy buffers (written in place by every call).
 
@@ -51,7 +83,11 @@ class NativeBatch:
     def __init__(
         self, native: NativeFactory, config_json: str, num_envs: int, threads: int, autoreset: str
     ) -> None:
-        self.native = native(config_json, int(num_envs), int(threads), autoreset)
+        cap = MAX_THREADS_PER_CORE * default_threads()
+        num_envs = check_count("num_envs", num_envs, 1, 1 << 20)
+        threads = check_count("threads", threads, 1, cap)
+        self.native = native(config_json, num_envs, threads, autoreset)
+        self.threads = threads
         m, d = self.native.num_envs, self.native.obs_dim
         self.num_envs, self.obs_dim, self.action_dim = m, d, self.native.action_dim
         k = self.native.n_info
@@ -81,8 +117,7 @@ class NativeBatch:
 
     def step(self, actions: np.ndarray) -> None:
         """Steps every env (actions (M, action_dim) float32); the GIL is released."""
-        a = np.ascontiguousarray(actions, dtype=np.float32).reshape(self.num_envs, self.action_dim)
-        self.native.step(a, self._buffers)
+        self.native.step(check_actions(actions, self.num_envs, self.action_dim), self._buffers)
 
 
 def typed_info_arrays(
@@ -148,8 +183,9 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             raise ValueError(
                 f"invalid input `autoreset_mode`: must be NEXT_STEP or SAME_STEP, got {mode!r}"
             )
-        self.threads = default_threads() if threads is None else int(threads)
-        self._batch = NativeBatch(native, config_json, num_envs, self.threads, _MODES[mode])
+        threads = default_threads() if threads is None else threads
+        self._batch = NativeBatch(native, config_json, num_envs, threads, _MODES[mode])
+        self.threads = self._batch.threads
         self.num_envs = self._batch.num_envs
         self.metadata = {"autoreset_mode": mode, **metadata}
         self.copy = bool(copy)
@@ -205,7 +241,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         b = self._batch
-        b.step(np.asarray(actions, dtype=np.float32))
+        b.step(actions)
         infos = self._info_arrays(b.info)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and b.final_mask.any():
             idx = np.flatnonzero(b.final_mask)

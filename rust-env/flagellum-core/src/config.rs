@@ -281,6 +281,107 @@ fn list_or(
 /// Largest number of links accepted (keeps dense solves reasonable).
 pub const MAX_LINKS: usize = 256;
 
+/// Plausibility bounds of a robot config (the thesis's robots are 10-100 mm links of
+/// 0.1-12.5 mm radius; these bounds leave three or more decades around them). A value
+/// outside is refused with [`Error::InvalidConfig`] naming the field and the bound.
+pub mod bounds {
+    /// Link length (m): [1e-6, 10].
+    pub const LENGTH: (f64, f64) = (1e-6, 10.0);
+    /// Link radius (m): [1e-7, 1], and below the link's length.
+    pub const RADIUS: (f64, f64) = (1e-7, 1.0);
+    /// Link mass (kg): [0, 1e3].
+    pub const MASS: (f64, f64) = (0.0, 1e3);
+    /// Fluid viscosity (Pa s): [1e-6, 1e4] (air to bitumen).
+    pub const VISCOSITY: (f64, f64) = (1e-6, 1e4);
+    /// Fluid density (kg/m^3): [0.1, 2e4].
+    pub const DENSITY: (f64, f64) = (0.1, 2e4);
+    /// Waveform amplitude c0' relative to the body length: at most 1.
+    pub const AMPLITUDE_PER_BODY: f64 = 1.0;
+    /// Waveform wavelength (m): at most 100 body lengths.
+    pub const WAVELENGTH_PER_BODY: f64 = 100.0;
+    /// Beat frequency (Hz): [1e-4, 1e3].
+    pub const FREQUENCY: (f64, f64) = (1e-4, 1e3);
+}
+
+impl RobotConfig {
+    /// The plausibility bounds of [`bounds`] on the scalar and per-link fields.
+    fn check_plausible(&self) -> Result<()> {
+        use crate::error::{fmt_num, require_in_range};
+        let b = &self.body;
+        require_in_range(
+            "fluid.viscosity",
+            self.fluid.viscosity,
+            bounds::VISCOSITY.0,
+            bounds::VISCOSITY.1,
+        )?;
+        require_in_range(
+            "fluid.density",
+            self.fluid.density,
+            bounds::DENSITY.0,
+            bounds::DENSITY.1,
+        )?;
+        let (l, r, m) = (bounds::LENGTH, bounds::RADIUS, bounds::MASS);
+        require_in_range("body.length", b.length, l.0, l.1)?;
+        require_in_range("body.radius", b.radius, r.0, r.1)?;
+        require_in_range("body.mass", b.mass, m.0, m.1)?;
+        for (f, v, (lo, hi)) in [
+            ("body.head_length", b.head_length, l),
+            ("body.head_radius", b.head_radius, r),
+            ("body.head_mass", b.head_mass, m),
+        ] {
+            if let Some(v) = v {
+                require_in_range(f, v, lo, hi)?;
+            }
+        }
+        for (f, v, (lo, hi)) in [
+            ("body.lengths", &b.lengths, l),
+            ("body.radii", &b.radii, r),
+            ("body.masses", &b.masses, m),
+        ] {
+            for (i, x) in v.iter().flatten().enumerate() {
+                require_in_range(&format!("{f}[{i}]"), *x, lo, hi)?;
+            }
+        }
+        let n = b.n_links.clamp(2, MAX_LINKS);
+        let body_length = match &b.lengths {
+            Some(v) => v.iter().sum::<f64>(),
+            None => (n - 1) as f64 * b.length + b.head_length.unwrap_or(b.length),
+        };
+        let w = &self.waveform;
+        let amp_max = bounds::AMPLITUDE_PER_BODY * body_length;
+        if w.amplitude.is_finite() && w.amplitude > amp_max {
+            return Err(Error::config(
+                "waveform.amplitude",
+                format!(
+                    "must be at most {} x the body length = {} m, got {}",
+                    bounds::AMPLITUDE_PER_BODY,
+                    fmt_num(amp_max),
+                    fmt_num(w.amplitude)
+                ),
+            ));
+        }
+        let wl_max = bounds::WAVELENGTH_PER_BODY * body_length;
+        if w.wavelength.is_finite() && w.wavelength > wl_max {
+            return Err(Error::config(
+                "waveform.wavelength",
+                format!(
+                    "must be at most {} body lengths = {} m, got {}",
+                    bounds::WAVELENGTH_PER_BODY,
+                    fmt_num(wl_max),
+                    fmt_num(w.wavelength)
+                ),
+            ));
+        }
+        require_in_range(
+            "waveform.frequency",
+            w.frequency,
+            bounds::FREQUENCY.0,
+            bounds::FREQUENCY.1,
+        )?;
+        Ok(())
+    }
+}
+
 impl RobotConfig {
     /// Parses a config from TOML text; errors name the field's dotted path.
     pub fn from_toml(text: &str) -> Result<RobotConfig> {
@@ -317,6 +418,7 @@ impl RobotConfig {
             return Err(Error::config("sim.dt", "must be > 0"));
         }
         self.waveform.validate("waveform")?;
+        self.check_plausible()?;
 
         require_positive("body.length", b.length)?;
         require_positive("body.radius", b.radius)?;

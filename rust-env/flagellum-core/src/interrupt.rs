@@ -236,7 +236,10 @@ pub fn check_prescribed(opts: &crate::sim::RunOptions, period: f64, n_links: usi
     if !(period.is_finite() && period > 0.0) {
         return Err(Error::input(
             "reference",
-            format!("its period must be a finite number > 0, got {}", fmt_num(period)),
+            format!(
+                "its period must be a finite number > 0, got {}",
+                fmt_num(period)
+            ),
         ));
     }
     for (field, v) in [
@@ -328,7 +331,10 @@ mod tests {
         );
         assert_eq!(r, Err(Error::Interrupted));
         assert!(cancelled);
-        assert!(run_checks(4 * POLL_EVERY as usize).is_ok(), "outside the scope");
+        assert!(
+            run_checks(4 * POLL_EVERY as usize).is_ok(),
+            "outside the scope"
+        );
         let (r, cancelled) = with_poll(|| false, || run_checks(4 * POLL_EVERY as usize));
         assert!(r.is_ok() && !cancelled, "the next scope starts fresh");
     }

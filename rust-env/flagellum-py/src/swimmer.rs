@@ -42,7 +42,9 @@ fn count_arg(name: &str, v: &Bound<'_, PyAny>, min: i64) -> PyResult<u64> {
         Ok(n) if n >= min && !v.is_instance_of::<pyo3::types::PyBool>() => Ok(n as u64),
         _ => Err(PyValueError::new_err(format!(
             "invalid input `{name}`: must be an integer >= {min}, got {}",
-            v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into())
+            v.repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| "?".into())
         ))),
     }
 }

@@ -137,6 +137,15 @@ impl PyGait {
             )));
         }
         let flat: Vec<f64> = angles.as_array().iter().copied().collect();
+        // Plausibility: a joint bent by more than pi folds the chain through itself.
+        if let Some(i) = flat.iter().position(|a| !(a.abs() <= std::f64::consts::PI)) {
+            return Err(PyValueError::new_err(format!(
+                "invalid input `gait.angles[{}, {}]`: joint angles must be finite and in [-pi, pi] rad, got {}",
+                i / cols.max(1),
+                i % cols.max(1),
+                flagellum_core::error::fmt_num(flat[i])
+            )));
+        }
         let inner = GaitTable::new(times.as_slice()?, &flat, cols, period).py()?;
         Ok(PyGait { inner })
     }

@@ -95,7 +95,12 @@ fn refuse_unphysical(p: &CvsParams, s: &BeatSamples) -> Result<()> {
         ));
     }
     // Tolerance: an RK4 sample may dip a hair below zero where a valve closes.
-    for (k, name) in [(1, "left atrial"), (2, "descending-aorta"), (3, "ascending-aorta"), (5, "carotid")] {
+    for (k, name) in [
+        (1, "left atrial"),
+        (2, "descending-aorta"),
+        (3, "ascending-aorta"),
+        (5, "carotid"),
+    ] {
         if k == 5 && !p.carotid {
             continue;
         }

@@ -189,10 +189,7 @@ impl CvsParams {
         }
         self.shapes.validate("shapes")?;
         let s = &self.initial;
-        for (name, v) in [
-            ("initial.f", s.f),
-            ("initial.lcf", s.lcf),
-        ] {
+        for (name, v) in [("initial.f", s.f), ("initial.lcf", s.lcf)] {
             require_in_range(name, v, -1e4, 1e4)?;
         }
         // Volumes and pressures of a physical state are not negative.

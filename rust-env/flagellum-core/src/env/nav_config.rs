@@ -317,7 +317,17 @@ impl PathFollowingConfig {
                 }
             }
         }
-        require_positive("control_dt", self.control_dt)?;
+        require_in_range("control_dt", self.control_dt, 1e-3, 600.0)?;
+        if self.inner_dt.is_finite() && self.inner_dt > self.control_dt {
+            return Err(Error::config(
+                "inner_dt",
+                format!(
+                    "must not exceed control_dt = {} s, got {} (lower inner_dt with control_dt)",
+                    crate::error::fmt_num(self.control_dt),
+                    crate::error::fmt_num(self.inner_dt)
+                ),
+            ));
+        }
         require_in_range("inner_dt", self.inner_dt, 1e-6, self.control_dt)?;
         if self.control_dt / self.inner_dt > 100_000.0 {
             return Err(Error::config(

@@ -115,7 +115,8 @@ impl SwimConfig {
                 "the torque action mode needs every joint actuated",
             ));
         }
-        require_positive("control_dt", self.control_dt)?;
+        crate::error::require_in_range("control_dt", self.control_dt, 1e-4, 60.0)?;
+        crate::error::require_in_range("max_torque", self.max_torque, 1e-12, 1e3)?;
         if self.frame_skip == 0 || self.frame_skip > 100_000 {
             return Err(Error::config(
                 "frame_skip",
