@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .config import apply_override, parse_overrides
+from .config import apply_override, parse_overrides, to_json
 
 ELASTANCES = ("stergiopulos", "atilio", "sheffer", "mittag-leffler")
 METHODS = ("rk4", "dormand_prince")
@@ -99,7 +99,12 @@ def settled_beat(
     (step cap ``dt_max``). Bad values raise ``ValueError`` naming the field."""
     p = build_params(params)
     numerics = {"method": method, "dt_max": dt_max, "rtol": rtol, "atol": atol, "beats": beats}
-    d = _core.cvs_settled_beat(json.dumps(p), json.dumps(numerics))
+    # A NaN is reported with the field's range: the validators run a two-beat check.
+    short = to_json({"beats": 2})
+    d = _core.cvs_settled_beat(
+        to_json(p, lambda j: _core.cvs_settled_beat(j, short)),
+        to_json(numerics, lambda j: _core.cvs_settled_beat("{}", j), "numerics"),
+    )
     return SettledBeat(
         indices=dict(d["indices"]),
         previous=dict(d["previous"]),
@@ -141,7 +146,9 @@ def platform_beat(
     p = build_params(params)
     numerics = {"method": "rk4", "dt_max": dt_max, "beats": beats}
     d = _core.cvs_platform_beat(
-        json.dumps(p), json.dumps(dict(platform or {})), json.dumps(numerics)
+        to_json(p),
+        to_json(dict(platform or {}), None, "platform"),
+        to_json(numerics, None, "numerics"),
     )
     return PlatformBeat(
         indices=dict(d["indices"]),
@@ -159,7 +166,7 @@ def normalized_elastance(
 ) -> np.ndarray:
     """Normalized elastance E_n(t_n) of ``kind`` (one of ``ELASTANCES``) at ``t_n >= 0``."""
     t = np.ascontiguousarray(t_n, dtype=np.float64).ravel()
-    return _core.cvs_normalized_elastance(kind, t, json.dumps(dict(shapes or {})))
+    return _core.cvs_normalized_elastance(kind, t, to_json(dict(shapes or {}), None, "shapes"))
 
 
 def espvr_fit(points: Iterable[tuple[float, float]]) -> tuple[float, float]:

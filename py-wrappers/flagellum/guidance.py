@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .config import to_json
 from .robot import Robot
 
 NestedController = _core.NestedController
@@ -115,16 +116,16 @@ def follow(
     Figure 4.11. ``metrics["electrical_energy"]`` is then the motors' energy (J; None without
     motors)."""
     if controller is None:
-        return _core.follow(json.dumps(robot.config), json.dumps(dict(config or {})))
+        return _core.follow(to_json(robot.config), to_json(dict(config or {})))
     if actuator is None:
         actuator = "torque" if controller == "pfl" else "dc"
     return _core.follow(
-        json.dumps(robot.config),
-        json.dumps(dict(config or {})),
+        to_json(robot.config),
+        to_json(dict(config or {})),
         controller,
-        json.dumps(dict(gains or {})),
+        to_json(dict(gains or {})),
         actuator,
-        json.dumps(dict(actuator_params or {})),
+        to_json(dict(actuator_params or {})),
         ts,
     )
 
@@ -132,7 +133,7 @@ def follow(
 def trial(robot: Robot, config: Mapping[str, Any]) -> dict[str, np.ndarray]:
     """A turning (``kind="phi_t"``) or heading (``kind="theta_ref"``) trial: the schedule's
     rows are ``[t_start, t_end, value]`` (s, s, rad). Returns the time series."""
-    return _core.trial(json.dumps(robot.config), json.dumps(dict(config)))
+    return _core.trial(to_json(robot.config), to_json(dict(config)))
 
 
 def plot_follow(result: Mapping[str, Any], filename: str | Path, title: str = "") -> None:

@@ -12,13 +12,13 @@ electrical, [6.1]), ``mean_speed`` and ``forward_speed`` (m/s).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import _core
+from .config import to_json
 from .robot import Robot
 
 CONTROLLERS = ("pid", "pdmu", "pfl")
@@ -62,12 +62,12 @@ def track_joints(
         )
     ref = reference if reference is not None else robot.waveform()
     trace, summary = _core.run_joint_tracking(
-        json.dumps(robot.config),
+        to_json(robot.config),
         ref,
         controller,
-        json.dumps(gains or {}),
+        to_json(gains or {}),
         actuator,
-        json.dumps(actuator_params or {}),
+        to_json(actuator_params or {}),
         duration=duration,
         ts=ts,
         dt=ts if dt is None else dt,

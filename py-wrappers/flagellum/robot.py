@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .config import ConfigLike, apply_override, load_config, resolve_parameters
+from .config import ConfigLike, apply_override, load_config, resolve_parameters, to_json
 
 WAVE_SHAPES = ("harmonic", "linear", "quadratic", "fractional")
 
@@ -36,7 +36,10 @@ class SwimResult:
 
 def _vector(name: str, x: Any, n: int | None = None) -> np.ndarray:
     """A 1-D float64 input, else ``ValueError`` naming it (not numpy's TypeError)."""
-    a = np.asarray(x)
+    try:
+        a = np.asarray(x)
+    except (ValueError, TypeError) as e:
+        raise ValueError(f"invalid input `{name}`: expected a 1-D array of numbers ({e})") from None
     if a.dtype.kind not in "iuf":
         raise ValueError(f"invalid input `{name}`: expected real numbers, got dtype {a.dtype}")
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
@@ -83,19 +86,31 @@ class Robot:
         for key, value in overrides.items():
             apply_override(params, key, value)
         return _core.Waveform(
-            json.dumps(params), np.asarray(self.links["length"], dtype=np.float64)
+            to_json(params, None, "waveform"), np.asarray(self.links["length"], dtype=np.float64)
         )
 
     def gait(
         self, times: np.ndarray, angles: np.ndarray, period: float | None = None
     ) -> _core.Gait:
         """A periodic gait table: ``times`` (T,), ``angles`` (T, N-1) in rad."""
-        angles = np.ascontiguousarray(angles, dtype=np.float64)
-        if angles.ndim != 2 or angles.shape[1] != self.n_joints:
+        try:
+            a = np.asarray(angles)
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"invalid input `gait.angles`: expected a 2-D array ({e})") from None
+        if a.dtype.kind not in "iuf" or a.ndim != 2 or a.shape[1] != self.n_joints:
             raise ValueError(
-                f"invalid input `gait.angles`: expected shape (T, {self.n_joints}), got {angles.shape}"
+                f"invalid input `gait.angles`: expected a real (T, {self.n_joints}) array, "
+                f"got shape {a.shape} of dtype {a.dtype}"
             )
-        return _core.Gait(np.ascontiguousarray(times, dtype=np.float64), angles, period)
+        if period is not None:
+            if isinstance(period, (bool, np.bool_)) or not isinstance(
+                period, (int, float, np.integer, np.floating)
+            ):
+                raise ValueError(f"invalid input `gait.period`: expected a number, got {period!r}")
+            period = float(period)
+        return _core.Gait(
+            _vector("gait.times", times), np.ascontiguousarray(a, dtype=np.float64), period
+        )
 
     def swim(
         self,
