@@ -4,6 +4,8 @@
 #   make test   - lint, Rust tests (unit + physics invariants) and Python tests
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
+#   make soak   - reliability soak (SOAK_MINUTES, default 1): random and extreme actions on
+#                 every task and mode; fails on a NaN, a panic or RSS growth > 64 MB
 #   make build  - (re)build the Python extension into the project's virtual environment
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
 
@@ -12,7 +14,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
-.PHONY: build demo test test-rust test-py lint fmt bench clean
+.PHONY: build demo test test-rust test-py lint fmt bench soak clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +57,11 @@ test-py: build
 	if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; exit $$code
 
 test: lint test-rust test-py
+
+SOAK_MINUTES ?= 1
+
+soak: build
+	$(BIN)/flagellum soak --minutes $(SOAK_MINUTES) --max-rss-growth-mb 64
 
 bench:
 	$(CARGO) bench -p flagellum-core --bench step --bench env

@@ -38,6 +38,7 @@ class CaseStats:
     steps: int = 0
     calls: int = 0
     episodes: int = 0
+    resets: int = 0
     nonfinite: int = 0
     errors: int = 0
     panics: int = 0
@@ -52,6 +53,7 @@ class SoakReport:
     env_steps: int = 0
     calls: int = 0
     episodes: int = 0
+    resets: int = 0
     nonfinite: int = 0
     errors: int = 0
     panics: int = 0
@@ -101,9 +103,12 @@ def _step_case(case: _Case, rng: np.random.Generator, seconds: float) -> None:
         if case.env is None:
             case.env = case.make()
             obs = case._reset(rng)
+            s.resets += 1
             s.nonfinite += int(not np.all(np.isfinite(obs)))
         space = case.env.action_space
-        while time.monotonic() < end:
+        first = True
+        while first or time.monotonic() < end:
+            first = False
             a = _actions(rng, space.shape, case.k)
             case.k += 1
             for _ in range(int(rng.integers(1, 8))):
@@ -117,8 +122,10 @@ def _step_case(case: _Case, rng: np.random.Generator, seconds: float) -> None:
                 s.episodes += int(np.sum(done))
                 if not case.batch and bool(done):
                     case._reset(rng)
+                    s.resets += 1
             if rng.random() < 0.05:
                 case._reset(rng)
+                s.resets += 1
     except (KeyboardInterrupt, SystemExit):
         raise
     except BaseException as e:  # PyO3's PanicException derives from BaseException
@@ -212,6 +219,7 @@ def soak(
         rep.env_steps += c.stats.steps
         rep.calls += c.stats.calls
         rep.episodes += c.stats.episodes
+        rep.resets += c.stats.resets
         rep.nonfinite += c.stats.nonfinite
         rep.errors += c.stats.errors
         rep.panics += c.stats.panics
@@ -261,15 +269,16 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(
             f"soak {rep.minutes:g} min: {rep.env_steps} env-steps in {rep.calls} calls, "
-            f"{rep.episodes} episodes; non-finite {rep.nonfinite}, errors {rep.errors}, "
+            f"{rep.episodes} episodes ended, {rep.resets} resets; non-finite {rep.nonfinite}, errors {rep.errors}, "
             f"panics {rep.panics}; RSS {rep.rss_start_mb:.1f} -> {rep.rss_end_mb:.1f} MB "
             f"(max {rep.rss_max_mb:.1f}, bound +{args.max_rss_growth_mb:g} MB)"
         )
-        print("| case | env-steps | episodes | non-finite | errors | panics |")
-        print("| --- | ---: | ---: | ---: | ---: | ---: |")
+        print("| case | env-steps | episodes ended | resets | non-finite | errors | panics |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
         for name, c in rep.cases.items():
             print(
-                f"| {name} | {c.steps} | {c.episodes} | {c.nonfinite} | {c.errors} | {c.panics} |"
+                f"| {name} | {c.steps} | {c.episodes} | {c.resets} | {c.nonfinite} | {c.errors} "
+                f"| {c.panics} |"
             )
             if c.last_error:
                 print(f"|   last error: {c.last_error} |")
