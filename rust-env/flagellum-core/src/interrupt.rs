@@ -295,7 +295,7 @@ pub fn check_prescribed(opts: &crate::sim::RunOptions, period: f64, n_links: usi
         }
         let sample_dt = period / spp.max(1.0);
         let steps = total * (sample_dt / dt).ceil().max(1.0);
-        if !(steps <= MAX_PRESCRIBED_STEPS) {
+        if steps.is_nan() || steps > MAX_PRESCRIBED_STEPS {
             return Err(Error::input(
                 "periods",
                 format!(

@@ -39,17 +39,23 @@ fn ipmc_robot_run<'py>(
             )));
         }
     };
+    flagellum_core::interrupt::check_work("duration", duration / ts, "duration / ts").py()?;
     // The ideal case runs the PID only to get the sample times and references.
-    let tr = track_robot(&r, &c.unwrap_or(IpmcController::thesis_pid()), &opts).py()?;
-    let series: Vec<Vec<f64>> = tr
-        .iter()
-        .map(|t| match c {
-            Some(_) => t.output.clone(),
-            None => t.reference.clone(),
-        })
-        .collect();
-    let g = gait_from_deflections(&tr[0].time, &series, r.link_length, r.period(), 200).py()?;
-    let s = swim_gait(&g, swim_periods, swim_dt).py()?;
+    let ideal = c.is_none();
+    let pid = c.unwrap_or(IpmcController::thesis_pid());
+    let (tr, s) = crate::interrupt::detach(py, || {
+        let tr = track_robot(&r, &pid, &opts)?;
+        let series: Vec<Vec<f64>> = tr
+            .iter()
+            .map(|t| match ideal {
+                false => t.output.clone(),
+                true => t.reference.clone(),
+            })
+            .collect();
+        let g = gait_from_deflections(&tr[0].time, &series, r.link_length, r.period(), 200)?;
+        let s = swim_gait(&g, swim_periods, swim_dt)?;
+        Ok((tr, s))
+    })?;
     let d = PyDict::new(py);
     let (iae, itae): (Vec<f64>, Vec<f64>) = if c.is_some() {
         tr.iter().map(|t| (t.iae, t.itae)).unzip()

@@ -138,7 +138,10 @@ impl PyGait {
         }
         let flat: Vec<f64> = angles.as_array().iter().copied().collect();
         // Plausibility: a joint bent by more than pi folds the chain through itself.
-        if let Some(i) = flat.iter().position(|a| !(a.abs() <= std::f64::consts::PI)) {
+        if let Some(i) = flat
+            .iter()
+            .position(|a| a.is_nan() || a.abs() > std::f64::consts::PI)
+        {
             return Err(PyValueError::new_err(format!(
                 "invalid input `gait.angles[{}, {}]`: joint angles must be finite and in [-pi, pi] rad, got {}",
                 i / cols.max(1),

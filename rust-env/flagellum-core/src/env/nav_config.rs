@@ -329,6 +329,11 @@ impl PathFollowingConfig {
             ));
         }
         require_in_range("inner_dt", self.inner_dt, 1e-6, self.control_dt)?;
+        crate::interrupt::check_work(
+            "control_dt",
+            self.control_dt / self.robot.sim.dt,
+            "one decision (control_dt / robot.sim.dt)",
+        )?;
         if self.control_dt / self.inner_dt > 100_000.0 {
             return Err(Error::config(
                 "inner_dt",
