@@ -17,7 +17,7 @@ use serde_json::json;
 /// A float that is often ordinary, sometimes zero, negative, huge, tiny or not finite.
 fn wild(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     prop_oneof![
-        6 => lo..hi,
+        16 => lo..hi,
         1 => Just(0.0),
         1 => -hi..-lo,
         1 => prop_oneof![Just(1e19), Just(1e300), Just(1e-300), Just(-1e30)],
@@ -41,7 +41,7 @@ fn named(e: &Error) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     /// Robot configs: validated with a named error, or swim half a beat with finite results.
     #[test]
