@@ -38,7 +38,7 @@ CASES = {
     "single_env_frame_skip": (
         "import numpy as np, gymnasium as gym, flagellum.envs\n"
         "e = gym.make('flagellum/Swim-v0', frame_skip=100000, robot='six_link')\ne.reset(seed=0)",
-        "e.step(e.action_space.sample())",
+        "for _ in range(100): e.step(e.action_space.sample())",  # each step ~0.6 s of Rust
         "e.reset(seed=1)",
     ),
     "cvs_small_step": (
