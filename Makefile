@@ -6,6 +6,8 @@
 #                 CPU; bounded by a 30 min timeout), outside `make test`; .ci/run runs both
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
+#   make soak   - reliability soak (SOAK_MINUTES, default 1): random and extreme actions on
+#                 every task and mode; fails on a NaN, a panic or RSS growth > 64 MB
 #   make build  - (re)build the Python extension into the project's virtual environment
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
 
@@ -14,7 +16,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
-.PHONY: build demo test test-rust test-py test-thesis lint fmt bench clean
+.PHONY: build demo test test-rust test-py test-thesis lint fmt bench soak clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +64,10 @@ test: lint test-rust test-py
 # samples). `timeout` fails the step if it hangs or slows down past 30 min.
 test-thesis:
 	timeout 1800 $(CARGO) test -p flagellum-core --release --test guidance_torque -- --ignored thesis
+SOAK_MINUTES ?= 1
+
+soak: build
+	$(BIN)/flagellum soak --minutes $(SOAK_MINUTES) --max-rss-growth-mb 64
 
 bench:
 	$(CARGO) bench -p flagellum-core --bench step --bench env

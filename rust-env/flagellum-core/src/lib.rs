@@ -19,6 +19,7 @@ pub mod fluid;
 pub mod fractional;
 pub mod guidance;
 pub mod integrate;
+pub mod interrupt;
 pub mod joint_control;
 pub mod sim;
 pub mod swimmer;

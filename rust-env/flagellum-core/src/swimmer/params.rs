@@ -110,6 +110,7 @@ impl RobotConfig {
             return Err(Error::config("sim.dt", "must be > 0"));
         }
         self.waveform.validate("waveform")?;
+        self.check_plausible()?;
 
         require_positive("body.length", b.length)?;
         require_positive("body.radius", b.radius)?;
