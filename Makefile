@@ -5,6 +5,8 @@
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
 #   make build  - (re)build the Python extension into the project's virtual environment
+#   make test-rllib - Ray RLlib on a local two-node Ray cluster, in ./.venv-rllib (Ray pins
+#                 its own gymnasium); needs root for the loopback-only network namespace
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
 
 PYTHON ?= python3
@@ -12,7 +14,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
-.PHONY: build demo test test-rust test-py lint fmt bench clean
+.PHONY: build demo test test-rust test-py lint fmt bench clean rllib-venv test-rllib
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -59,5 +61,26 @@ test: lint test-rust test-py
 bench:
 	$(CARGO) bench -p flagellum-core --bench step --bench env
 
+# Ray RLlib pins gymnasium (1.2.2 for Ray 2.60/2.61) while .venv tests the latest: RLlib gets
+# a second environment. Its tests run in a network namespace with only loopback up (Ray
+# binds every interface otherwise); the cluster test starts a head and a worker node.
+RLLIB_VENV := .venv-rllib
+RLLIB_BIN  := $(RLLIB_VENV)/bin
+
+$(RLLIB_BIN)/python:
+	$(PYTHON) -m venv $(RLLIB_VENV)
+	$(RLLIB_BIN)/pip install --quiet --upgrade pip
+
+rllib-venv: $(RLLIB_BIN)/python
+	$(RLLIB_BIN)/pip install --quiet -e ".[test,rllib]"
+
+# The RLlib tests, then the env tests again under RLlib's gymnasium.
+test-rllib: rllib-venv
+	unshare --net bash -c 'ip link set lo up && $(RLLIB_BIN)/pytest -m rllib tests/test_rllib.py'; \
+	code=$$?; if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; \
+	[ $$code -eq 0 ] || exit $$code; \
+	$(RLLIB_BIN)/pytest -q tests/test_envs.py tests/test_path_vector.py tests/test_vector_conveniences.py; \
+	code=$$?; if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; exit $$code
+
 clean:
-	rm -rf $(VENV) target
+	rm -rf $(VENV) $(RLLIB_VENV) target

@@ -188,7 +188,7 @@ def test_copy_flag_and_bad_arguments():
     with pytest.raises(ValueError, match="autoreset_mode"):
         PathFollowingVectorEnv(autoreset_mode=AutoresetMode.DISABLED)
     with pytest.raises(ValueError, match="render_mode"):
-        PathFollowingVectorEnv(render_mode="rgb_array")
+        PathFollowingVectorEnv(render_mode="human")
 
 
 def test_sb3_adapter_terminal_observation_and_time_limit_flag():

@@ -6,6 +6,11 @@ SB3's conventions: ``reset()`` returns only the observations; a finished environ
 is reset in the same step, its last observation is in ``infos[i]["terminal_observation"]``
 and ``infos[i]["TimeLimit.truncated"]`` says the time limit (not a termination) ended
 it; rewards are float32, ``dones`` bool.
+
+``get_attr``, ``set_attr`` and ``env_method`` reach the environments: env i is an
+:class:`EnvView` (its own link poses, and for the path tasks its waypoints; attributes set
+with ``set_attr`` are kept per env), which falls back to the attributes every env of the
+batch shares (spaces, ``config``, ``render_mode``).
 """
 
 from __future__ import annotations
@@ -31,11 +36,48 @@ from .swim import info_dict, observation_space
 from .vector import NativeBatch, NativeFactory, default_threads
 
 
+class EnvView:
+    """Environment ``index`` of a native batch, as ``get_attr``/``set_attr``/``env_method``
+    see it: its own state from Rust (:meth:`link_poses`), attributes set on it with
+    ``set_attr``, then the attributes the batch's environments share (looked up on the
+    adapter: ``observation_space``, ``action_space``, ``config``, ``render_mode``, ...)."""
+
+    def __init__(self, owner: NativeSB3VecEnv, index: int) -> None:
+        self._owner = owner
+        self.index = int(index)
+
+    def link_poses(self) -> np.ndarray:
+        """The links' (theta rad, x m, y m), shape (N, 3), the tail tip first."""
+        return np.asarray(self._owner._batch.native.link_poses(self.index), dtype=np.float64)
+
+    def __getattr__(self, name: str) -> Any:
+        # Only called for names not found on the view: the batch's shared attributes.
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self._owner, name)
+
+
+class PathEnvView(EnvView):
+    """Environment ``index`` of a path-task batch (see :class:`EnvView`)."""
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """The current episode's waypoints (m), shape (K+1, 2), the start first."""
+        return np.asarray(self._owner._batch.native.waypoints(self.index), dtype=np.float64)
+
+    @property
+    def body_length(self) -> float:
+        """Total chain length L (m)."""
+        return float(self._owner._batch.native.body_length)
+
+
 class NativeSB3VecEnv(VecEnv):
     """A native batch (same-step autoreset) seen by SB3 as a ``VecEnv``; the layer the
     tasks' adapters share. ``info_dict(values)`` turns one env's native info row into
     the single env's ``info`` dict.
     """
+
+    _view_class: ClassVar[type[EnvView]] = EnvView
 
     def __init__(
         self,
@@ -47,6 +89,7 @@ class NativeSB3VecEnv(VecEnv):
         info_dict: Callable[[np.ndarray], dict[str, Any]],
     ) -> None:
         self.render_mode = None
+        self._views: list[EnvView] = []
         self._info_dict = info_dict
         self._batch = NativeBatch(
             native,
@@ -57,6 +100,7 @@ class NativeSB3VecEnv(VecEnv):
         )
         act_space = spaces.Box(-1.0, 1.0, shape=(self._batch.action_dim,), dtype=np.float32)
         super().__init__(self._batch.num_envs, observation_space, act_space)
+        self._views = [self._view_class(self, i) for i in range(self.num_envs)]
         self._actions: np.ndarray | None = None
         self._started = False
 
@@ -103,21 +147,31 @@ class NativeSB3VecEnv(VecEnv):
     def close(self) -> None:
         """Nothing to release: the native batch is freed with the object."""
 
+    def _selected(self, indices: VecEnvIndices) -> list[EnvView]:
+        if not self._views:  # SB3's VecEnv.__init__ asks for render_mode before they exist
+            return [EnvView(self, i) for i in self._get_indices(indices)]
+        return [self._views[i] for i in self._get_indices(indices)]
+
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The adapter's attribute, once per selected environment (they share it)."""
-        value = getattr(self, attr_name)
-        return [value for _ in self._get_indices(indices)]
+        """Attribute ``attr_name`` of each selected environment (an :class:`EnvView`)."""
+        return [getattr(view, attr_name) for view in self._selected(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Sets an attribute of the adapter (shared by every environment)."""
-        setattr(self, attr_name, value)
+        """Sets ``attr_name`` on each selected environment's :class:`EnvView` (kept per
+        env; it does not reach the Rust state, and read-only ones such as ``waypoints``
+        raise ``AttributeError``)."""
+        for view in self._selected(indices):
+            setattr(view, attr_name, value)
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
     ) -> list[Any]:
-        """Calls a method of the adapter once per selected environment."""
-        method = getattr(self, method_name)
-        return [method(*method_args, **kwargs) for _ in self._get_indices(indices)]
+        """Calls method ``method_name`` of each selected environment (an :class:`EnvView`),
+        e.g. ``env_method("link_poses", indices=[0, 2])``."""
+        return [
+            getattr(view, method_name)(*method_args, **kwargs)
+            for view in self._selected(indices)
+        ]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         """No environment is wrapped by a gymnasium wrapper."""
@@ -161,6 +215,7 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
     """
 
     _scene: ClassVar[str] = "path_following"
+    _view_class: ClassVar[type[EnvView]] = PathEnvView
 
     def __init__(
         self,

@@ -115,6 +115,28 @@ def typed_info_arrays(
     return out
 
 
+def tile_frames(frames: Sequence[np.ndarray], columns: int | None = None) -> np.ndarray:
+    """One RGB frame with ``frames`` (equal (H, W, 3) uint8 images) in a grid of ``columns``
+    (default ``ceil(sqrt(n))``), row by row from the first, unused cells black."""
+    if len(frames) == 0:
+        raise ValueError("invalid input `frames`: expected at least one frame")
+    shape = np.shape(frames[0])
+    if any(np.shape(f) != shape for f in frames):
+        raise ValueError("invalid input `frames`: every frame must have the same shape")
+    n = len(frames)
+    cols = int(np.ceil(np.sqrt(n))) if columns is None else int(columns)
+    if cols < 1:
+        raise ValueError(f"invalid input `columns`: must be >= 1, got {columns}")
+    cols = min(cols, n)
+    rows = -(-n // cols)
+    h, w = shape[0], shape[1]
+    out = np.zeros((rows * h, cols * w, *shape[2:]), dtype=np.asarray(frames[0]).dtype)
+    for k, f in enumerate(frames):
+        r, c = divmod(k, cols)
+        out[r * h : (r + 1) * h, c * w : (c + 1) * w] = f
+    return out
+
+
 def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
     """Dict-of-arrays info of a ``Swim`` batch, typed like :class:`SwimEnv`'s info."""
     return typed_info_arrays(values, INFO_KEYS, _INT_KEYS, _BOOL_KEYS, FAILURES)
@@ -127,7 +149,9 @@ class NativeVectorEnv(gym.vector.VectorEnv):
     types the infos (:meth:`_info_arrays`). ``autoreset_mode`` is
     ``AutoresetMode.NEXT_STEP`` (default) or ``SAME_STEP`` (with ``final_obs`` and
     ``final_info`` in the infos); ``reset(seed=s)`` seeds env i with ``s + i`` (or give a
-    list of M seeds), exactly like M single environments; ``copy=True`` returns fresh
+    list of M seeds), exactly like M single environments (with ``seed_stride=k``:
+    ``s * k + i``, so batches reset with seeds s, s+1, ... get disjoint seeds when k >= M,
+    as RLlib's env runners do: runner w resets with the config's seed + w); ``copy=True`` returns fresh
     arrays from every call, ``copy=False`` the native buffers, overwritten by the next.
     """
 
@@ -160,10 +184,25 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._started = False
+        self.seed_stride = 1
+
+    def _set_seed_stride(self, seed_stride: int) -> None:
+        if isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)):
+            raise ValueError(f"invalid input `seed_stride`: must be an int, got {seed_stride!r}")
+        if seed_stride < 1:
+            raise ValueError(f"invalid input `seed_stride`: must be >= 1, got {seed_stride}")
+        self.seed_stride = int(seed_stride)
 
     def _info_arrays(self, values: np.ndarray) -> dict[str, np.ndarray]:
         """The task's dict-of-arrays info from a native info matrix."""
         raise NotImplementedError
+
+    @property
+    def min_chunk(self) -> int:
+        """Fewest robots a worker thread steps at once: a batch of at most this many
+        steps in the calling thread whatever ``threads`` says (8 for ``Swim``, 1 for the
+        path tasks)."""
+        return int(self._batch.native.min_chunk)
 
     @property
     def autoreset_mode(self) -> AutoresetMode:
@@ -179,14 +218,16 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Resets every environment; an int ``seed`` seeds env i with ``seed + i``."""
+        """Resets every environment; an int ``seed`` seeds env i with
+        ``seed * seed_stride + i`` (``seed + i`` by default)."""
         if seed is None:
             seeds = None
             if not self._started:
                 rng = np.random.default_rng()
                 seeds = [int(s) for s in rng.integers(0, 2**63, size=self.num_envs)]
         elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
+            base = int(seed) * self.seed_stride
+            seeds = [base + i for i in range(self.num_envs)]
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(int(seed))
         else:
             seeds = [int(s) for s in seed]
@@ -243,6 +284,12 @@ class SwimVectorEnv(NativeVectorEnv):
     i with ``s + i`` (or give a list of M seeds), exactly like M single environments.
     With ``copy=True`` (default) every call returns fresh arrays; ``copy=False`` returns
     the native buffers, overwritten by the next call.
+
+    ``threads`` (default: the cores this process may use) and small batches: a ``Swim``
+    step is tens of microseconds, so the robots are split into tasks of at least 8
+    (``min_chunk``); a batch of 8 or fewer steps in the calling thread whatever
+    ``threads`` says, and at most ``num_envs // 8`` threads are busy (16 envs keep two
+    cores busy; the benchmarks use 256-1024).
     """
 
     def __init__(
@@ -258,6 +305,7 @@ class SwimVectorEnv(NativeVectorEnv):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        seed_stride: int = 1,
         **task: Any,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
@@ -276,6 +324,7 @@ class SwimVectorEnv(NativeVectorEnv):
             observation_space(robot_cfg["body"]["n_links"]),
             {"render_modes": ["rgb_array"], "render_fps": 25},
         )
+        self._set_seed_stride(seed_stride)
         self.config = robot_cfg
         self.render_mode = render_mode
         self._lengths = np.asarray(
@@ -297,3 +346,8 @@ class SwimVectorEnv(NativeVectorEnv):
             draw_swimmer(self._batch.native.link_poses(i), self._lengths, self._radii, w, h)
             for i in range(self.num_envs)
         )
+
+    def render_tiled(self, columns: int | None = None) -> np.ndarray | None:
+        """``rgb_array``: every env's view in one frame (:func:`tile_frames`)."""
+        frames = self.render()
+        return None if frames is None else tile_frames(frames, columns)

@@ -301,6 +301,13 @@ batch_class!(
         ) -> PyResult<Bound<'py, PyArray2<f64>>> {
             poses(py, batch_env(&self.inner, i)?)
         }
+
+        /// Fewest environments a parallel task steps: a batch of at most this many
+        /// steps in the calling thread whatever `threads` says.
+        #[getter]
+        fn min_chunk(&self) -> usize {
+            self.inner.min_chunk()
+        }
     }
 );
 
@@ -322,6 +329,27 @@ batch_class!(
         /// The current episode's waypoints (m) of environment `i`, the start first.
         fn waypoints(&self, i: usize) -> PyResult<Vec<[f64; 2]>> {
             Ok(batch_env(&self.inner, i)?.waypoints())
+        }
+
+        /// Link poses (N, 3) (theta rad, x m, y m) of environment `i`, the tail tip first.
+        fn link_poses<'py>(
+            &mut self,
+            py: Python<'py>,
+            i: usize,
+        ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let env = self
+                .inner
+                .env_mut(i)
+                .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))?;
+            let rows: Vec<Vec<f64>> = env.link_poses().py()?.iter().map(|r| r.to_vec()).collect();
+            Ok(PyArray2::from_vec2(py, &rows)?)
+        }
+
+        /// Fewest environments a parallel task steps: a batch of at most this many
+        /// steps in the calling thread whatever `threads` says.
+        #[getter]
+        fn min_chunk(&self) -> usize {
+            self.inner.min_chunk()
         }
     }
 );

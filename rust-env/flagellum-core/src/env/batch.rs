@@ -22,10 +22,6 @@ use rayon::prelude::*;
 use super::swim::{SwimConfig, SwimEnv};
 use super::task::BatchTask;
 
-/// Fewest environments a parallel task steps (tens of microseconds of work):
-/// smaller batches step in the caller's thread, larger ones are split into
-/// tasks of at least this many, so a worker's wake-up never costs more than its work.
-const MIN_CHUNK: usize = 8;
 use crate::error::{Error, Result};
 
 /// When a finished environment of a batch is reset.
@@ -119,6 +115,8 @@ pub struct BatchEnv<E: BatchTask = SwimEnv> {
     obs_dim: usize,
     act_dim: usize,
     n_info: usize,
+    /// The task's [`BatchTask::min_chunk`].
+    min_chunk: usize,
 }
 
 impl BatchEnv<SwimEnv> {
@@ -157,6 +155,7 @@ impl<E: BatchTask> BatchEnv<E> {
             ));
         }
         let (obs_dim, act_dim, n_info) = (env.obs_dim(), env.action_dim(), env.n_info());
+        let min_chunk = env.min_chunk().max(1);
         let slot = Slot {
             env,
             pending_reset: false,
@@ -184,6 +183,7 @@ impl<E: BatchTask> BatchEnv<E> {
             obs_dim,
             act_dim,
             n_info,
+            min_chunk,
         })
     }
 
@@ -215,6 +215,19 @@ impl<E: BatchTask> BatchEnv<E> {
     /// Environment `i` (for rendering and inspection).
     pub fn env(&self, i: usize) -> Option<&E> {
         self.slots.get(i).map(|s| &s.env)
+    }
+
+    /// Environment `i`, mutably (for queries that refresh a cache, such as
+    /// the path tasks' link poses; stepping it directly bypasses the batch's
+    /// autoreset bookkeeping).
+    pub fn env_mut(&mut self, i: usize) -> Option<&mut E> {
+        self.slots.get_mut(i).map(|s| &mut s.env)
+    }
+
+    /// Fewest environments a parallel task steps ([`BatchTask::min_chunk`]):
+    /// a batch of at most this many steps in the caller's thread.
+    pub fn min_chunk(&self) -> usize {
+        self.min_chunk
     }
 
     fn check(&self, name: &str, len: usize, per_env: usize) -> Result<()> {
@@ -287,15 +300,15 @@ impl<E: BatchTask> BatchEnv<E> {
                 ),
             ));
         }
-        let (d, a, mode) = (self.obs_dim, self.act_dim, self.mode);
+        let (d, a, mode, chunk) = (self.obs_dim, self.act_dim, self.mode, self.min_chunk);
         match &self.pool {
-            Some(pool) if self.slots.len() > MIN_CHUNK => pool.install(|| {
+            Some(pool) if self.slots.len() > chunk => pool.install(|| {
                 self.slots
                     .par_iter_mut()
                     .zip(actions.par_chunks(a))
                     .zip(b.obs.par_chunks_mut(d))
                     .zip(b.final_obs.par_chunks_mut(d))
-                    .with_min_len(MIN_CHUNK)
+                    .with_min_len(chunk)
                     .for_each(|(((slot, act), obs), fin)| slot.step(mode, act, obs, fin));
             }),
             _ => {

@@ -27,6 +27,14 @@ pub trait BatchTask: Send + Clone {
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome>;
     /// The info values of the last step (or reset).
     fn info(&self) -> &[f64];
+    /// Fewest environments a parallel task of the batch steps: a batch of at
+    /// most this many steps in the caller's thread, a larger one is split into
+    /// tasks of at least this many, so a worker's wake-up (microseconds) never
+    /// costs more than its work. 8 by default (a `Swim` step is tens of
+    /// microseconds).
+    fn min_chunk(&self) -> usize {
+        8
+    }
 }
 
 impl BatchTask for SwimEnv {
@@ -88,6 +96,12 @@ impl BatchTask for PathEnv {
 
     fn info(&self) -> &[f64] {
         PathEnv::info(self)
+    }
+
+    /// A decision is milliseconds of swimming: every robot is worth a task, so
+    /// two robots already use two threads.
+    fn min_chunk(&self) -> usize {
+        1
     }
 }
 

@@ -1,0 +1,398 @@
+"""Ray RLlib (new API stack) on the native batch: PPO on the path tasks, on one machine or a
+cluster, and a Ray Tune sweep over training seeds and hyperparameters.
+
+Every env runner builds its environments with ``gymnasium.make_vec(..., vectorization_mode=
+VECTOR_ENTRY_POINT)``, i.e. one :class:`flagellum.envs.PathFollowingVectorEnv` per runner
+(all its robots step in one Rust call); its ``AutoresetMode.NEXT_STEP`` is the mode RLlib's
+``SingleAgentEnvRunner`` assumes. The episode metrics of the LOS baseline
+(``flagellum baseline``: success, waypoints reached, mean |cross-track|, time, dissipated
+energy) are logged for every finished episode by :class:`PathTaskMetrics`.
+
+Needs ``ray[rllib]`` and torch; Ray pins its own gymnasium (``make rllib-venv`` builds
+``.venv-rllib`` with them). Command line (the driver; ``--address`` joins a running cluster,
+see ``scripts/ray_local_cluster.sh`` and the README's "More than one machine")::
+
+    python -m flagellum.rllib train --env flagellum/VesselNavigation-v0 --address auto \\
+        --env-runners 2 --envs-per-runner 8 --iterations 20 --out runs/rllib_vessel
+    python -m flagellum.rllib tune --env flagellum/VesselNavigation-v0 --address auto \\
+        --seeds 0,1 --lr 1e-4,3e-4 --iterations 10 --out runs/rllib_tune
+
+Both print one JSON line per iteration (or trial) and write ``results.json`` to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+#: The tasks this module trains on, by short name.
+TASKS = {
+    "path": "flagellum/PathFollowing-v1",
+    "vessel": "flagellum/VesselNavigation-v0",
+}
+
+#: LOS-baseline episode metrics, logged as ``env_runners/<name>`` means.
+EPISODE_METRICS = (
+    "success",
+    "waypoints_reached",
+    "mean_abs_cross_track",
+    "episode_time",
+    "dissipated_energy",
+)
+
+
+def episode_metrics(infos: Sequence[Mapping[str, Any]]) -> dict[str, float]:
+    """The LOS baseline's episode metrics from an episode's infos (the reset's first).
+
+    ``success`` and ``waypoints_reached`` from the last info, ``mean_abs_cross_track`` (m)
+    over the decisions, ``episode_time`` (s) the last info's time, ``dissipated_energy`` (J)
+    the dissipated power integrated over the decisions (as ``flagellum baseline`` does).
+    """
+    steps = list(infos[1:]) or list(infos)
+    last = infos[-1]
+    times = np.array([float(infos[0]["time"])] + [float(i["time"]) for i in steps])
+    power = np.array([float(i["dissipated_power"]) for i in steps])
+    return {
+        "success": float(bool(last["success"])),
+        "waypoints_reached": float(last["waypoints_reached"]),
+        "mean_abs_cross_track": float(np.mean([abs(float(i["cross_track"])) for i in steps])),
+        "episode_time": float(last["time"]),
+        "dissipated_energy": float(np.sum(power * np.diff(times))),
+    }
+
+
+def _metrics_callback() -> type:
+    from ray.rllib.callbacks.callbacks import RLlibCallback
+
+    class PathTaskMetrics(RLlibCallback):
+        """Logs :func:`episode_metrics` of every finished episode (means per iteration)."""
+
+        def on_episode_end(self, *, episode: Any, metrics_logger: Any = None, **_: Any) -> None:
+            if metrics_logger is None:
+                return
+            infos = episode.get_infos()
+            if not infos or "success" not in infos[-1]:
+                return
+            for key, value in episode_metrics(infos).items():
+                metrics_logger.log_value(key, value, reduce="mean", window=100)
+
+    return PathTaskMetrics
+
+
+def ppo_config(
+    env_id: str = TASKS["vessel"],
+    *,
+    env_config: Mapping[str, Any] | None = None,
+    env_runners: int = 2,
+    envs_per_runner: int = 8,
+    cpus_per_runner: float = 1.0,
+    seed: int = 0,
+    lr: float = 3e-4,
+    gamma: float = 0.99,
+    lambda_: float = 0.95,
+    entropy_coeff: float = 0.0,
+    train_batch: int | None = None,
+    minibatch: int = 128,
+    epochs: int = 10,
+    hidden: Sequence[int] = (64, 64),
+    rollout_fragment_length: int | None = None,
+) -> Any:
+    """A ``PPOConfig`` (new API stack) on a flagellum task's native vector env.
+
+    ``env_runners`` remote env runners (0: sample in the driver), each stepping
+    ``envs_per_runner`` robots in one :class:`~flagellum.envs.PathFollowingVectorEnv`
+    (``env_config``: its keyword arguments, e.g. ``{"threads": 1, "max_episode_steps":
+    200}``; ``threads`` defaults to 1, one core per runner). ``train_batch`` defaults to
+    ``rollout_fragment_length`` (default 64 decisions) x envs x runners, so one iteration
+    is one fragment of every robot.
+
+    ``seed`` seeds the networks and the envs, every robot of the run differently: RLlib
+    resets runner w's vector env with the config's seed + w, so the config's seed is
+    :func:`config_seed` (``seed * (env_runners + 1)``) and the envs get ``seed_stride =
+    envs_per_runner``: robot i of runner w starts from ``(config seed + w) * envs + i``,
+    distinct across the runners of a run and across the runs of a seed sweep.
+    """
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+
+    kwargs = {"threads": 1, "seed_stride": int(envs_per_runner), **dict(env_config or {})}
+    fragment = int(rollout_fragment_length or 64)
+    batch = int(train_batch or fragment * envs_per_runner * max(1, env_runners))
+    return (
+        PPOConfig()
+        .environment(f"flagellum.envs:{env_id}", env_config=kwargs)
+        .env_runners(
+            num_env_runners=int(env_runners),
+            num_envs_per_env_runner=int(envs_per_runner),
+            num_cpus_per_env_runner=float(cpus_per_runner),
+            gym_env_vectorize_mode=gym.VectorizeMode.VECTOR_ENTRY_POINT,
+            rollout_fragment_length=fragment,
+        )
+        .training(
+            lr=float(lr),
+            gamma=float(gamma),
+            lambda_=float(lambda_),
+            entropy_coeff=float(entropy_coeff),
+            train_batch_size_per_learner=batch,
+            minibatch_size=min(int(minibatch), batch),
+            num_epochs=int(epochs),
+        )
+        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(hidden), vf_share_layers=False))
+        .callbacks(_metrics_callback())
+        .debugging(seed=config_seed(seed, env_runners))
+    )
+
+
+def config_seed(seed: int, env_runners: int) -> int:
+    """RLlib's config seed for training seed ``seed`` (see :func:`ppo_config`)."""
+    return int(seed) * (int(env_runners) + 1)
+
+
+def summarize(result: Mapping[str, Any]) -> dict[str, Any]:
+    """The numbers of one ``Algorithm.train()`` result worth a line of log."""
+    runners = result.get("env_runners", {})
+    out: dict[str, Any] = {
+        "iteration": int(result.get("training_iteration", 0)),
+        "env_steps": int(result.get("num_env_steps_sampled_lifetime", 0)),
+        "iter_env_steps": int(runners.get("num_env_steps_sampled", 0)),
+        "iter_seconds": float(result.get("time_this_iter_s", 0.0)),
+        "episodes": int(runners.get("num_episodes_lifetime", runners.get("num_episodes", 0))),
+        "episode_return_mean": _num(runners.get("episode_return_mean")),
+        "episode_len_mean": _num(runners.get("episode_len_mean")),
+    }
+    for key in EPISODE_METRICS:
+        out[key] = _num(runners.get(key))
+    return out
+
+
+def _num(v: Any) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if np.isfinite(f) else None
+
+
+def cluster_info() -> dict[str, Any]:
+    """Alive nodes and CPUs of the connected Ray cluster."""
+    import ray
+
+    nodes = [n for n in ray.nodes() if n.get("Alive")]
+    return {
+        "nodes": len(nodes),
+        "node_ips": sorted({n["NodeManagerAddress"] for n in nodes}),
+        "cpus": float(ray.cluster_resources().get("CPU", 0.0)),
+    }
+
+
+def _init(address: str | None) -> None:
+    import ray
+
+    # The runners import flagellum from the driver's environment (same machine or image).
+    ray.init(address=address, log_to_driver=False, include_dashboard=False)
+
+
+def train(args: argparse.Namespace) -> dict[str, Any]:
+    """PPO for ``args.iterations`` iterations; returns the run record (also in results.json)."""
+    import ray
+
+    _init(args.address)
+    cluster = cluster_info()
+    config = ppo_config(
+        _env_id(args.env),
+        env_config=json.loads(args.env_config),
+        env_runners=args.env_runners,
+        envs_per_runner=args.envs_per_runner,
+        seed=args.seed,
+        lr=args.lr[0],
+        gamma=args.gamma,
+        rollout_fragment_length=args.fragment,
+    )
+    algo = config.build_algo()
+    runner_nodes = _runner_nodes(algo)
+    print(json.dumps({"cluster": cluster, "runner_nodes": runner_nodes}), flush=True)
+    history = []
+    start = time.perf_counter()
+    try:
+        for _ in range(args.iterations):
+            row = summarize(algo.train())
+            row["wall_seconds"] = time.perf_counter() - start
+            history.append(row)
+            print(json.dumps(row), flush=True)
+    finally:
+        algo.stop()
+        ray.shutdown()
+    wall = time.perf_counter() - start
+    steps = history[-1]["env_steps"] if history else 0
+    record = {
+        "command": " ".join(sys.argv),
+        "env": _env_id(args.env),
+        "env_config": json.loads(args.env_config),
+        "seed": args.seed,
+        "lr": args.lr[0],
+        "gamma": args.gamma,
+        "env_runners": args.env_runners,
+        "envs_per_runner": args.envs_per_runner,
+        "fragment": args.fragment,
+        "cluster": cluster,
+        "runner_nodes": runner_nodes,
+        "wall_seconds": wall,
+        "env_steps": steps,
+        "env_steps_per_s": steps / wall if wall > 0 else 0.0,
+        "history": history,
+    }
+    _write(args.out, record)
+    return record
+
+
+def _runner_nodes(algo: Any) -> list[str]:
+    """The node id of every remote env runner (which node samples)."""
+    group = algo.env_runner_group
+    try:
+        ids = group.foreach_env_runner(
+            lambda _runner: __import__("ray").get_runtime_context().get_node_id(),
+            local_env_runner=False,
+        )
+    except Exception:  # pragma: no cover - API drift between Ray versions
+        return []
+    return [str(i) for i in ids]
+
+
+def tune_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    """A Ray Tune grid over ``args.seeds`` x ``args.lr`` x ``args.entropy``; one trial per point."""
+    import ray
+    from ray import tune
+
+    _init(args.address)
+    cluster = cluster_info()
+    config = ppo_config(
+        _env_id(args.env),
+        env_config=json.loads(args.env_config),
+        env_runners=args.env_runners,
+        envs_per_runner=args.envs_per_runner,
+        gamma=args.gamma,
+        rollout_fragment_length=args.fragment,
+    )
+    config.training(
+        lr=tune.grid_search(list(args.lr)), entropy_coeff=tune.grid_search(list(args.entropy))
+    )
+    config.debugging(
+        seed=tune.grid_search([config_seed(x, args.env_runners) for x in args.seeds])
+    )
+    storage = Path(args.out or "runs/rllib_tune").resolve()
+    tuner = tune.Tuner(
+        config.algo_class,
+        param_space=config,
+        run_config=tune.RunConfig(
+            name="sweep",
+            storage_path=str(storage),
+            stop={"training_iteration": int(args.iterations)},
+            verbose=0,
+        ),
+        tune_config=tune.TuneConfig(max_concurrent_trials=args.concurrent or None),
+    )
+    start = time.perf_counter()
+    grid = tuner.fit()
+    wall = time.perf_counter() - start
+    trials = []
+    for res in grid:
+        cfg = res.config
+        row = {
+            "seed": int(cfg.get("seed")) // (args.env_runners + 1),
+            "lr": cfg.get("lr"),
+            "entropy_coeff": cfg.get("entropy_coeff"),
+            "error": None if res.error is None else str(res.error)[:300],
+        }
+        if res.metrics:
+            row.update(summarize(res.metrics))
+        trials.append(row)
+        print(json.dumps(row), flush=True)
+    ray.shutdown()
+    record = {
+        "command": " ".join(sys.argv),
+        "env": _env_id(args.env),
+        "env_config": json.loads(args.env_config),
+        "iterations": args.iterations,
+        "cluster": cluster,
+        "wall_seconds": wall,
+        "trials": trials,
+    }
+    _write(str(storage), record)
+    return record
+
+
+def _env_id(name: str) -> str:
+    return TASKS.get(name, name)
+
+
+def _write(out: str | None, record: Mapping[str, Any]) -> None:
+    if not out:
+        return
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "results.json"), "w") as f:
+        json.dump(record, f, indent=2)
+
+
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v]
+
+
+def _ints(text: str) -> list[int]:
+    return [int(v) for v in text.split(",") if v]
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m flagellum.rllib``."""
+    p = argparse.ArgumentParser(prog="python -m flagellum.rllib", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    for name, helptext in (("train", "PPO on one task"), ("tune", "a Ray Tune sweep")):
+        s = sub.add_parser(name, help=helptext)
+        s.add_argument("--env", default="vessel", help="task id or short name: path, vessel")
+        s.add_argument(
+            "--env-config",
+            default="{}",
+            help='JSON keyword arguments of the vector env, e.g. \'{"max_episode_steps": 200}\'',
+        )
+        s.add_argument(
+            "--address",
+            default=os.environ.get("RAY_ADDRESS"),
+            help="Ray cluster to join (HOST:PORT or auto; default $RAY_ADDRESS, else a local Ray)",
+        )
+        s.add_argument("--env-runners", type=int, default=2)
+        s.add_argument("--envs-per-runner", type=int, default=8)
+        s.add_argument("--fragment", type=int, default=64, help="decisions per env per sample")
+        s.add_argument("--iterations", type=int, default=10)
+        s.add_argument("--gamma", type=float, default=0.99)
+        s.add_argument("--out", default=None, help="folder for results.json")
+        if name == "train":
+            s.add_argument("--seed", type=int, default=0)
+            s.add_argument("--lr", type=_floats, default=[3e-4])
+        else:
+            s.add_argument("--seeds", type=_ints, default=[0, 1])
+            s.add_argument("--lr", type=_floats, default=[3e-4])
+            s.add_argument("--entropy", type=_floats, default=[0.0])
+            s.add_argument("--concurrent", type=int, default=0, help="max trials at once")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m flagellum.rllib``."""
+    args = parser().parse_args(argv)
+    if args.command == "train":
+        train(args)
+    else:
+        tune_sweep(args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

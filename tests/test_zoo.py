@@ -1,0 +1,60 @@
+"""rl-baselines3-zoo on our ids: ``python -m rl_zoo3.train --algo ppo --env
+flagellum/VesselNavigation-v0 --gym-packages flagellum.envs --conf-file configs/zoo/ppo.yml``
+trains with the hyperparameters we ship (a few hundred decisions here)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from flagellum.envs import PATH_ID, SWIM_ID, VESSEL_ID
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "configs" / "zoo" / "ppo.yml"
+
+
+def test_zoo_file_is_keyed_by_our_env_ids_and_evaluates_nothing():
+    conf = yaml.safe_load(CONF.read_text())
+    assert set(conf) == {PATH_ID, VESSEL_ID, SWIM_ID}
+    for hp in conf.values():
+        assert hp["policy"] == "MlpPolicy" and isinstance(hp["policy_kwargs"], dict)
+        assert hp["n_steps"] * hp["n_envs"] % hp["batch_size"] == 0
+    assert conf[SWIM_ID]["gamma"] == 0.9999 and conf[VESSEL_ID]["gamma"] == 0.99
+
+
+@pytest.mark.torch
+def test_rl_zoo3_trains_ppo_on_vessel_navigation_with_our_conf_file(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    cmd = [
+        sys.executable, "-m", "rl_zoo3.train",
+        "--algo", "ppo",
+        "--env", VESSEL_ID,
+        "--gym-packages", "flagellum.envs",
+        "--conf-file", str(CONF),
+        "--log-folder", str(tmp_path),
+        "--seed", "3",
+        "-n", "64",
+        "--eval-freq", "-1",
+        "--env-kwargs", "max_episode_steps:8",
+        # Small enough for a test: 2 envs x 32 decisions per update, one epoch.
+        "-params", "n_envs:2", "n_steps:32", "batch_size:32", "n_epochs:1",
+    ]  # fmt: skip
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    runs = list((tmp_path / "ppo").glob("*_1"))
+    assert len(runs) == 1, list((tmp_path / "ppo").iterdir())
+    run = runs[0]
+    assert list(run.glob("*.zip"))  # the trained model
+    # The zoo saved the hyperparameters it used: ours, with the test's overrides.
+    configs = list(run.rglob("config.yml"))
+    assert configs, list(run.rglob("*"))
+    used = dict(yaml.load(configs[0].read_text(), Loader=yaml.UnsafeLoader))
+    assert used["gamma"] == 0.99 and used["learning_rate"] == pytest.approx(3e-4)
+    assert used["n_envs"] == 2 and used["n_steps"] == 32
+    assert used["policy_kwargs"] == {"net_arch": [64, 64]}
+    monitor = list(run.rglob("*.monitor.csv"))
+    assert monitor and VESSEL_ID in monitor[0].read_text().splitlines()[0]
