@@ -21,7 +21,7 @@ $(BIN)/python:
 	$(BIN)/pip install --quiet --upgrade pip
 
 build: $(BIN)/python
-	$(BIN)/pip install --quiet -e ".[test,plot,rl]"
+	$(BIN)/pip install --quiet -e ".[test,plot,rl,zoo]"
 
 demo: build
 	@for robot in six_link purcell ipmc_3link; do \
