@@ -72,7 +72,7 @@ $(RLLIB_BIN)/python:
 	$(RLLIB_BIN)/pip install --quiet --upgrade pip
 
 rllib-venv: $(RLLIB_BIN)/python
-	$(RLLIB_BIN)/pip install --quiet -e ".[test,rllib]"
+	$(RLLIB_BIN)/pip install --quiet -e ".[test,plot,rllib]"
 
 # The RLlib tests, then the env tests again under RLlib's gymnasium.
 test-rllib: rllib-venv

@@ -59,9 +59,7 @@ def test_env_runner_episodes_are_the_single_envs_episodes():
     # observations, rewards and flags, bit for bit. A same-step assumption would have
     # recorded the reset observation with a zero reward as a step of the old episode.
     singles = [PathFollowingEnv(max_episode_steps=limit) for _ in range(m)]
-    firsts = [
-        env.reset(seed=config_seed(seed, 0) * m + i)[0] for i, env in enumerate(singles)
-    ]
+    firsts = [env.reset(seed=config_seed(seed, 0) * m + i)[0] for i, env in enumerate(singles)]
     matched = 0
     pending = list(done)
     for _ in range(3):

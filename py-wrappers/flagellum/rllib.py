@@ -146,7 +146,9 @@ def ppo_config(
             minibatch_size=min(int(minibatch), batch),
             num_epochs=int(epochs),
         )
-        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(hidden), vf_share_layers=False))
+        .rl_module(
+            model_config=DefaultModelConfig(fcnet_hiddens=list(hidden), vf_share_layers=False)
+        )
         .callbacks(_metrics_callback())
         .debugging(seed=config_seed(seed, env_runners))
     )
@@ -285,9 +287,7 @@ def tune_sweep(args: argparse.Namespace) -> dict[str, Any]:
     config.training(
         lr=tune.grid_search(list(args.lr)), entropy_coeff=tune.grid_search(list(args.entropy))
     )
-    config.debugging(
-        seed=tune.grid_search([config_seed(x, args.env_runners) for x in args.seeds])
-    )
+    config.debugging(seed=tune.grid_search([config_seed(x, args.env_runners) for x in args.seeds]))
     storage = Path(args.out or "runs/rllib_tune").resolve()
     tuner = tune.Tuner(
         config.algo_class,
@@ -352,7 +352,9 @@ def _ints(text: str) -> list[int]:
 
 def parser() -> argparse.ArgumentParser:
     """The command line of ``python -m flagellum.rllib``."""
-    p = argparse.ArgumentParser(prog="python -m flagellum.rllib", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m flagellum.rllib", description=__doc__.split("\n")[0]
+    )
     sub = p.add_subparsers(dest="command", required=True)
     for name, helptext in (("train", "PPO on one task"), ("tune", "a Ray Tune sweep")):
         s = sub.add_parser(name, help=helptext)
@@ -360,7 +362,7 @@ def parser() -> argparse.ArgumentParser:
         s.add_argument(
             "--env-config",
             default="{}",
-            help='JSON keyword arguments of the vector env, e.g. \'{"max_episode_steps": 200}\'',
+            help="JSON keyword arguments of the vector env, e.g. '{\"max_episode_steps\": 200}'",
         )
         s.add_argument(
             "--address",

@@ -169,8 +169,7 @@ class NativeSB3VecEnv(VecEnv):
         """Calls method ``method_name`` of each selected environment (an :class:`EnvView`),
         e.g. ``env_method("link_poses", indices=[0, 2])``."""
         return [
-            getattr(view, method_name)(*method_args, **kwargs)
-            for view in self._selected(indices)
+            getattr(view, method_name)(*method_args, **kwargs) for view in self._selected(indices)
         ]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
