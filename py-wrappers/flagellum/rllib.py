@@ -214,6 +214,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         env_config=json.loads(args.env_config),
         env_runners=args.env_runners,
         envs_per_runner=args.envs_per_runner,
+        cpus_per_runner=args.cpus_per_runner,
         seed=args.seed,
         lr=args.lr[0],
         gamma=args.gamma,
@@ -281,6 +282,7 @@ def tune_sweep(args: argparse.Namespace) -> dict[str, Any]:
         env_config=json.loads(args.env_config),
         env_runners=args.env_runners,
         envs_per_runner=args.envs_per_runner,
+        cpus_per_runner=args.cpus_per_runner,
         gamma=args.gamma,
         rollout_fragment_length=args.fragment,
     )
@@ -371,6 +373,13 @@ def parser() -> argparse.ArgumentParser:
         )
         s.add_argument("--env-runners", type=int, default=2)
         s.add_argument("--envs-per-runner", type=int, default=8)
+        s.add_argument(
+            "--cpus-per-runner",
+            type=float,
+            default=1.0,
+            help="CPUs Ray reserves per env runner (give the batch as many threads: "
+            "--env-config '{\"threads\": k}')",
+        )
         s.add_argument("--fragment", type=int, default=64, help="decisions per env per sample")
         s.add_argument("--iterations", type=int, default=10)
         s.add_argument("--gamma", type=float, default=0.99)
