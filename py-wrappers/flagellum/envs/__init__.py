@@ -11,6 +11,11 @@ random waypoint path and ``gymnasium.make("flagellum/VesselNavigation-v0")``
 ``waveform`` (default), ``heading``, ``joint`` or ``torque`` action mode;
 ``gymnasium.make_vec`` gives their native batch (:class:`PathFollowingVectorEnv`) and
 :class:`flagellum.envs.sb3.PathFollowingSB3VecEnv` the same batch for Stable-Baselines3.
+
+``gymnasium.make_vec(..., threads=k)``: a path-task batch steps every robot as a task of
+its own (k threads busy from k envs on); a ``Swim`` batch splits into tasks of at least 8
+robots, so up to 8 envs step in the calling thread whatever ``threads`` says (the
+``min_chunk`` property of the vector envs). Ray RLlib: :mod:`flagellum.rllib`.
 """
 
 from __future__ import annotations
