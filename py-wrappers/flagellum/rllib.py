@@ -162,18 +162,25 @@ def config_seed(seed: int, env_runners: int) -> int:
 def summarize(result: Mapping[str, Any]) -> dict[str, Any]:
     """The numbers of one ``Algorithm.train()`` result worth a line of log."""
     runners = result.get("env_runners", {})
+    # An iteration whose runners returned nothing in time (RLlib's sample timeout, e.g. on
+    # an overloaded machine) reports NaN counts: 0 here.
     out: dict[str, Any] = {
-        "iteration": int(result.get("training_iteration", 0)),
-        "env_steps": int(result.get("num_env_steps_sampled_lifetime", 0)),
-        "iter_env_steps": int(runners.get("num_env_steps_sampled", 0)),
-        "iter_seconds": float(result.get("time_this_iter_s", 0.0)),
-        "episodes": int(runners.get("num_episodes_lifetime", runners.get("num_episodes", 0))),
+        "iteration": _count(result.get("training_iteration")),
+        "env_steps": _count(result.get("num_env_steps_sampled_lifetime")),
+        "iter_env_steps": _count(runners.get("num_env_steps_sampled")),
+        "iter_seconds": _num(result.get("time_this_iter_s")) or 0.0,
+        "episodes": _count(runners.get("num_episodes_lifetime", runners.get("num_episodes"))),
         "episode_return_mean": _num(runners.get("episode_return_mean")),
         "episode_len_mean": _num(runners.get("episode_len_mean")),
     }
     for key in EPISODE_METRICS:
         out[key] = _num(runners.get(key))
     return out
+
+
+def _count(v: Any) -> int:
+    f = _num(v)
+    return 0 if f is None else int(f)
 
 
 def _num(v: Any) -> float | None:
