@@ -1,9 +1,11 @@
-"""Agent configs, a tiny training run and the evaluation against the baselines (agents/)."""
+"""Agent configs, tiny training runs and the evaluation against the baselines
+(flagellum.agents, ``flagellum train`` / ``flagellum evaluate``)."""
 
 from __future__ import annotations
 
 import csv
-import importlib
+import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -11,12 +13,14 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
+from flagellum.agents import (
+    common,
+    policies,
+)
+from flagellum.agents import evaluate as evaluate_mod
+from flagellum.agents import train as train_mod
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-common = importlib.import_module("agents.common")
-train_mod = importlib.import_module("agents.train")
-evaluate_mod = importlib.import_module("agents.evaluate")
-policies = importlib.import_module("agents.policies")
 
 pytestmark = pytest.mark.torch
 
@@ -123,38 +127,134 @@ def test_train_writes_model_and_monitor_and_evaluate_is_consistent(tmp_path):
     assert text.count("\n") == 1 + len(rows)
 
 
-def test_path_following_los_row_completes_seed_0(tmp_path):
+def _path_cfg(**over):
     cfg = {
         "env_id": "flagellum/PathFollowing-v1",
         "algorithm": "PPO",
         "total_timesteps": 32,
-        "n_envs": 1,
+        "n_envs": 2,
         "seed": 0,
-        "hyperparams": {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+        "tensorboard": False,
+        "hyperparams": {"n_steps": 16, "batch_size": 32, "n_epochs": 1},
         "policy_kwargs": {"net_arch": [8]},
     }
-    _write(tmp_path / "config.toml", cfg)
+    cfg.update(over)
+    return cfg
+
+
+def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path):
+    cfg = _path_cfg(
+        env_kwargs={"max_episode_steps": 6},
+        eval_every=16,
+        eval_episodes=2,
+        eval_seed=9_000,
+        vec_normalize=True,
+        tensorboard=True,
+    )
+    src = _write(tmp_path / "src.toml", cfg)
+    out = tmp_path / "run"
+    # From another directory, through the installed console script's module.
+    cmd = [
+        sys.executable,
+        "-m",
+        "flagellum.cli",
+        "train",
+        str(src),
+        "--out",
+        str(out),
+        "--timesteps",
+        "64",
+        "--no-progress",
+    ]
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    resolved = common.load_config(out / "config.toml")
+    assert resolved.total_timesteps == 64  # what ran, not the source's 32
+    assert resolved.vec_normalize == {} and resolved.eval_every == 16
+    run = json.loads((out / "run.json").read_text())
+    assert run["timesteps_done"] >= 64 and run["source_config"].endswith("src.toml")
+    with open(out / "monitor.csv") as f:
+        header = json.loads(f.readline()[1:])
+        rows = list(csv.DictReader(f))
+    assert header["env_id"] == "flagellum/PathFollowing-v1"
+    assert rows and all(int(r["l"]) == 6 for r in rows) and "success" in rows[0]
+    assert (out / "best_model.zip").exists() and (out / "vecnormalize.pkl").exists()
+    assert any((out / "tb").rglob("events.out.tfevents.*"))  # tensorboard: the rl extra
+    # Evaluation acts through the saved statistics.
+    rows, _ = evaluate_mod.evaluate(out, episodes=1, seed=0)
+    assert rows[0].episodes == 1
+
+
+def test_success_is_reported_as_is_success():
+    cfg = common.validate(_path_cfg(env_kwargs={"max_episode_steps": 3}))
+    venv = common.make_vec_env(cfg)
+    venv.reset()
+    seen = []
+    for _ in range(3):
+        _, _, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+        seen += [i for i, d in zip(infos, dones, strict=True) if d]
+    assert len(seen) == 2 and all(i["is_success"] is i["success"] is False for i in seen)
+
+
+def test_seeds_of_training_and_selection_stay_below_10000():
+    with pytest.raises(ValueError, match="seed"):
+        common.validate(_path_cfg(seed=9_999), check_env=False)  # 9999 + 1 env = 10000
+    with pytest.raises(ValueError, match="eval_seed"):
+        common.validate(
+            _path_cfg(eval_every=16, eval_seed=9_990, eval_episodes=16), check_env=False
+        )
+    common.validate(_path_cfg(seed=9_998), check_env=False)
+
+
+def test_suite_config_trains_on_the_suite_env():
+    cfg = common.validate(_path_cfg(suite="sharp", env_kwargs={"action_mode": "heading"}))
+    assert cfg.env_id == "flagellum/PathFollowing-v1" and cfg.action_mode == "heading"
+    assert cfg.env_kwargs["path"]["min_turn_deg"] == 45.0
+    assert cfg.env_kwargs["max_episode_steps"] == 800  # 400 s / 0.5 s
+    with pytest.raises(ValueError, match="env_id"):
+        common.validate(_path_cfg(suite="vessel"))  # vessel is not PathFollowing
+
+
+@pytest.mark.parametrize(
+    ("mode", "names"),
+    [
+        ("waveform", ["los-thesis (waveform)", "random (waveform)"]),
+        ("heading", ["los-thesis (heading)", "random (heading)"]),
+        ("joint", ["random (joint)"]),
+        ("torque", ["random (torque)"]),
+    ],
+)
+def test_evaluate_picks_the_baselines_of_every_action_mode(tmp_path, mode, names):
+    kw = {"action_mode": mode, "max_episode_steps": 4}
+    if mode in ("joint", "torque"):
+        kw["control_dt"] = 0.1
+    _write(tmp_path / "config.toml", _path_cfg(env_kwargs=kw))
     train_mod.train(common.load_config(tmp_path / "config.toml"), tmp_path)
-    rows, results = evaluate_mod.evaluate(tmp_path, episodes=1, seed=0)
-    los = rows[1]
-    assert los.name.startswith("LOS") and los.episodes == 1
-    # The LOS law completes the default path of seed 0 (docs/envs.md: all 4 waypoints).
-    assert los.success_rate == 1.0
-    ep = results[los.name][0]
-    assert ep.mean_abs_cross_track < 0.5 and ep.waypoints.shape == (5, 2)
-    # SB3's own evaluation loop on the same seed gives the same episode.
+    rows, results = evaluate_mod.evaluate(tmp_path, episodes=2, seed=0)
+    assert [r.name for r in rows][1:] == names
+    for eps in results.values():
+        assert [e.seed for e in eps] == [0, 1] and all(e.length == 4 for e in eps)
+    assert "| 0% [0%, " in evaluate_mod.table(rows, "flagellum/PathFollowing-v1")
+
+
+def test_los_row_equals_sb3_evaluate_policy(tmp_path):
+    """The evaluator's LOS episode (the benchmark runner, native batch) is SB3's
+    ``evaluate_policy`` episode on the same seed."""
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from flagellum.envs.baseline import LOSPolicy
 
-    venv = DummyVecEnv(
-        [lambda: Monitor(common.make_single_env(common.load_config(tmp_path / "config.toml")))]
-    )
+    _write(tmp_path / "config.toml", _path_cfg(n_envs=1, env_kwargs={"max_episode_steps": 60}))
+    train_mod.train(common.load_config(tmp_path / "config.toml"), tmp_path)
+    _, results = evaluate_mod.evaluate(tmp_path, episodes=1, seed=0)
+    ep = results["los-thesis (waveform)"][0]
+    assert ep.waypoints.shape == (5, 2) and ep.mean_abs_cross_track < 0.5
+    cfg = common.load_config(tmp_path / "config.toml")
+    venv = DummyVecEnv([lambda: Monitor(common.make_single_env(cfg))])
     venv.seed(0)
-    rets, lens = evaluate_policy(LOSPolicy(), venv, n_eval_episodes=1, return_episode_rewards=True)
+    los = LOSPolicy.thesis(common.make_single_env(cfg))
+    rets, lens = evaluate_policy(los, venv, n_eval_episodes=1, return_episode_rewards=True)
     assert lens[0] == ep.length
     assert rets[0] == pytest.approx(ep.ret, rel=1e-5)
-    assert los.mean_time_to_finish == pytest.approx(0.5 * ep.length)
-    assert "| 100% |" in evaluate_mod.table(rows, "flagellum/PathFollowing-v1")

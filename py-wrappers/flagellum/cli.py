@@ -7,6 +7,9 @@
 ``flagellum cvs`` / ``flagellum platform``: the cardiovascular model and the hydraulic platform.
 ``flagellum vessel``: swimming in a straight vessel with pulsatile flow.
 ``flagellum bench``: environment throughput (``commands/bench.py``).
+``flagellum benchmark``: learned policies against LOS on the benchmark suites
+(``commands/benchmark.py``).
+``flagellum train`` / ``flagellum evaluate``: RL agents (``commands/train.py``, rl extra).
 """
 
 from __future__ import annotations
@@ -19,10 +22,12 @@ from typing import Any
 
 from .commands import baseline as _baseline
 from .commands import bench as _bench
+from .commands import benchmark as _benchmark
 from .commands import cvs as _cvs
 from .commands import follow as _follow
 from .commands import joint_tracking
 from .commands import platform as _platform
+from .commands import train as _train
 from .commands import vessel as _vessel
 from .config import builtin_names
 from .gait import read_gait_csv
@@ -72,6 +77,8 @@ _PLUGINS: list[Callable[[Any], None]] = [
     _platform.register,
     _vessel.register,
     _baseline.register,
+    _benchmark.register,
+    _train.register,
 ]
 
 

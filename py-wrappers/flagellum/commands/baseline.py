@@ -38,7 +38,7 @@ def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[Episode
 
     u = env.unwrapped
     dt = float(u.task_config["control_dt"])
-    policy = LOSPolicy(k_ph=k_ph, v_ref=v_ref, body_length=u.body_length, control_dt=dt)
+    policy = LOSPolicy(env, k_ph=k_ph, v_ref=v_ref)
     obs, info = env.reset(seed=seed)
     state, start = None, np.ones(1, dtype=bool)
     cross, energy, xy = [], 0.0, [(info["x_position"], info["y_position"])]

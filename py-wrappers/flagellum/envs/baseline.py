@@ -1,81 +1,163 @@
-"""The nested LOS controller (MODEL.md section 6) as a policy with Stable-Baselines3's
-``predict`` signature, acting in the path tasks' ``waveform`` action mode.
+"""The nested LOS controller (MODEL.md section 6) as policies with Stable-Baselines3's
+``predict`` signature, for the path tasks' ``waveform`` and ``heading`` action modes.
 
-From the observation alone (one or a batch of envs):
+:class:`LOSPolicy` (waveform mode), from the observation alone (one or a batch of envs):
 
-* heading loop: the observation carries sin/cos of theta_bar - theta_LOS (the
-  beat-averaged head angle against the LOS heading beta + atan(-e_w / Delta) [4.53]), and
-  the law [4.54] sets ``phi_t = clip(-k_ph (theta_bar - theta_LOS), -phi_max, phi_max)``;
+* heading loop: theta_LOS = beta + atan(-e_w / Delta) [4.53] and the law [4.54]
+  ``phi_t = clip(-k_ph (theta_bar - theta_LOS), -phi_max, phi_max)``. With the env's
+  look-ahead Delta the error is the observation's sin/cos of theta_bar - theta_LOS; with a
+  look-ahead of its own it is rebuilt from the cross-track error (observation 0 times L)
+  and theta_bar - beta (observations 2, 3);
 * speed loop: the speed PI [4.47] (the engine's ``SpeedPi``, with its anti-windup) sets
   alpha_w from the forward speed averaged over the last beat of decisions (observation 6
-  times the body length), toward ``v_ref``.
+  times L), toward ``v_ref``.
+
+Everything physical comes from the env it is built for (``env.unwrapped``: the body length
+L, ``control_dt``, ``phi_max``, the look-ahead, the speed loop's ``v_ref``, gains and bias,
+the beat period): pass the env (any wrapper of a path task) or its ``task_config``. Without
+either, the default PathFollowing task is assumed.
 
 Its per-env loop state (the PI integrators and the speed windows) travels in ``state``
 like an SB3 recurrent policy's, and ``episode_start`` resets it, so one evaluation loop
 (``stable_baselines3.common.evaluation.evaluate_policy`` included) runs it and any SB3
 model alike; a caller that ignores ``state`` gets the policy's own copy (``reset()``
 forgets it). With ``speed=False`` alpha_w stays at ``alpha_w``.
+
+:class:`HeadingLOSPolicy` (heading mode): the zero heading offset, i.e. the env's own LOS
+law and speed PI steer (their gains are the env's ``k_ph``, ``lookahead`` and ``speed``
+keywords).
 """
 
 from __future__ import annotations
 
 import json
 from collections import deque
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from .. import _core
 
+#: Observation size of the path tasks without joints (the joint block follows).
+_MIN_OBS = 16
+
+
+def task_config_of(env: Any) -> dict[str, Any]:
+    """The resolved task config of a path-task env (any wrapper) or vector env."""
+    for obj in (env, getattr(env, "unwrapped", None)):
+        cfg = getattr(obj, "task_config", None)
+        if isinstance(cfg, Mapping):
+            return dict(cfg)
+    raise ValueError(
+        "invalid input `env`: not a path-task env (no `task_config`); pass "
+        "gymnasium.make('flagellum/PathFollowing-v1') or similar"
+    )
+
+
+def _default_task_config() -> dict[str, Any]:
+    """The default PathFollowing task config (every field, the robot resolved)."""
+    return json.loads(_core.path_default_config("path_following"))
+
+
+def body_length_of(task_config: Mapping[str, Any]) -> float:
+    """Total chain length L (m) of a task config's robot."""
+    from ..config import resolve_parameters
+
+    links, _ = resolve_parameters(task_config["robot"])
+    return float(np.sum(links["length"]))
+
+
+def beat_period_of(task_config: Mapping[str, Any]) -> float:
+    """The waveform's beat period (s) of a task config's robot."""
+    return 1.0 / float(task_config["robot"]["waveform"]["frequency"])
+
+
+def action_mode_of(env: Any) -> str:
+    """The env's action mode (``waveform``, ``heading``, ``joint`` or ``torque``)."""
+    return str(task_config_of(env)["action_mode"])
+
+
+def _check_mode(cfg: Mapping[str, Any], mode: str, cls: str) -> None:
+    got = cfg.get("action_mode", "waveform")
+    if got != mode:
+        raise ValueError(
+            f"invalid input `env`: {cls} acts in the {mode!r} action mode, the env is in {got!r}"
+        )
+
 
 class LOSPolicy:
-    """LOS heading law + speed PI on path-task observations (single or batched).
+    """LOS heading law + speed PI on path-task observations (single or batched), waveform mode.
 
-    ``k_ph``: heading gain (rad of phi_t per rad of heading error), > 0. Default 3: the
-    thesis's 2 L = 1.4 turns the 6-link robot too slowly at the speed loop's gait
-    (``flagellum baseline``: 18/20 default paths, mean |e_w| 9.5 cm, against 19/20 and
-    6.5 cm at 3); ``alpha_w``: the fractional order held without the
-    speed loop and the PI's bias, in [0, 1]; ``phi_max``: the env's phi_max (rad, 0.8);
-    ``speed``: use the speed PI; ``v_ref`` (m/s), ``kp``, ``ki``: its set-point and gains;
-    ``body_length`` (m, 0.7) and ``control_dt`` (s, 0.5): the env's, to turn observation
-    6 into m/s; ``window``: decisions per beat averaged (4 = 2 s / 0.5 s).
+    ``env``: the path-task env (or ``task_config``: its config dict) the policy acts on;
+    ``k_ph``: heading gain (rad of phi_t per rad of heading error), > 0, default 3 (the
+    thesis's 2 L = 1.4 turns the 6-link robot too slowly: :meth:`thesis` builds that one);
+    ``lookahead``: Delta (m), default the env's; ``alpha_w``: the PI's bias and the value
+    held without the speed loop, in [0, 1], default 0.2; ``speed``: use the speed PI;
+    ``v_ref`` (m/s), ``kp``, ``ki``: its set-point and gains, default the env's ``speed``
+    config. The decisions per beat averaged by the speed loop are the beat period over
+    ``control_dt`` (4 = 2 s / 0.5 s by default).
     """
 
     def __init__(
         self,
+        env: Any = None,
+        *,
+        task_config: Mapping[str, Any] | None = None,
         k_ph: float = 3.0,
+        lookahead: float | None = None,
         alpha_w: float = 0.2,
-        phi_max: float = 0.8,
         speed: bool = True,
-        v_ref: float = 0.025,
-        kp: float = 10.0,
-        ki: float = 4.0,
-        body_length: float = 0.7,
-        control_dt: float = 0.5,
-        window: int = 4,
+        v_ref: float | None = None,
+        kp: float | None = None,
+        ki: float | None = None,
     ) -> None:
+        if task_config is None:
+            task_config = _default_task_config() if env is None else task_config_of(env)
+        cfg = dict(task_config)
+        _check_mode(cfg, "waveform", "LOSPolicy")
         if not (np.isfinite(k_ph) and k_ph > 0):
             raise ValueError(f"invalid input `k_ph`: must be > 0, got {k_ph}")
         if not (0.0 <= alpha_w <= 1.0):
             raise ValueError(f"invalid input `alpha_w`: must be in [0, 1], got {alpha_w}")
-        if not (0.0 < phi_max <= np.pi / 2):
-            raise ValueError(f"invalid input `phi_max`: must be in (0, pi/2], got {phi_max}")
-        if not (body_length > 0 and control_dt > 0):
-            raise ValueError("invalid input `body_length`/`control_dt`: must be > 0")
-        if int(window) < 1:
-            raise ValueError(f"invalid input `window`: must be >= 1, got {window}")
-        self.k_ph, self.alpha_w, self.phi_max = float(k_ph), float(alpha_w), float(phi_max)
-        self.speed = bool(speed)
-        self.body_length, self.control_dt, self.window = (
-            float(body_length),
-            float(control_dt),
-            int(window),
-        )
-        self._pi_json = json.dumps(
-            {"v_ref": v_ref, "kp": kp, "ki": ki, "alpha_w0": alpha_w, "enabled": True}
-        )
+        if lookahead is not None and not (np.isfinite(lookahead) and lookahead > 0):
+            raise ValueError(f"invalid input `lookahead`: must be > 0, got {lookahead}")
+        self.task_config = cfg
+        self.body_length = body_length_of(cfg)
+        self.control_dt = float(cfg["control_dt"])
+        self.phi_max = float(cfg["phi_max"])
+        self.env_lookahead = float(cfg["lookahead"])
+        self.lookahead = self.env_lookahead if lookahead is None else float(lookahead)
+        self._own_lookahead = lookahead is not None and float(lookahead) != self.env_lookahead
+        self.window = max(1, round(beat_period_of(cfg) / self.control_dt))
+        sp = dict(cfg.get("speed") or {})
+        self.k_ph, self.alpha_w, self.speed = float(k_ph), float(alpha_w), bool(speed)
+        self.v_ref = float(sp.get("v_ref", 0.025) if v_ref is None else v_ref)
+        self.kp = float(sp.get("kp", 10.0) if kp is None else kp)
+        self.ki = float(sp.get("ki", 4.0) if ki is None else ki)
+        pi_cfg = {k: sp[k] for k in ("alpha_min", "alpha_max") if k in sp}
+        pi_cfg.update(v_ref=self.v_ref, kp=self.kp, ki=self.ki, alpha_w0=alpha_w, enabled=True)
+        self._pi_json = json.dumps(pi_cfg)
         _core.SpeedPi(self._pi_json)  # validates the speed fields now
         self._loops: list[tuple[Any, deque[float]]] | None = None
+
+    @classmethod
+    def thesis(cls, env: Any = None, **kw: Any) -> LOSPolicy:
+        """The thesis's gains: K_ph = 2 L, speed PI to 25 mm/s (``los-thesis``)."""
+        cfg = _default_task_config() if env is None else task_config_of(env)
+        kw.setdefault("v_ref", 0.025)
+        return cls(task_config=cfg, k_ph=2.0 * body_length_of(cfg), **kw)
+
+    def params(self) -> dict[str, float]:
+        """The gains in force (for tables and JSON)."""
+        return {
+            "k_ph": self.k_ph,
+            "lookahead": self.lookahead,
+            "v_ref": self.v_ref,
+            "kp": self.kp,
+            "ki": self.ki,
+            "alpha_w": self.alpha_w,
+        }
 
     def reset(self) -> None:
         """Forgets the loop state kept for callers that do not pass ``state`` back."""
@@ -83,6 +165,15 @@ class LOSPolicy:
 
     def _fresh(self) -> tuple[Any, deque[float]]:
         return _core.SpeedPi(self._pi_json), deque(maxlen=self.window)
+
+    def heading_error(self, batch: np.ndarray) -> np.ndarray:
+        """theta_bar - theta_LOS (rad) per row of (M, >= 16) observations."""
+        if not self._own_lookahead:
+            return np.arctan2(batch[:, 4], batch[:, 5])
+        e = batch[:, 0] * self.body_length
+        rel = np.arctan2(batch[:, 2], batch[:, 3])  # theta_bar - beta
+        err = rel - np.arctan(-e / self.lookahead)
+        return np.arctan2(np.sin(err), np.cos(err))
 
     def predict(
         self,
@@ -93,15 +184,14 @@ class LOSPolicy:
     ) -> tuple[np.ndarray, Any]:
         """Actions (..., 2) float32 in [-1, 1] for observations (..., >= 16); returns the state."""
         obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] < 16:
+        if obs.shape[-1] < _MIN_OBS:
             raise ValueError(
                 "invalid input `observation`: expected a path-task observation "
-                f"(>= 16 values per env), got shape {obs.shape}"
+                f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
             )
         batch = obs.reshape(-1, obs.shape[-1])
         m = batch.shape[0]
-        err = np.arctan2(batch[:, 4], batch[:, 5])
-        phi = np.clip(-self.k_ph * err, -self.phi_max, self.phi_max)
+        phi = np.clip(-self.k_ph * self.heading_error(batch), -self.phi_max, self.phi_max)
         alpha = np.full(m, self.alpha_w)
         if self.speed:
             kept = self._loops if state is None else state
@@ -130,3 +220,47 @@ class LOSPolicy:
         action[:, 0] = 2.0 * alpha - 1.0
         action[:, 1] = phi / self.phi_max
         return action.reshape(*obs.shape[:-1], 2), state
+
+
+class HeadingLOSPolicy:
+    """Heading mode's classical policy: offset 0, so the env's own LOS law [4.54] (its
+    ``k_ph``, default 2 L, and ``lookahead``) and speed PI [4.47] (its ``speed`` config)
+    steer. ``env`` or ``task_config`` is checked to be in the heading mode."""
+
+    def __init__(self, env: Any = None, *, task_config: Mapping[str, Any] | None = None) -> None:
+        if task_config is None:
+            if env is None:
+                raise ValueError(
+                    "invalid input `env`: HeadingLOSPolicy needs the env or its config"
+                )
+            task_config = task_config_of(env)
+        cfg = dict(task_config)
+        _check_mode(cfg, "heading", "HeadingLOSPolicy")
+        self.task_config = cfg
+        self.body_length = body_length_of(cfg)
+
+    def params(self) -> dict[str, float]:
+        """The env's gains in force (k_ph None means 2 L)."""
+        k = self.task_config.get("k_ph")
+        sp = self.task_config.get("speed") or {}
+        return {
+            "k_ph": 2.0 * self.body_length if k is None else float(k),
+            "lookahead": float(self.task_config["lookahead"]),
+            "v_ref": float(sp.get("v_ref", float("nan"))),
+        }
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Zero offsets, shape (..., 1)."""
+        obs = np.asarray(observation)
+        if obs.shape[-1] < _MIN_OBS:
+            raise ValueError(
+                "invalid input `observation`: expected a path-task observation "
+                f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
+            )
+        return np.zeros((*obs.shape[:-1], 1), dtype=np.float32), state

@@ -1,0 +1,395 @@
+"""Agent configs (``configs/agents/*.toml``): reading, validation and building the envs.
+
+A config names the environment (``env_id`` and ``[env_kwargs]``, or a benchmark ``suite``
+whose env it trains on, with ``[env_kwargs]`` laid over it), the algorithm
+(``algorithm``, ``[hyperparams]``, ``[policy_kwargs]``, ``policy``), ``total_timesteps``,
+``n_envs``, ``seed`` (env i of the batch gets seed + i; all below 10_000, the benchmark's
+evaluation seeds), ``checkpoint_every``, ``eval_every`` / ``eval_episodes`` /
+``eval_seed`` (the ``EvalCallback`` that keeps the best model, on training seeds),
+``vec_normalize`` (false, true or a table of ``VecNormalize`` options) and
+``tensorboard`` (default true). Every field is checked on load; a bad one raises
+``ValueError`` naming it (``hyperparams.n_steps``, ``env_kwargs.max_torque``, ...).
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from ..benchmark.suites import EVAL_SEED0, check_training_seeds
+
+SWIM_ID = "flagellum/Swim-v0"
+PATH_ID = "flagellum/PathFollowing-v1"
+VESSEL_ID = "flagellum/VesselNavigation-v0"
+#: The path tasks (waypoints, cross-track error, success).
+PATH_TASKS = (PATH_ID, VESSEL_ID)
+ENV_IDS = (SWIM_ID, PATH_ID, VESSEL_ID)
+ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG", "RecurrentPPO")
+#: Policies by algorithm (RecurrentPPO comes from sb3-contrib).
+POLICIES = {"RecurrentPPO": ("MlpLstmPolicy",)}
+_FIELDS = {
+    "env_id",
+    "suite",
+    "env_kwargs",
+    "algorithm",
+    "policy",
+    "hyperparams",
+    "policy_kwargs",
+    "total_timesteps",
+    "n_envs",
+    "seed",
+    "checkpoint_every",
+    "eval_every",
+    "eval_episodes",
+    "eval_seed",
+    "vec_normalize",
+    "tensorboard",
+}
+# Keyword arguments the trainer sets itself, not allowed in [hyperparams].
+_RESERVED = {"policy", "env", "seed", "policy_kwargs", "verbose", "tensorboard_log", "device"}
+_VECNORM_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"}
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """A validated agent config (see the module docstring for the fields).
+
+    ``env_kwargs`` is resolved: with a ``suite``, the suite's env keywords (its ``path``
+    and a ``max_episode_steps`` from its time limit) with the config's laid over them.
+    """
+
+    env_id: str
+    algorithm: str
+    total_timesteps: int
+    n_envs: int
+    seed: int
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    policy: str = "MlpPolicy"
+    checkpoint_every: int = 0
+    suite: str | None = None
+    eval_every: int = 0
+    eval_episodes: int = 16
+    eval_seed: int = 9_000
+    vec_normalize: dict[str, Any] | None = None
+    tensorboard: bool = True
+
+    def to_dict(self) -> dict[str, Any]:
+        """The config as a plain mapping (``None`` fields dropped), TOML-ready."""
+        d = asdict(self)
+        return {k: v for k, v in d.items() if v is not None}
+
+    @property
+    def action_mode(self) -> str:
+        """The path tasks' action mode (``waveform`` unless ``env_kwargs`` says otherwise);
+        ``torque`` on Swim."""
+        if self.env_id == SWIM_ID:
+            return "torque"
+        return str(self.env_kwargs.get("action_mode") or "waveform")
+
+
+def _err(name: str, reason: str) -> ValueError:
+    return ValueError(f"invalid config field `{name}`: {reason}")
+
+
+def _int(raw: Mapping[str, Any], name: str, lo: int, default: int | None = None) -> int:
+    if name not in raw:
+        if default is None:
+            raise _err(name, "missing (required)")
+        return default
+    v = raw[name]
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise _err(name, f"must be an integer >= {lo}, got {v!r}")
+    return v
+
+
+def _table(raw: Mapping[str, Any], name: str) -> dict[str, Any]:
+    v = raw.get(name, {})
+    if not isinstance(v, dict):
+        raise _err(name, f"must be a table, got {v!r}")
+    return copy.deepcopy(dict(v))
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def algorithm_class(name: str) -> type:
+    """The Stable-Baselines3 (or sb3-contrib) class of an algorithm name."""
+    if name not in ALGORITHMS:
+        raise _err("algorithm", f"must be one of {', '.join(ALGORITHMS)}, got {name!r}")
+    if name == "RecurrentPPO":
+        try:
+            import sb3_contrib
+        except ImportError:
+            raise _err(
+                "algorithm", "RecurrentPPO needs sb3-contrib (pip install sb3-contrib)"
+            ) from None
+        return sb3_contrib.RecurrentPPO
+    import stable_baselines3 as sb3
+
+    return getattr(sb3, name)
+
+
+def suite_env(name: str) -> tuple[str, dict[str, Any]]:
+    """The env id and keyword arguments (with ``max_episode_steps``) of a benchmark suite."""
+    from ..benchmark.suites import Suite, load_suite
+
+    s = load_suite(name, build=False)
+    if not isinstance(s, Suite):
+        raise _err("suite", f"{name!r} is a frontier; name one of its points' settings instead")
+    kw = s.kwargs()
+    import gymnasium as gym
+
+    import flagellum.envs  # noqa: F401
+
+    env = gym.make(s.env_id, **kw)
+    dt = float(env.unwrapped.task_config["control_dt"])
+    env.close()
+    kw["max_episode_steps"] = math.ceil(s.time_limit / dt - 1e-9)
+    return s.env_id, kw
+
+
+def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
+    """Checks a config mapping and returns it as :class:`AgentConfig`.
+
+    ``check_env`` also builds one environment from ``env_kwargs`` so a bad keyword or value
+    fails here (named ``env_kwargs.<name>``) rather than minutes into training.
+    """
+    unknown = sorted(set(raw) - _FIELDS)
+    if unknown:
+        raise _err(unknown[0], f"unknown field (allowed: {', '.join(sorted(_FIELDS))})")
+    env_kwargs = _table(raw, "env_kwargs")
+    suite = raw.get("suite")
+    env_id = raw.get("env_id")
+    if suite is not None:
+        if not isinstance(suite, str):
+            raise _err("suite", f"must be a suite name, got {suite!r}")
+        try:
+            sid, skw = suite_env(suite)
+        except ValueError as e:
+            raise _err("suite", str(e)) from None
+        if env_id is not None and env_id != sid:
+            raise _err("env_id", f"suite {suite!r} is on {sid}, got {env_id!r}")
+        env_id = sid
+        env_kwargs = _merge(skw, env_kwargs)
+    if env_id not in ENV_IDS:
+        raise _err("env_id", f"must be one of {', '.join(ENV_IDS)}, got {env_id!r}")
+    algo = raw.get("algorithm")
+    if not isinstance(algo, str):
+        raise _err("algorithm", f"must be one of {', '.join(ALGORITHMS)}, got {algo!r}")
+    cls = algorithm_class(algo)
+    allowed = POLICIES.get(algo, ("MlpPolicy",))
+    policy = raw.get("policy", allowed[0])
+    if policy not in allowed:
+        raise _err("policy", f"must be one of {', '.join(allowed)} for {algo}, got {policy!r}")
+    hyper = _table(raw, "hyperparams")
+    params = inspect.signature(cls.__init__).parameters
+    for key in hyper:
+        if key in _RESERVED:
+            raise _err(f"hyperparams.{key}", "is set by the trainer, not in [hyperparams]")
+        if key not in params:
+            raise _err(f"hyperparams.{key}", f"not a parameter of {algo}")
+    vn = raw.get("vec_normalize", False)
+    if isinstance(vn, bool):
+        vec_norm: dict[str, Any] | None = {} if vn else None
+    elif isinstance(vn, dict):
+        bad = sorted(set(vn) - _VECNORM_KEYS)
+        if bad:
+            raise _err(
+                f"vec_normalize.{bad[0]}", f"not an option ({', '.join(sorted(_VECNORM_KEYS))})"
+            )
+        vec_norm = dict(vn)
+    else:
+        raise _err("vec_normalize", f"must be true, false or a table, got {vn!r}")
+    tb = raw.get("tensorboard", True)
+    if not isinstance(tb, bool):
+        raise _err("tensorboard", f"must be true or false, got {tb!r}")
+    cfg = AgentConfig(
+        env_id=env_id,
+        algorithm=algo,
+        total_timesteps=_int(raw, "total_timesteps", 1),
+        n_envs=_int(raw, "n_envs", 1),
+        seed=_int(raw, "seed", 0),
+        env_kwargs=env_kwargs,
+        hyperparams=hyper,
+        policy_kwargs=_table(raw, "policy_kwargs"),
+        policy=policy,
+        checkpoint_every=_int(raw, "checkpoint_every", 0, default=0),
+        suite=suite,
+        eval_every=_int(raw, "eval_every", 0, default=0),
+        eval_episodes=_int(raw, "eval_episodes", 1, default=16),
+        eval_seed=_int(raw, "eval_seed", 0, default=9_000),
+        vec_normalize=vec_norm,
+        tensorboard=tb,
+    )
+    try:
+        check_training_seeds(range(cfg.seed, cfg.seed + cfg.n_envs))
+    except ValueError:
+        raise _err(
+            "seed", f"seed + n_envs - 1 must be < {EVAL_SEED0} (evaluation seeds), got {cfg.seed}"
+        ) from None
+    if cfg.eval_every > 0 and cfg.eval_seed + cfg.eval_episodes > EVAL_SEED0:
+        raise _err(
+            "eval_seed",
+            f"model selection runs on training seeds: eval_seed + eval_episodes must be <= "
+            f"{EVAL_SEED0}, got {cfg.eval_seed} + {cfg.eval_episodes}",
+        )
+    if check_env:
+        make_single_env(cfg).close()
+    return cfg
+
+
+def load_config(
+    path: str | Path, check_env: bool = True, overrides: Mapping[str, Any] | None = None
+) -> AgentConfig:
+    """Reads and validates a TOML agent config (top-level ``overrides`` laid over it, e.g.
+    ``{"seed": 3}``)."""
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"invalid input `config`: no such file {p}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"invalid input `config`: {p} is not valid TOML: {e}") from None
+    raw.update(overrides or {})
+    return validate(raw, check_env)
+
+
+def _named(e: Exception) -> ValueError:
+    msg = str(e)
+    return ValueError(f"invalid config field `env_kwargs`: {msg}")
+
+
+def make_single_env(cfg: AgentConfig, **extra: Any) -> Any:
+    """One Gymnasium env of the config (with the registry's or the config's time limit)."""
+    import gymnasium as gym
+
+    import flagellum.envs  # noqa: F401  (registers the ids)
+
+    kwargs = dict(cfg.env_kwargs)
+    steps = kwargs.pop("max_episode_steps", None)
+    if steps is not None:
+        extra["max_episode_steps"] = steps
+    try:
+        return gym.make(cfg.env_id, **kwargs, **extra)
+    except (TypeError, ValueError) as e:
+        raise _named(e) from None
+
+
+def make_native_vec(cfg: AgentConfig, num_envs: int | None = None) -> Any:
+    """The task's native batch through its SB3 adapter (``SwimSB3VecEnv``,
+    ``PathFollowingSB3VecEnv``, ``VesselNavigationSB3VecEnv``), with ``spec`` set to the
+    registered env's so monitors and loggers name the real env id."""
+    import gymnasium as gym
+
+    import flagellum.envs  # noqa: F401
+    from flagellum.envs import sb3
+
+    adapter = {
+        SWIM_ID: sb3.SwimSB3VecEnv,
+        PATH_ID: sb3.PathFollowingSB3VecEnv,
+        VESSEL_ID: sb3.VesselNavigationSB3VecEnv,
+    }[cfg.env_id]
+    try:
+        venv = adapter(num_envs=num_envs or cfg.n_envs, **cfg.env_kwargs)
+    except (TypeError, ValueError) as e:
+        raise _named(e) from None
+    venv.spec = gym.spec(cfg.env_id)
+    return venv
+
+
+def success_wrapper(venv: Any) -> Any:
+    """``venv`` with ``info["is_success"]`` (from the path tasks' ``success``) in the infos
+    of finished episodes, so SB3 logs ``rollout/success_rate`` and ``eval/success_rate``."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class VecSuccessInfo(VecEnvWrapper):
+        """Copies ``success`` to ``is_success`` in every info that has it."""
+
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for info in infos:
+                if "success" in info:
+                    info["is_success"] = bool(info["success"])
+            return obs, rewards, dones, infos
+
+    return VecSuccessInfo(venv)
+
+
+def make_vec_env(cfg: AgentConfig, monitor_file: str | Path | None = None) -> Any:
+    """The training VecEnv: the native batch (:func:`make_native_vec`), seeded with ``seed``
+    (env i gets seed + i), ``is_success`` in its infos (path tasks), wrapped in
+    ``VecMonitor`` (CSV at ``monitor_file``, header naming the env id)."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = make_native_vec(cfg)
+    venv.seed(cfg.seed)
+    info_keywords: tuple[str, ...] = ()
+    if cfg.env_id in PATH_TASKS:
+        venv = success_wrapper(venv)
+        info_keywords = ("success", "waypoints_reached")
+    return VecMonitor(
+        venv, str(monitor_file) if monitor_file else None, info_keywords=info_keywords
+    )
+
+
+# -- writing a resolved config back as TOML ------------------------------------------------
+
+
+def _toml_value(v: Any) -> str:
+    import json
+
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and not math.isfinite(v):
+            return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def _key(k: str) -> str:
+    import re
+
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else _toml_value(k)
+
+
+def to_toml(d: Mapping[str, Any], _prefix: str = "") -> str:
+    """A TOML document of a mapping (scalars first, then one table per nested mapping)."""
+    lines = [f"{_key(k)} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, Mapping)]
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            name = f"{_prefix}{_key(k)}"
+            lines.append("")
+            lines.append(f"[{name}]")
+            body = to_toml(v, name + ".")
+            if body:
+                lines.append(body)
+    return "\n".join(lines).strip("\n")

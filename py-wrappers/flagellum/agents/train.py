@@ -1,0 +1,223 @@
+"""Train a Stable-Baselines3 agent from a config: ``flagellum train CONFIG`` (or
+``python -m agents.train CONFIG`` from the repository root).
+
+Writes under ``--out`` (default ``runs/<config name>``, git-ignored):
+
+* ``config.toml``: the resolved config of what ran (after ``--timesteps``, ``--seed``,
+  a suite's env keywords), loadable by ``flagellum evaluate``; ``run.json``: the command,
+  the source config, versions, steps done and wall time;
+* ``monitor.csv`` (one row per finished episode: return, length, wall time, success),
+  whose header names the env id;
+* ``tb/`` (TensorBoard, on by default: ``rollout/ep_rew_mean``, ``rollout/success_rate``,
+  ``eval/...``), ``checkpoints/`` (every ``checkpoint_every`` steps), ``best_model.zip``
+  (with ``eval_every``: the best mean evaluation return on training seeds
+  ``eval_seed ..``, never an evaluation seed of the benchmark), ``model.zip`` (the final
+  model) and ``vecnormalize.pkl`` (with ``vec_normalize``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .common import (
+    PATH_TASKS,
+    AgentConfig,
+    algorithm_class,
+    load_config,
+    make_native_vec,
+    make_vec_env,
+    success_wrapper,
+    to_toml,
+)
+
+
+def _eval_callback(cfg: AgentConfig, out: Path, train_env: Any) -> Any:
+    """An ``EvalCallback`` on the native batch, reseeded to the same training seeds
+    (``eval_seed + i``) before every evaluation, so the best model is picked on the same
+    episodes each time."""
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    n = min(cfg.eval_episodes, 8)
+    eval_env = make_native_vec(cfg, num_envs=n)
+    if cfg.env_id in PATH_TASKS:
+        eval_env = success_wrapper(eval_env)
+    if isinstance(train_env, VecNormalize):
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **_vn_opts(cfg))
+
+    class SeededEvalCallback(EvalCallback):
+        """Reseeds the evaluation env before each evaluation."""
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(cfg.eval_seed)
+            return super()._on_step()
+
+    return SeededEvalCallback(
+        eval_env,
+        n_eval_episodes=cfg.eval_episodes,
+        eval_freq=max(cfg.eval_every // cfg.n_envs, 1),
+        best_model_save_path=str(out),
+        log_path=str(out / "eval"),
+        deterministic=True,
+        verbose=0,
+    )
+
+
+def _vn_opts(cfg: AgentConfig) -> dict[str, Any]:
+    opts = dict(cfg.vec_normalize or {})
+    opts.pop("norm_reward", None)
+    return opts
+
+
+def train(
+    cfg: AgentConfig,
+    out: str | Path,
+    timesteps: int | None = None,
+    progress_bar: bool = False,
+    verbose: int = 0,
+) -> Path:
+    """Trains ``cfg`` for ``timesteps`` (default the config's) steps; returns the model path.
+
+    Writes the resolved config (``config.toml``) before training starts and ``run.json``
+    when it ends."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    steps = cfg.total_timesteps if timesteps is None else timesteps
+    if steps < 1:
+        raise ValueError(f"invalid input `timesteps`: must be >= 1, got {steps}")
+    cfg = dataclasses.replace(cfg, total_timesteps=steps)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.toml").write_text(
+        "# The resolved config of this run (what actually ran), written by flagellum train.\n"
+        + to_toml(cfg.to_dict())
+        + "\n"
+    )
+    t0 = time.time()
+    venv = make_vec_env(cfg, out / "monitor.csv")
+    if cfg.vec_normalize is not None:
+        opts = dict(cfg.vec_normalize)
+        opts.setdefault("gamma", cfg.hyperparams.get("gamma", 0.99))
+        venv = VecNormalize(venv, **opts)
+    cls = algorithm_class(cfg.algorithm)
+    tb = None
+    if cfg.tensorboard:
+        try:
+            import tensorboard  # noqa: F401
+
+            tb = str(out / "tb")
+        except ImportError:
+            print("warning: tensorboard is not installed; no TensorBoard log", file=sys.stderr)
+    model = cls(
+        cfg.policy,
+        venv,
+        seed=cfg.seed,
+        policy_kwargs=cfg.policy_kwargs or None,
+        verbose=verbose,
+        device="cpu",
+        tensorboard_log=tb,
+        **cfg.hyperparams,
+    )
+    callbacks: list[Any] = []
+    if cfg.checkpoint_every > 0:
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(cfg.checkpoint_every // cfg.n_envs, 1),
+                save_path=str(out / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=cfg.vec_normalize is not None,
+            )
+        )
+    if cfg.eval_every > 0:
+        callbacks.append(_eval_callback(cfg, out, venv))
+    model.learn(steps, callback=callbacks or None, progress_bar=progress_bar, tb_log_name="run")
+    path = out / "model.zip"
+    model.save(path)
+    if isinstance(venv, VecNormalize):
+        venv.save(str(out / "vecnormalize.pkl"))
+    venv.close()
+    _write_run_json(out, cfg, model.num_timesteps, time.time() - t0)
+    return path
+
+
+def _write_run_json(out: Path, cfg: AgentConfig, done: int, wall: float) -> None:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    info = {
+        "command": sys.argv,
+        "env_id": cfg.env_id,
+        "algorithm": cfg.algorithm,
+        "seed": cfg.seed,
+        "timesteps_requested": cfg.total_timesteps,
+        "timesteps_done": int(done),
+        "wall_time_s": round(wall, 1),
+        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "versions": {
+            "python": platform.python_version(),
+            "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__,
+            "gymnasium": gymnasium.__version__,
+        },
+        "best_model": (out / "best_model.zip").exists(),
+    }
+    prev = out / "run.json"
+    if prev.exists():
+        try:
+            info["source_config"] = json.loads(prev.read_text()).get("source_config")
+        except json.JSONDecodeError:
+            pass
+    prev.write_text(json.dumps(info, indent=2) + "\n")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The command line of ``flagellum train``."""
+    p.add_argument("config", help="agent config, e.g. configs/agents/ppo_sharp.toml")
+    p.add_argument("--out", help="output directory (default runs/<config stem>)")
+    p.add_argument("--timesteps", type=int, help="override total_timesteps")
+    p.add_argument("--seed", type=int, help="override the training seed (< 10000)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Runs ``flagellum train`` from parsed arguments."""
+    src = Path(args.config)
+    cfg = load_config(src, overrides={} if args.seed is None else {"seed": args.seed})
+    default_out = Path("runs") / (src.stem + (f"_s{cfg.seed}" if args.seed is not None else ""))
+    out = Path(args.out or default_out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "run.json").write_text(
+        json.dumps({"source_config": str(src.resolve()), "command": sys.argv}, indent=2) + "\n"
+    )
+    t0 = time.perf_counter()
+    path = train(cfg, out, args.timesteps, not args.no_progress, args.verbose)
+    print(f"saved {path} ({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line entry point."""
+    p = argparse.ArgumentParser(prog="flagellum train", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    args = p.parse_args(argv)
+    try:
+        return run(args)
+    except (ValueError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

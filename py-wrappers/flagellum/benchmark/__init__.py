@@ -1,0 +1,41 @@
+"""The RL-vs-LOS benchmark (``../shared/spec/BENCHMARK.md``, ``docs/benchmark.md``).
+
+* :mod:`.suites`: ``configs/benchmarks/*.toml`` (env, path generator, time limit, evaluation
+  seeds from 10_000) and the seed rule (:func:`check_training_seeds`);
+* :mod:`.metrics`: per-episode and per-suite figures, Wilson intervals, IQM with rliable's
+  stratified bootstrap over training seeds, the "beats / ties / loses" rule;
+* :mod:`.baselines`: ``los-thesis``, ``los-tuned`` (grid on training seeds), ``random`` in the
+  waveform and heading modes;
+* :mod:`.runner`: policies on a suite's seeds through the native batch;
+* :mod:`.shipped`: ``agents/policies/index.toml``;
+* :mod:`.bench`: the run behind ``flagellum benchmark`` (table, JSON, figure, frontier).
+"""
+
+from .metrics import (
+    EpisodeMetrics,
+    SuiteSummary,
+    iqm,
+    iqm_interval,
+    navigable_flow,
+    summarize,
+    verdict,
+    wilson_interval,
+)
+from .suites import EVAL_SEED0, Frontier, Suite, check_training_seeds, load_suite, suite_names
+
+__all__ = [
+    "EVAL_SEED0",
+    "EpisodeMetrics",
+    "Frontier",
+    "Suite",
+    "SuiteSummary",
+    "check_training_seeds",
+    "iqm",
+    "iqm_interval",
+    "load_suite",
+    "navigable_flow",
+    "suite_names",
+    "summarize",
+    "verdict",
+    "wilson_interval",
+]

@@ -1,0 +1,217 @@
+"""Shipped learned policies: ``agents/policies/index.toml`` and loading them.
+
+Each ``[[policy]]`` entry has ``name``, ``group`` (the configuration: entries of one group
+differ only by training seed and are aggregated over seeds; default the name), ``suites``,
+``env_id``, ``action_mode``, ``algorithm``, ``file`` (relative to the index, < 2 MB,
+``stable_baselines3.<ALGO>.load(file)``), ``training_seed`` (< 10_000), ``timesteps``, an
+optional ``vecnormalize`` statistics file, ``[policy.env_kwargs]`` (what it was trained on)
+and an optional ``notes``. On a suite the policy acts on the suite's env in its
+``action_mode``; of its training ``env_kwargs`` only the interface keys
+(:data:`INTERFACE_KEYS`: decision time and action scales) are carried over.
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from .runner import PolicySpec
+from .suites import check_training_seeds, repo_root
+
+MAX_BYTES = 2 * 1024 * 1024
+#: Env keywords of a policy's training that define its interface (kept on every suite).
+INTERFACE_KEYS = ("control_dt", "phi_max", "heading_max", "joint_max", "max_torque")
+_FIELDS = {
+    "name",
+    "group",
+    "suites",
+    "env_id",
+    "action_mode",
+    "algorithm",
+    "file",
+    "training_seed",
+    "timesteps",
+    "vecnormalize",
+    "env_kwargs",
+    "notes",
+}
+
+
+def index_file() -> Path:
+    """``agents/policies/index.toml`` of the repository."""
+    return repo_root() / "agents" / "policies" / "index.toml"
+
+
+@dataclass(frozen=True)
+class ShippedPolicy:
+    """One entry of the index (paths resolved)."""
+
+    name: str
+    group: str
+    suites: tuple[str, ...]
+    env_id: str
+    action_mode: str
+    algorithm: str
+    file: Path
+    training_seed: int
+    timesteps: int
+    vecnormalize: Path | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    notes: str = ""
+
+    def interface(self) -> dict[str, Any]:
+        """The env keywords the policy needs on any suite (mode and interface keys)."""
+        ov = {k: self.env_kwargs[k] for k in INTERFACE_KEYS if k in self.env_kwargs}
+        ov["action_mode"] = self.action_mode
+        return ov
+
+    def load(self) -> Any:
+        """The SB3 model (through its VecNormalize statistics if any), with ``predict``."""
+        from ..agents.common import algorithm_class
+
+        model = algorithm_class(self.algorithm).load(self.file, device="cpu")
+        if self.vecnormalize is None:
+            return model
+        with open(self.vecnormalize, "rb") as f:
+            stats = pickle.load(f)
+        stats.training = False
+        return NormalizedPolicy(model, stats)
+
+    def spec(self) -> PolicySpec:
+        """The policy as a :class:`PolicySpec` (loaded once, on first use)."""
+        cache: list[Any] = []
+
+        def make(env: Any) -> Any:
+            if not cache:
+                cache.append(self.load())
+            return cache[0]
+
+        return PolicySpec(
+            name=self.group,
+            mode=self.action_mode,
+            make=make,
+            env_overrides={k: v for k, v in self.interface().items() if k != "action_mode"},
+            params={
+                "algorithm": self.algorithm,
+                "timesteps": self.timesteps,
+                "file": self.file.name,
+            },
+            kind="learned",
+            seed=self.training_seed,
+        )
+
+
+class NormalizedPolicy:
+    """An SB3 model acting on raw observations through saved ``VecNormalize`` statistics."""
+
+    def __init__(self, model: Any, stats: Any) -> None:
+        self.model, self.stats = model, stats
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]:
+        """``model.predict`` on the normalized observation."""
+        obs = self.stats.normalize_obs(observation)
+        return self.model.predict(obs, state, episode_start, deterministic=deterministic)
+
+
+def _err(where: str, name: str, reason: str) -> ValueError:
+    return ValueError(f"invalid policy index field `{name}` in {where}: {reason}")
+
+
+def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy:
+    """Checks one ``[[policy]]`` entry (files relative to ``base``)."""
+    from ..agents.common import ALGORITHMS, PATH_TASKS
+
+    unknown = sorted(set(raw) - _FIELDS)
+    if unknown:
+        raise _err(where, unknown[0], f"unknown field (allowed: {', '.join(sorted(_FIELDS))})")
+    for key in ("name", "env_id", "action_mode", "algorithm", "file"):
+        if not isinstance(raw.get(key), str) or not raw[key]:
+            raise _err(where, key, f"must be a non-empty string, got {raw.get(key)!r}")
+    if raw["env_id"] not in PATH_TASKS:
+        raise _err(where, "env_id", f"must be one of {PATH_TASKS}, got {raw['env_id']!r}")
+    if raw["algorithm"] not in ALGORITHMS:
+        raise _err(where, "algorithm", f"must be one of {ALGORITHMS}, got {raw['algorithm']!r}")
+    if raw["action_mode"] not in ("waveform", "heading", "joint", "torque"):
+        raise _err(where, "action_mode", f"unknown mode {raw['action_mode']!r}")
+    suites = raw.get("suites")
+    if not isinstance(suites, list) or not suites or not all(isinstance(s, str) for s in suites):
+        raise _err(where, "suites", f"must be a non-empty list of suite names, got {suites!r}")
+    for key in ("training_seed", "timesteps"):
+        v = raw.get(key)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise _err(where, key, f"must be an integer >= 0, got {v!r}")
+    try:
+        check_training_seeds([raw["training_seed"]])
+    except ValueError as e:
+        raise _err(where, "training_seed", str(e)) from None
+    path = base / raw["file"]
+    if not path.is_file():
+        raise _err(where, "file", f"no such file {path}")
+    if path.stat().st_size > MAX_BYTES:
+        raise _err(where, "file", f"{path} is larger than 2 MB")
+    vn = raw.get("vecnormalize")
+    vn_path = None
+    if vn is not None:
+        vn_path = base / str(vn)
+        if not vn_path.is_file():
+            raise _err(where, "vecnormalize", f"no such file {vn_path}")
+    kw = raw.get("env_kwargs", {})
+    if not isinstance(kw, dict):
+        raise _err(where, "env_kwargs", f"must be a table, got {kw!r}")
+    return ShippedPolicy(
+        name=raw["name"],
+        group=str(raw.get("group", raw["name"])),
+        suites=tuple(suites),
+        env_id=raw["env_id"],
+        action_mode=raw["action_mode"],
+        algorithm=raw["algorithm"],
+        file=path,
+        training_seed=int(raw["training_seed"]),
+        timesteps=int(raw["timesteps"]),
+        vecnormalize=vn_path,
+        env_kwargs=dict(kw),
+        notes=str(raw.get("notes", "")),
+    )
+
+
+def load_index(path: str | Path | None = None) -> list[ShippedPolicy]:
+    """Every entry of the index (none if the file does not exist)."""
+    p = Path(path) if path is not None else index_file()
+    if not p.exists():
+        return []
+    try:
+        raw = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"invalid policy index {p}: not valid TOML: {e}") from None
+    entries = raw.get("policy", [])
+    if not isinstance(entries, list):
+        raise ValueError(f"invalid policy index {p}: `policy` must be an array of tables")
+    out = [parse_entry(e, p.parent, f"{p} (policy {i})") for i, e in enumerate(entries)]
+    names = [e.name for e in out]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise ValueError(f"invalid policy index {p}: duplicate name {sorted(dup)[0]!r}")
+    return out
+
+
+def for_suite(suite: str, index: list[ShippedPolicy]) -> dict[str, list[ShippedPolicy]]:
+    """The index's policies listing ``suite``, grouped by configuration (``group``)."""
+    out: dict[str, list[ShippedPolicy]] = {}
+    for e in index:
+        if suite in e.suites:
+            out.setdefault(e.group, []).append(e)
+    return out

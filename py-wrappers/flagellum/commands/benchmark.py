@@ -1,0 +1,157 @@
+"""``flagellum benchmark``: the shipped learned policies and the baselines (``los-thesis``,
+``los-tuned``, ``random`` in the waveform and heading modes) on the benchmark suites'
+evaluation seeds (10_000 and up): the table with 95 % intervals, the verdict of each
+learned policy against the better LOS, a JSON file and a figure. Nothing is trained.
+
+``flagellum benchmark --tune``: chooses ``los-tuned``'s gains per suite and mode by a grid on
+training seeds (0-19) and writes ``configs/benchmarks/los_tuned.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from typing import Any
+
+MODES = ("waveform", "heading")
+
+
+def register(sub: Any) -> None:
+    """Adds the ``benchmark`` subcommand."""
+    p = sub.add_parser(
+        "benchmark",
+        help="learned policies against the LOS controller on the benchmark suites",
+        description=__doc__.splitlines()[0],
+    )
+    p.add_argument(
+        "--suite",
+        default="all",
+        help="a suite name, a comma-separated list, 'all' (every suite but the frontier), "
+        "or 'upstream-frontier' (default %(default)s)",
+    )
+    p.add_argument("--episodes", type=int, help="episodes per suite (default the suite's n_eval)")
+    p.add_argument("--modes", default="waveform,heading", help="baseline modes (%(default)s)")
+    p.add_argument("--no-learned", action="store_true", help="baselines only")
+    p.add_argument("--no-baselines", action="store_true", help="shipped policies only")
+    p.add_argument("--index", help="policy index (default agents/policies/index.toml)")
+    p.add_argument("--json", metavar="FILE", help="write every figure and episode as JSON")
+    p.add_argument("--plot", metavar="FILE", help="save the figure (tracks, success, time)")
+    p.add_argument("--tracks", type=int, default=3, help="episodes drawn per policy (%(default)s)")
+    p.add_argument(
+        "--tune", action="store_true", help="tune los-tuned on training seeds and save it"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def _progress(total: int, desc: str, off: bool) -> Any:
+    if off:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm ships with the rl extra
+        return None
+    return tqdm(total=total, desc=desc, unit="episode", file=sys.stderr)
+
+
+def _suites(arg: str) -> list[str]:
+    from ..benchmark.suites import suite_names
+
+    if arg == "all":
+        return [n for n in suite_names() if n != "upstream-frontier"]
+    return [s.strip() for s in arg.split(",") if s.strip()]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Runs the benchmark and prints the table."""
+    from ..benchmark import bench, suites
+    from ..benchmark.shipped import load_index
+
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    bad = [m for m in modes if m not in MODES]
+    if bad:
+        raise ValueError(f"invalid input `--modes`: {bad[0]!r} (baselines act in {MODES})")
+    if args.episodes is not None and not 1 <= args.episodes <= 10_000:
+        raise ValueError(f"invalid input `--episodes`: must be in [1, 10000], got {args.episodes}")
+    names = _suites(args.suite)
+    loaded = {n: suites.load_suite(n) for n in names}
+    if args.tune:
+        return _tune(loaded, modes, args)
+    index = [] if args.no_learned else load_index(args.index)
+    t0 = time.perf_counter()
+    results, frontier = [], None
+    for name, s in loaded.items():
+        if isinstance(s, suites.Frontier):
+            n_pts = len(s.values)
+            per = args.episodes or s.base.n_eval
+            rows = len(
+                bench.suite_specs(
+                    s.points(per)[0], index, modes, not args.no_baselines, floor=False
+                )
+            )
+            bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
+            frontier = bench.run_frontier(
+                s, index, modes, per, not args.no_baselines, bar.update if bar else None
+            )
+            if bar:
+                bar.close()
+            continue
+        n = args.episodes or s.n_eval
+        specs = bench.suite_specs(s, index, modes, not args.no_baselines)
+        total = n * sum(len(sp) for *_, sp in specs)
+        bar = _progress(total, name, args.no_progress)
+        results.append(
+            bench.run_suite(s, index, modes, n, not args.no_baselines, bar.update if bar else None)
+        )
+        if bar:
+            bar.close()
+    if results:
+        print(bench.table(results))
+    if frontier is not None:
+        print()
+        print(frontier.table())
+    print(f"\n({time.perf_counter() - t0:.0f} s; evaluation seeds from {suites.EVAL_SEED0})")
+    if args.json:
+        out = {
+            "command": sys.argv,
+            "episodes": args.episodes,
+            "modes": modes,
+            "python": platform.python_version(),
+            "suites": [r.to_json(tracks=args.tracks) for r in results],
+            "frontier": None if frontier is None else frontier.to_json(),
+        }
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1, allow_nan=True)
+    if args.plot:
+        bench.plot(results, frontier, args.plot, tracks=args.tracks)
+    return 0
+
+
+def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) -> int:
+    from ..benchmark import baselines, suites
+
+    out = {}
+    for name, s in loaded.items():
+        if isinstance(s, suites.Frontier):
+            continue
+        for mode in modes:
+            n_grid = 1
+            for v in baselines.GRID.values():
+                n_grid *= len(v)
+            bar = _progress(
+                n_grid * len(baselines.TUNE_SEEDS), f"tune {name}/{mode}", args.no_progress
+            )
+            res = baselines.tune(s, mode, progress=bar.update if bar else None)
+            if bar:
+                bar.close()
+            out[f"{name}/{mode}"] = res
+            print(
+                f"{name}/{mode}: K_ph {res['k_ph_per_L']:g} L, lookahead {res['lookahead']:g} m, "
+                f"v_ref {res['v_ref'] * 1e3:g} mm/s: training success {res['training_success']:.0%}"
+            )
+    path = baselines.save_tuned(out)
+    print(f"saved {path}")
+    return 0
