@@ -37,19 +37,7 @@ SWIM = {
 
 
 def _write(path: Path, cfg: dict) -> Path:
-    def val(v):
-        if isinstance(v, str):
-            return f'"{v}"'
-        if isinstance(v, list):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"{k} = {val(v)}" for k, v in cfg.items() if not isinstance(v, dict)]
-    for k, v in cfg.items():
-        if isinstance(v, dict):
-            lines.append(f"[{k}]")
-            lines += [f"{kk} = {val(vv)}" for kk, vv in v.items()]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(common.to_toml(cfg) + "\n")
     return path
 
 
@@ -258,3 +246,24 @@ def test_los_row_equals_sb3_evaluate_policy(tmp_path):
     rets, lens = evaluate_policy(los, venv, n_eval_episodes=1, return_episode_rewards=True)
     assert lens[0] == ep.length
     assert rets[0] == pytest.approx(ep.ret, rel=1e-5)
+
+
+def test_curriculum_stages_train_in_order_and_are_recorded(tmp_path):
+    cfg = _path_cfg(
+        env_kwargs={"max_episode_steps": 6},
+        curriculum=[{"timesteps": 32, "env_kwargs": {"max_episode_steps": 4}}],
+        total_timesteps=64,
+    )
+    train_mod.train(common.validate(cfg), tmp_path, timesteps=128)  # scales the stages x2
+    rows = {}
+    for name in ("stage0.monitor.csv", "monitor.csv"):
+        with open(tmp_path / name) as f:
+            rows[name] = [int(r["l"]) for r in csv.DictReader(x for x in f if x[0] != "#")]
+    assert rows["stage0.monitor.csv"] and set(rows["stage0.monitor.csv"]) == {4}
+    assert rows["monitor.csv"] and set(rows["monitor.csv"]) == {6}
+    resolved = common.load_config(tmp_path / "config.toml")
+    assert resolved.total_timesteps == 128 and resolved.curriculum[0]["timesteps"] == 64
+    with pytest.raises(ValueError, match="curriculum"):
+        common.validate({**cfg, "total_timesteps": 32})
+    with pytest.raises(ValueError, match=r"curriculum\[0\]\.env_kwargs"):
+        common.validate({**cfg, "curriculum": [{"timesteps": 8, "env_kwargs": 3}]})

@@ -6,8 +6,11 @@ whose env it trains on, with ``[env_kwargs]`` laid over it), the algorithm
 ``n_envs``, ``seed`` (env i of the batch gets seed + i; all below 10_000, the benchmark's
 evaluation seeds), ``checkpoint_every``, ``eval_every`` / ``eval_episodes`` /
 ``eval_seed`` (the ``EvalCallback`` that keeps the best model, on training seeds),
-``vec_normalize`` (false, true or a table of ``VecNormalize`` options) and
-``tensorboard`` (default true). Every field is checked on load; a bad one raises
+``vec_normalize`` (false, true or a table of ``VecNormalize`` options),
+``tensorboard`` (default true) and ``[[curriculum]]`` stages (each ``timesteps`` and an
+``[curriculum.env_kwargs]`` table laid over ``env_kwargs``: trained in order before the rest
+of ``total_timesteps`` runs on the config's own env, e.g. a rising ``vessel.flow_scale``).
+Every field is checked on load; a bad one raises
 ``ValueError`` naming it (``hyperparams.n_steps``, ``env_kwargs.max_torque``, ...).
 """
 
@@ -54,6 +57,7 @@ _FIELDS = {
     "eval_seed",
     "vec_normalize",
     "tensorboard",
+    "curriculum",
 }
 # Keyword arguments the trainer sets itself, not allowed in [hyperparams].
 _RESERVED = {"policy", "env", "seed", "policy_kwargs", "verbose", "tensorboard_log", "device"}
@@ -84,6 +88,22 @@ class AgentConfig:
     eval_seed: int = 9_000
     vec_normalize: dict[str, Any] | None = None
     tensorboard: bool = True
+    curriculum: list[dict[str, Any]] = field(default_factory=list)
+
+    def stages(self) -> list[tuple[int, AgentConfig]]:
+        """(timesteps, config) of each training stage: the curriculum's, then the rest of
+        ``total_timesteps`` on the config's own env."""
+        import dataclasses
+
+        out = []
+        for st in self.curriculum:
+            kw = _merge(self.env_kwargs, st.get("env_kwargs", {}))
+            out.append(
+                (int(st["timesteps"]), dataclasses.replace(self, env_kwargs=kw, curriculum=[]))
+            )
+        rest = self.total_timesteps - sum(n for n, _ in out)
+        out.append((rest, dataclasses.replace(self, curriculum=[])))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The config as a plain mapping (``None`` fields dropped), TOML-ready."""
@@ -222,6 +242,18 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
     tb = raw.get("tensorboard", True)
     if not isinstance(tb, bool):
         raise _err("tensorboard", f"must be true or false, got {tb!r}")
+    cur = raw.get("curriculum", [])
+    if not isinstance(cur, list) or not all(isinstance(c, dict) for c in cur):
+        raise _err("curriculum", "must be an array of tables ([[curriculum]])")
+    stages = []
+    for i, c in enumerate(cur):
+        bad = sorted(set(c) - {"timesteps", "env_kwargs"})
+        if bad:
+            raise _err(f"curriculum[{i}].{bad[0]}", "unknown (allowed: timesteps, env_kwargs)")
+        _int(c, "timesteps", 1)
+        if not isinstance(c.get("env_kwargs", {}), dict):
+            raise _err(f"curriculum[{i}].env_kwargs", "must be a table")
+        stages.append(copy.deepcopy(c))
     cfg = AgentConfig(
         env_id=env_id,
         algorithm=algo,
@@ -239,7 +271,10 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
         eval_seed=_int(raw, "eval_seed", 0, default=9_000),
         vec_normalize=vec_norm,
         tensorboard=tb,
+        curriculum=stages,
     )
+    if stages and sum(c["timesteps"] for c in stages) >= cfg.total_timesteps:
+        raise _err("curriculum", "its stages must leave timesteps for the config's own env")
     try:
         check_training_seeds(range(cfg.seed, cfg.seed + cfg.n_envs))
     except ValueError:
@@ -253,7 +288,12 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
             f"{EVAL_SEED0}, got {cfg.eval_seed} + {cfg.eval_episodes}",
         )
     if check_env:
-        make_single_env(cfg).close()
+        for i, (_, st) in enumerate(cfg.stages()):
+            try:
+                make_single_env(st).close()
+            except ValueError as e:
+                where = f"curriculum[{i}]." if i < len(stages) else ""
+                raise ValueError(f"{where}{e}") from None
     return cfg
 
 

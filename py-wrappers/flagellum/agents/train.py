@@ -44,12 +44,13 @@ def _eval_callback(cfg: AgentConfig, out: Path, train_env: Any) -> Any:
     (``eval_seed + i``) before every evaluation, so the best model is picked on the same
     episodes each time."""
     from stable_baselines3.common.callbacks import EvalCallback
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     n = min(cfg.eval_episodes, 8)
     eval_env = make_native_vec(cfg, num_envs=n)
     if cfg.env_id in PATH_TASKS:
         eval_env = success_wrapper(eval_env)
+    eval_env = VecMonitor(eval_env)  # wrapped like the training env (VecNormalize syncs by layer)
     if isinstance(train_env, VecNormalize):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **_vn_opts(cfg))
 
@@ -95,6 +96,13 @@ def train(
     steps = cfg.total_timesteps if timesteps is None else timesteps
     if steps < 1:
         raise ValueError(f"invalid input `timesteps`: must be >= 1, got {steps}")
+    if timesteps is not None and cfg.curriculum:
+        # --timesteps scales the whole schedule; the resolved config records the stages run.
+        scale = steps / cfg.total_timesteps
+        cur = [{**c, "timesteps": max(1, round(c["timesteps"] * scale))} for c in cfg.curriculum]
+        if sum(c["timesteps"] for c in cur) >= steps:
+            raise ValueError(f"invalid input `timesteps`: {steps} is too few for the curriculum")
+        cfg = dataclasses.replace(cfg, curriculum=cur)
     cfg = dataclasses.replace(cfg, total_timesteps=steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -104,11 +112,6 @@ def train(
         + "\n"
     )
     t0 = time.time()
-    venv = make_vec_env(cfg, out / "monitor.csv")
-    if cfg.vec_normalize is not None:
-        opts = dict(cfg.vec_normalize)
-        opts.setdefault("gamma", cfg.hyperparams.get("gamma", 0.99))
-        venv = VecNormalize(venv, **opts)
     cls = algorithm_class(cfg.algorithm)
     tb = None
     if cfg.tensorboard:
@@ -118,29 +121,61 @@ def train(
             tb = str(out / "tb")
         except ImportError:
             print("warning: tensorboard is not installed; no TensorBoard log", file=sys.stderr)
-    model = cls(
-        cfg.policy,
-        venv,
-        seed=cfg.seed,
-        policy_kwargs=cfg.policy_kwargs or None,
-        verbose=verbose,
-        device="cpu",
-        tensorboard_log=tb,
-        **cfg.hyperparams,
-    )
-    callbacks: list[Any] = []
-    if cfg.checkpoint_every > 0:
-        callbacks.append(
-            CheckpointCallback(
-                save_freq=max(cfg.checkpoint_every // cfg.n_envs, 1),
-                save_path=str(out / "checkpoints"),
-                name_prefix="model",
-                save_vecnormalize=cfg.vec_normalize is not None,
+    stages = cfg.stages()
+    model = None
+    venv = None
+    evaluator = None
+    for i, (n, stage) in enumerate(stages):
+        last = i == len(stages) - 1
+        monitor = out / ("monitor.csv" if last else f"stage{i}.monitor.csv")
+        new = make_vec_env(stage, monitor)
+        if cfg.vec_normalize is not None:
+            opts = dict(cfg.vec_normalize)
+            opts.setdefault("gamma", cfg.hyperparams.get("gamma", 0.99))
+            norm = VecNormalize(new, **opts)
+            if isinstance(venv, VecNormalize):  # carry the statistics across stages
+                norm.obs_rms, norm.ret_rms = venv.obs_rms, venv.ret_rms
+            new = norm
+        if venv is not None:
+            venv.close()
+        venv = new
+        if model is None:
+            model = cls(
+                cfg.policy,
+                venv,
+                seed=cfg.seed,
+                policy_kwargs=cfg.policy_kwargs or None,
+                verbose=verbose,
+                device="cpu",
+                tensorboard_log=tb,
+                **cfg.hyperparams,
             )
+        else:
+            model.set_env(venv)
+        callbacks: list[Any] = []
+        if cfg.checkpoint_every > 0:
+            callbacks.append(
+                CheckpointCallback(
+                    save_freq=max(cfg.checkpoint_every // cfg.n_envs, 1),
+                    save_path=str(out / "checkpoints"),
+                    name_prefix="model",
+                    save_vecnormalize=cfg.vec_normalize is not None,
+                )
+            )
+        if cfg.eval_every > 0:
+            # Model selection on the config's own env (the last stage), training seeds; one
+            # callback over every stage so the best model is the best of the whole run.
+            if evaluator is None:
+                evaluator = _eval_callback(stages[-1][1], out, venv)
+            callbacks.append(evaluator)
+        model.learn(
+            n,
+            callback=callbacks or None,
+            progress_bar=progress_bar,
+            tb_log_name="run",
+            reset_num_timesteps=i == 0,
         )
-    if cfg.eval_every > 0:
-        callbacks.append(_eval_callback(cfg, out, venv))
-    model.learn(steps, callback=callbacks or None, progress_bar=progress_bar, tb_log_name="run")
+    assert model is not None and venv is not None
     path = out / "model.zip"
     model.save(path)
     if isinstance(venv, VecNormalize):
