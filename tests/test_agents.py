@@ -41,7 +41,9 @@ def _write(path: Path, cfg: dict) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name", ["ppo_swim", "ppo_path", "sac_path"])
+@pytest.mark.parametrize(
+    "name", sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
+)
 def test_shipped_configs_load(name):
     cfg = common.load_config(ROOT / "configs" / "agents" / f"{name}.toml")
     assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
@@ -267,3 +269,53 @@ def test_curriculum_stages_train_in_order_and_are_recorded(tmp_path):
         common.validate({**cfg, "total_timesteps": 32})
     with pytest.raises(ValueError, match=r"curriculum\[0\]\.env_kwargs"):
         common.validate({**cfg, "curriculum": [{"timesteps": 8, "env_kwargs": 3}]})
+
+
+def _index(tmp_path, **over):
+    entry = {
+        "name": "tiny-s0",
+        "group": "tiny",
+        "suites": ["vessel"],
+        "env_id": "flagellum/VesselNavigation-v0",
+        "action_mode": "heading",
+        "algorithm": "PPO",
+        "file": "tiny.zip",
+        "training_seed": 0,
+        "timesteps": 32,
+        "env_kwargs": {"action_mode": "heading"},
+    }
+    entry.update(over)
+    text = "[[policy]]\n" + common.to_toml(entry, "policy.") + "\n"
+    (tmp_path / "index.toml").write_text(text)
+    return tmp_path / "index.toml"
+
+
+def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
+    from flagellum.benchmark import bench, shipped, suites
+
+    cfg = _path_cfg(env_id="flagellum/VesselNavigation-v0", env_kwargs={"action_mode": "heading"})
+    train_mod.train(common.validate(cfg), tmp_path / "run")
+    (tmp_path / "tiny.zip").write_bytes((tmp_path / "run" / "model.zip").read_bytes())
+    index = shipped.load_index(_index(tmp_path))
+    assert [e.group for e in index] == ["tiny"] and index[0].file.stat().st_size < 2**21
+    short = suites.Suite("vessel", "", "flagellum/VesselNavigation-v0", 2.0, 50)
+    res = bench.run_suite(short, index, modes=("heading",), episodes=2, reps=100)
+    names = [(r.name, r.mode, r.kind) for r in res.results]
+    assert names == [
+        ("los-thesis", "heading", "baseline"),
+        ("random", "heading", "baseline"),
+        ("tiny", "heading", "learned"),
+    ]
+    learned = res.results[-1]
+    assert learned.summary.episodes == 2 and learned.verdict["against"] == "los-thesis (heading)"
+    assert learned.verdict["outcome"] in ("beats", "ties", "loses")
+    assert "| vessel | tiny | heading | 1 | 2 |" in bench.table([res])
+    for bad, field in (
+        ({"training_seed": 10_000}, "training_seed"),
+        ({"file": "missing.zip"}, "file"),
+        ({"suites": []}, "suites"),
+        ({"algorithm": "DQN"}, "algorithm"),
+        ({"colour": "red"}, "colour"),
+    ):
+        with pytest.raises(ValueError, match=field):
+            shipped.load_index(_index(tmp_path, **bad))
