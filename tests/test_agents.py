@@ -236,7 +236,9 @@ def test_los_row_equals_sb3_evaluate_policy(tmp_path):
 
     from flagellum.envs.baseline import LOSPolicy
 
-    _write(tmp_path / "config.toml", _path_cfg(n_envs=1, env_kwargs={"max_episode_steps": 60}))
+    cfg = _path_cfg(n_envs=1, env_kwargs={"max_episode_steps": 60})
+    cfg["hyperparams"]["batch_size"] = 16
+    _write(tmp_path / "config.toml", cfg)
     train_mod.train(common.load_config(tmp_path / "config.toml"), tmp_path)
     _, results = evaluate_mod.evaluate(tmp_path, episodes=1, seed=0)
     ep = results["los-thesis (waveform)"][0]

@@ -140,16 +140,20 @@ def train(
             venv.close()
         venv = new
         if model is None:
-            model = cls(
-                cfg.policy,
-                venv,
-                seed=cfg.seed,
-                policy_kwargs=cfg.policy_kwargs or None,
-                verbose=verbose,
-                device="cpu",
-                tensorboard_log=tb,
-                **cfg.hyperparams,
-            )
+            try:
+                model = cls(
+                    cfg.policy,
+                    venv,
+                    seed=cfg.seed,
+                    policy_kwargs=cfg.policy_kwargs or None,
+                    verbose=verbose,
+                    device="cpu",
+                    tensorboard_log=tb,
+                    **cfg.hyperparams,
+                )
+            except BaseException:
+                venv.close()  # the monitor file
+                raise
         else:
             model.set_env(venv)
         callbacks: list[Any] = []

@@ -194,6 +194,12 @@ def table(results: Sequence[SuiteResult]) -> str:
                 f"| {_num(s.mean_abs_cross_track, 100, '.1f')} | {s.wall_hits} "
                 f"| {s.corridor_exits} | {v} |"
             )
+    if any(not e.energy_exact for sr in results for r in sr.results for e in r.all_episodes()):
+        lines.append("")
+        lines.append(
+            "Energy estimated from one dissipated-power sample per decision: this env build "
+            "has no info['energy']."
+        )
     return "\n".join(lines)
 
 

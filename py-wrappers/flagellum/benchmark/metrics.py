@@ -4,7 +4,9 @@ policy, over training seeds, and the "beats / ties / loses" rule.
 * :class:`EpisodeMetrics` - one episode: success, time to finish (s; the time limit if not
   finished), mean and max |cross-track error| (m), energy (J, the sum of ``info["energy"]``:
   the power dissipated in the fluid integrated over every physics step of each decision),
-  energy per metre of the episode's path, wall hits, corridor exits.
+  energy per metre of the episode's path, wall hits, corridor exits. On an env build
+  without ``info["energy"]`` the energy falls back to one ``dissipated_power`` sample per
+  decision times ``control_dt`` and the episode says so (``energy_exact`` False).
 * :func:`wilson_interval` - the Wilson score interval of a success count.
 * :func:`summarize` - a policy's episodes on one suite: success rate with its Wilson 95 %
   interval, median time and energy over the successful episodes.
@@ -48,6 +50,7 @@ class EpisodeMetrics:
     corridor_exits: int
     waypoints_reached: int
     n_waypoints: int
+    energy_exact: bool = True  # False: one power sample per decision (no info["energy"])
     xy: np.ndarray | None = field(default=None, repr=False)  # head track (m)
     waypoints: np.ndarray | None = field(default=None, repr=False)
 
@@ -66,7 +69,8 @@ class EpisodeRecorder:
 
     ``reset_info`` is the info of ``reset``; :meth:`step` takes each step's reward, flags
     and info; :meth:`finish` returns the :class:`EpisodeMetrics`. ``time_limit`` (s) is the
-    time to finish charged to an episode that did not succeed.
+    time to finish charged to an episode that did not succeed. ``control_dt`` (s) is only
+    used without ``info["energy"]`` (the fallback estimate).
     """
 
     def __init__(
@@ -76,8 +80,11 @@ class EpisodeRecorder:
         waypoints: np.ndarray,
         time_limit: float,
         keep_track: bool = True,
+        control_dt: float | None = None,
     ) -> None:
         self.seed = int(seed)
+        self.control_dt = control_dt
+        self.energy_exact = True
         self.waypoints = np.asarray(waypoints, dtype=np.float64)
         self.time_limit = float(time_limit)
         self.keep_track = keep_track
@@ -96,7 +103,13 @@ class EpisodeRecorder:
         self.n += 1
         self.ret += float(reward)
         self.cross.append(abs(float(info["cross_track"])))
-        self.energy += float(info["energy"])
+        if "energy" in info:
+            self.energy += float(info["energy"])
+        elif self.control_dt is not None:
+            self.energy += float(info["dissipated_power"]) * self.control_dt
+            self.energy_exact = False
+        else:
+            raise KeyError("info has no `energy` (and no control_dt was given for the estimate)")
         if self.keep_track:
             self.xy.append((float(info["x_position"]), float(info["y_position"])))
         self.last = info
@@ -136,6 +149,7 @@ class EpisodeRecorder:
             corridor_exits=int(bool(info.get("left_corridor", False))),
             waypoints_reached=int(info.get("waypoints_reached", 0)),
             n_waypoints=len(self.waypoints) - 1,
+            energy_exact=self.energy_exact,
             xy=np.asarray(self.xy) if self.keep_track else None,
             waypoints=self.waypoints,
         )

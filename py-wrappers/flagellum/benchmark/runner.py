@@ -24,7 +24,6 @@ _KEYS = (
     "x_position",
     "y_position",
     "cross_track",
-    "energy",
     "success",
     "wall_hit",
     "left_corridor",
@@ -107,7 +106,8 @@ def run_policy(
         chunk = seeds[start : start + batch]
         venv, probe = vector_env(suite, len(chunk), **overrides)
         pol = policy(probe) if callable(policy) and not hasattr(policy, "predict") else policy
-        out.extend(_run_chunk(pol, venv, chunk, suite.time_limit, keep_track, progress))
+        dt = float(probe.unwrapped.task_config["control_dt"])
+        out.extend(_run_chunk(pol, venv, chunk, suite.time_limit, keep_track, progress, dt))
         venv.close()
         probe.close()
     return out
@@ -120,6 +120,7 @@ def _run_chunk(
     time_limit: float,
     keep_track: bool,
     progress: Callable[[int], None] | None,
+    control_dt: float,
 ) -> list[EpisodeMetrics]:
     m = len(seeds)
     obs, info = venv.reset(seed=[int(s) for s in seeds])
@@ -130,6 +131,7 @@ def _run_chunk(
             venv.waypoints(i),
             time_limit,
             keep_track,
+            control_dt,
         )
         for i, s in enumerate(seeds)
     ]
@@ -143,6 +145,11 @@ def _run_chunk(
         start = np.zeros(m, dtype=bool)
         obs, reward, term, trunc, info = venv.step(action)
         cols = {k: info[k] for k in _KEYS}
+        # info["energy"] (J per decision); older env builds: the power sample (fallback).
+        for k in ("energy", "dissipated_power"):
+            if k in info:
+                cols[k] = info[k]
+                break
         for i in np.nonzero(~done)[0]:
             row = {k: v[i] for k, v in cols.items()}
             recs[i].step(float(reward[i]), bool(term[i]), bool(trunc[i]), row)
