@@ -1,6 +1,7 @@
 # One set of commands for people, hooks and CI.
 #   make demo   - the main job: swim every built-in robot, the 6-link speed table, LOS path
-#                 following on the thesis path, a settled heart beat, env throughput
+#                 following on the thesis path, a settled heart beat, a short RL-vs-LOS
+#                 benchmark table, env throughput
 #   make test   - lint, Rust tests (unit + physics invariants) and Python tests
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
@@ -33,6 +34,8 @@ demo: build
 	$(BIN)/flagellum cvs
 	@echo "== flagellum baseline (the LOS policy on PathFollowing and VesselNavigation)"
 	$(BIN)/flagellum baseline --episodes 3
+	@echo "== flagellum benchmark (a short run: learned policies vs LOS; the full one: flagellum benchmark --suite all)"
+	$(BIN)/flagellum benchmark --suite vessel --episodes 4 --modes waveform --no-progress
 	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
 	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco
 
