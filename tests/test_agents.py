@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
+from flagellum import cli
 from flagellum.agents import (
     common,
     policies,
@@ -132,7 +131,7 @@ def _path_cfg(**over):
     return cfg
 
 
-def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path):
+def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path, monkeypatch):
     cfg = _path_cfg(
         env_kwargs={"max_episode_steps": 6},
         eval_every=16,
@@ -143,21 +142,11 @@ def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path):
     )
     src = _write(tmp_path / "src.toml", cfg)
     out = tmp_path / "run"
-    # From another directory, through the installed console script's module.
-    cmd = [
-        sys.executable,
-        "-m",
-        "flagellum.cli",
-        "train",
-        str(src),
-        "--out",
-        str(out),
-        "--timesteps",
-        "64",
-        "--no-progress",
-    ]
-    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+    # `flagellum train` from another directory than the checkout (in-process: a subprocess
+    # would pay torch's import again).
+    monkeypatch.chdir(tmp_path)
+    argv = ["train", str(src), "--out", str(out), "--timesteps", "64", "--no-progress"]
+    assert cli.main(argv) == 0
     resolved = common.load_config(out / "config.toml")
     assert resolved.total_timesteps == 64  # what ran, not the source's 32
     assert resolved.vec_normalize == {} and resolved.eval_every == 16
@@ -277,8 +266,8 @@ def _index(tmp_path, **over):
     entry = {
         "name": "tiny-s0",
         "group": "tiny",
-        "suites": ["vessel"],
-        "env_id": "flagellum/VesselNavigation-v0",
+        "suites": ["still"],
+        "env_id": "flagellum/PathFollowing-v1",
         "action_mode": "heading",
         "algorithm": "PPO",
         "file": "tiny.zip",
@@ -295,12 +284,12 @@ def _index(tmp_path, **over):
 def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     from flagellum.benchmark import bench, shipped, suites
 
-    cfg = _path_cfg(env_id="flagellum/VesselNavigation-v0", env_kwargs={"action_mode": "heading"})
+    cfg = _path_cfg(env_kwargs={"action_mode": "heading"})
     train_mod.train(common.validate(cfg), tmp_path / "run")
     (tmp_path / "tiny.zip").write_bytes((tmp_path / "run" / "model.zip").read_bytes())
     index = shipped.load_index(_index(tmp_path))
     assert [e.group for e in index] == ["tiny"] and index[0].file.stat().st_size < 2**21
-    short = suites.Suite("vessel", "", "flagellum/VesselNavigation-v0", 2.0, 50)
+    short = suites.Suite("still", "", "flagellum/PathFollowing-v1", 2.0, 50)
     res = bench.run_suite(short, index, modes=("heading",), episodes=2, reps=100)
     names = [(r.name, r.mode, r.kind) for r in res.results]
     assert names == [
@@ -311,7 +300,7 @@ def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     learned = res.results[-1]
     assert learned.summary.episodes == 2 and learned.verdict["against"] == "los-thesis (heading)"
     assert learned.verdict["outcome"] in ("beats", "ties", "loses")
-    assert "| vessel | tiny | heading | 1 | 2 |" in bench.table([res])
+    assert "| still | tiny | heading | 1 | 2 |" in bench.table([res])
     for bad, field in (
         ({"training_seed": 10_000}, "training_seed"),
         ({"file": "missing.zip"}, "file"),
