@@ -108,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
         )
         if bar:
             bar.close()
+        if len(names) > 1:  # each suite's rows as soon as they exist
+            print(bench.table(results[-1:]), flush=True)
+            print(flush=True)
+    if len(results) > 1:
+        print("All suites:")
     if results:
         print(bench.table(results))
     if frontier is not None:
