@@ -176,14 +176,7 @@ def suite_env(name: str) -> tuple[str, dict[str, Any]]:
     if not isinstance(s, Suite):
         raise _err("suite", f"{name!r} is a frontier; name one of its points' settings instead")
     kw = s.kwargs()
-    import gymnasium as gym
-
-    import flagellum.envs  # noqa: F401
-
-    env = gym.make(s.env_id, **kw)
-    dt = float(env.unwrapped.task_config["control_dt"])
-    env.close()
-    kw["max_episode_steps"] = math.ceil(s.time_limit / dt - 1e-9)
+    kw["max_episode_steps"] = s.max_episode_steps()
     return s.env_id, kw
 
 

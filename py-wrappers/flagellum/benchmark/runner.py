@@ -9,7 +9,6 @@ model, :class:`flagellum.envs.baseline.LOSPolicy`, :class:`RandomPolicy`, ...
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -76,8 +75,7 @@ def vector_env(suite: Suite, num_envs: int, **overrides: Any) -> tuple[Any, Any]
     from flagellum.envs.path_vector import PathFollowingVectorEnv, VesselNavigationVectorEnv
 
     probe = suite.make_env(**overrides)
-    dt = float(probe.unwrapped.task_config["control_dt"])
-    steps = math.ceil(suite.time_limit / dt - 1e-9)
+    steps = suite.max_episode_steps(**overrides)
     cls = (
         VesselNavigationVectorEnv
         if suite.env_id == "flagellum/VesselNavigation-v0"

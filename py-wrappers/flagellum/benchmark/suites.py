@@ -114,6 +114,20 @@ class Suite:
             _set_dotted(kw, k, v)
         return kw
 
+    def control_dt(self, **overrides: Any) -> float:
+        """The decision time (s): the ``control_dt`` keyword or the task's default."""
+        kw = self.kwargs(**overrides)
+        if kw.get("control_dt") is not None:
+            return float(kw["control_dt"])
+        from flagellum.envs._config import path_defaults
+
+        scene = "vessel_navigation" if "VesselNavigation" in self.env_id else "path_following"
+        return float(path_defaults(scene)["control_dt"])
+
+    def max_episode_steps(self, **overrides: Any) -> int:
+        """ceil(time_limit / control_dt)."""
+        return math.ceil(self.time_limit / self.control_dt(**overrides) - 1e-9)
+
     def make_env(self, **overrides: Any) -> Any:
         """A Gymnasium env of the suite with its time limit (``max_episode_steps`` =
         ceil(time_limit / control_dt))."""
@@ -121,12 +135,8 @@ class Suite:
 
         import flagellum.envs  # noqa: F401  (registers the ids)
 
-        kw = self.kwargs(**overrides)
-        probe = gym.make(self.env_id, **kw)
-        dt = float(probe.unwrapped.task_config["control_dt"])
-        probe.close()
-        steps = math.ceil(self.time_limit / dt - 1e-9)
-        return gym.make(self.env_id, max_episode_steps=steps, **kw)
+        steps = self.max_episode_steps(**overrides)
+        return gym.make(self.env_id, max_episode_steps=steps, **self.kwargs(**overrides))
 
     def to_json(self) -> dict[str, Any]:
         """The suite as a JSON-ready dict (with its evaluation seeds)."""
