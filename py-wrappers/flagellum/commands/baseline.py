@@ -47,7 +47,8 @@ def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[Episode
         start[:] = False
         obs, _, term, trunc, info = env.step(action[0])
         cross.append(abs(info["cross_track"]))
-        energy += info["dissipated_power"] * dt
+        # info["energy"]: integrated over every physics step; older builds: one sample.
+        energy += info["energy"] if "energy" in info else info["dissipated_power"] * dt
         xy.append((info["x_position"], info["y_position"]))
         if term or trunc:
             break
