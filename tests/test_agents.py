@@ -310,3 +310,20 @@ def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     ):
         with pytest.raises(ValueError, match=field):
             shipped.load_index(_index(tmp_path, **bad))
+
+
+def test_every_shipped_policy_loads_and_runs_on_its_suites():
+    """agents/policies/index.toml: each file < 2 MB loads with SB3 and acts on its suite's
+    env (one short episode on the first evaluation seed)."""
+    import dataclasses
+
+    from flagellum.benchmark import baselines, shipped, suites
+
+    index = shipped.load_index()
+    assert index, "agents/policies/index.toml lists no policy"
+    for entry in index:
+        assert entry.file.stat().st_size < 2 * 1024 * 1024
+        for name in entry.suites:
+            suite = dataclasses.replace(suites.load_suite(name, build=False), time_limit=2.0)
+            (ep,) = baselines.run_spec(entry.spec(), suite, seeds=[10_000])
+            assert ep.decisions == 4 and np.isfinite(ep.ret) and ep.n_waypoints >= 1
