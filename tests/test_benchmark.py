@@ -11,6 +11,7 @@ import pytest
 import flagellum.envs  # noqa: F401
 from flagellum.benchmark import baselines as bl
 from flagellum.benchmark import suites
+from flagellum.benchmark.metrics import wilson_interval
 from flagellum.benchmark.runner import RandomPolicy, run_policy
 from flagellum.envs.baseline import HeadingLOSPolicy, LOSPolicy
 
@@ -214,3 +215,24 @@ def test_random_policy_is_seeded():
     a = RandomPolicy(2, 5).predict(np.zeros((3, 28)))[0]
     b = RandomPolicy(2, 5).predict(np.zeros((3, 28)))[0]
     assert a.shape == (3, 2) and np.array_equal(a, b)
+
+
+def test_frontier_curves_and_navigable_flow():
+    """A two-point sweep through the frontier runner: a corridor so narrow that every
+    episode leaves it, then a wide one where the 0.15 m path is finished; navigable value
+    interpolated between them at 50 % success."""
+    from flagellum.benchmark import bench
+
+    path = {"n_segments": 1, "min_length": 0.15, "max_length": 0.15}
+    base = suites.Suite("f", "", PATH_ID, 20.0, 20, path=path)
+    fr = suites.Frontier("f", "", base, "corridor", (0.001, 5.0))
+    res = bench.run_frontier(fr, [], modes=("waveform",), episodes=3, reps=50)
+    (label,) = res.curves()
+    xs, ys, cis = res.curves()[label]
+    assert label == "los-thesis (waveform)" and xs == [0.001, 5.0]
+    ends = [[e.end for e in pt.results[0].all_episodes()] for pt in res.points]
+    assert ends == [["corridor"] * 3, ["success"] * 3]
+    assert ys == [0.0, 1.0] and cis[1] == wilson_interval(3, 3)
+    # Rising curve: success >= 50 % at the top value.
+    assert res.navigable()[label] == 5.0
+    assert "| los-thesis (waveform) | 0% | 100% | 5.000 (>= top) |" in res.table()
