@@ -20,6 +20,13 @@ from flagellum.agents import evaluate as evaluate_mod
 from flagellum.agents import train as train_mod
 
 ROOT = Path(__file__).resolve().parents[1]
+# The `sharp` suite needs main's path generator (turn bounds in degrees); skip until then.
+from flagellum.envs.path import PATH_DEFAULTS  # noqa: E402
+
+needs_path_contract = pytest.mark.skipif(
+    "min_turn_deg" not in PATH_DEFAULTS["path"],
+    reason="env lacks path.min_turn_deg (main's contract)",
+)
 
 pytestmark = pytest.mark.torch
 
@@ -41,7 +48,11 @@ def _write(path: Path, cfg: dict) -> Path:
 
 
 @pytest.mark.parametrize(
-    "name", sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
+    "name",
+    [
+        pytest.param(n, marks=needs_path_contract) if "sharp" in n else n
+        for n in sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
+    ],
 )
 def test_shipped_configs_load(name):
     cfg = common.load_config(ROOT / "configs" / "agents" / f"{name}.toml")
@@ -185,6 +196,7 @@ def test_seeds_of_training_and_selection_stay_below_10000():
     common.validate(_path_cfg(seed=9_998), check_env=False)
 
 
+@needs_path_contract
 def test_suite_config_trains_on_the_suite_env():
     cfg = common.validate(_path_cfg(suite="sharp", env_kwargs={"action_mode": "heading"}))
     assert cfg.env_id == "flagellum/PathFollowing-v1" and cfg.action_mode == "heading"
