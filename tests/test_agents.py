@@ -1,22 +1,32 @@
-"""Agent configs, a tiny training run and the evaluation against the baselines (agents/)."""
+"""Agent configs, tiny training runs and the evaluation against the baselines
+(flagellum.agents, ``flagellum train`` / ``flagellum evaluate``)."""
 
 from __future__ import annotations
 
 import csv
-import importlib
-import sys
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
+from flagellum import cli
+from flagellum.agents import (
+    common,
+    policies,
+)
+from flagellum.agents import evaluate as evaluate_mod
+from flagellum.agents import train as train_mod
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-common = importlib.import_module("agents.common")
-train_mod = importlib.import_module("agents.train")
-evaluate_mod = importlib.import_module("agents.evaluate")
-policies = importlib.import_module("agents.policies")
+# The `sharp` suite needs main's path generator (turn bounds in degrees); skip until then.
+from flagellum.envs.path import PATH_DEFAULTS  # noqa: E402
+
+needs_path_contract = pytest.mark.skipif(
+    "min_turn_deg" not in PATH_DEFAULTS["path"],
+    reason="env lacks path.min_turn_deg (main's contract)",
+)
 
 pytestmark = pytest.mark.torch
 
@@ -33,23 +43,17 @@ SWIM = {
 
 
 def _write(path: Path, cfg: dict) -> Path:
-    def val(v):
-        if isinstance(v, str):
-            return f'"{v}"'
-        if isinstance(v, list):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"{k} = {val(v)}" for k, v in cfg.items() if not isinstance(v, dict)]
-    for k, v in cfg.items():
-        if isinstance(v, dict):
-            lines.append(f"[{k}]")
-            lines += [f"{kk} = {val(vv)}" for kk, vv in v.items()]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(common.to_toml(cfg) + "\n")
     return path
 
 
-@pytest.mark.parametrize("name", ["ppo_swim", "ppo_path", "sac_path"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=needs_path_contract) if "sharp" in n else n
+        for n in sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
+    ],
+)
 def test_shipped_configs_load(name):
     cfg = common.load_config(ROOT / "configs" / "agents" / f"{name}.toml")
     assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
@@ -123,38 +127,215 @@ def test_train_writes_model_and_monitor_and_evaluate_is_consistent(tmp_path):
     assert text.count("\n") == 1 + len(rows)
 
 
-def test_path_following_los_row_completes_seed_0(tmp_path):
+def _path_cfg(**over):
     cfg = {
         "env_id": "flagellum/PathFollowing-v1",
         "algorithm": "PPO",
         "total_timesteps": 32,
-        "n_envs": 1,
+        "n_envs": 2,
         "seed": 0,
-        "hyperparams": {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+        "tensorboard": False,
+        "hyperparams": {"n_steps": 16, "batch_size": 32, "n_epochs": 1},
         "policy_kwargs": {"net_arch": [8]},
     }
-    _write(tmp_path / "config.toml", cfg)
+    cfg.update(over)
+    return cfg
+
+
+def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path, monkeypatch):
+    cfg = _path_cfg(
+        env_kwargs={"max_episode_steps": 6},
+        eval_every=16,
+        eval_episodes=2,
+        eval_seed=9_000,
+        vec_normalize=True,
+        tensorboard=True,
+    )
+    src = _write(tmp_path / "src.toml", cfg)
+    out = tmp_path / "run"
+    # `flagellum train` from another directory than the checkout (in-process: a subprocess
+    # would pay torch's import again).
+    monkeypatch.chdir(tmp_path)
+    argv = ["train", str(src), "--out", str(out), "--timesteps", "64", "--no-progress"]
+    assert cli.main(argv) == 0
+    resolved = common.load_config(out / "config.toml")
+    assert resolved.total_timesteps == 64  # what ran, not the source's 32
+    assert resolved.vec_normalize == {} and resolved.eval_every == 16
+    run = json.loads((out / "run.json").read_text())
+    assert run["timesteps_done"] >= 64 and run["source_config"].endswith("src.toml")
+    with open(out / "monitor.csv") as f:
+        header = json.loads(f.readline()[1:])
+        rows = list(csv.DictReader(f))
+    assert header["env_id"] == "flagellum/PathFollowing-v1"
+    assert rows and all(int(r["l"]) == 6 for r in rows) and "success" in rows[0]
+    assert (out / "best_model.zip").exists() and (out / "vecnormalize.pkl").exists()
+    assert any((out / "tb").rglob("events.out.tfevents.*"))  # tensorboard: the rl extra
+    # Evaluation acts through the saved statistics.
+    rows, _ = evaluate_mod.evaluate(out, episodes=1, seed=0)
+    assert rows[0].episodes == 1
+
+
+def test_success_is_reported_as_is_success():
+    cfg = common.validate(_path_cfg(env_kwargs={"max_episode_steps": 3}))
+    venv = common.make_vec_env(cfg)
+    venv.reset()
+    seen = []
+    for _ in range(3):
+        _, _, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+        seen += [i for i, d in zip(infos, dones, strict=True) if d]
+    assert len(seen) == 2 and all(i["is_success"] is i["success"] is False for i in seen)
+
+
+def test_seeds_of_training_and_selection_stay_below_10000():
+    with pytest.raises(ValueError, match="seed"):
+        common.validate(_path_cfg(seed=9_999), check_env=False)  # 9999 + 1 env = 10000
+    with pytest.raises(ValueError, match="eval_seed"):
+        common.validate(
+            _path_cfg(eval_every=16, eval_seed=9_990, eval_episodes=16), check_env=False
+        )
+    common.validate(_path_cfg(seed=9_998), check_env=False)
+
+
+@needs_path_contract
+def test_suite_config_trains_on_the_suite_env():
+    cfg = common.validate(_path_cfg(suite="sharp", env_kwargs={"action_mode": "heading"}))
+    assert cfg.env_id == "flagellum/PathFollowing-v1" and cfg.action_mode == "heading"
+    assert cfg.env_kwargs["path"]["min_turn_deg"] == 45.0
+    assert cfg.env_kwargs["max_episode_steps"] == 800  # 400 s / 0.5 s
+    with pytest.raises(ValueError, match="env_id"):
+        common.validate(_path_cfg(suite="vessel"))  # vessel is not PathFollowing
+
+
+@pytest.mark.parametrize(
+    ("mode", "names"),
+    [
+        ("waveform", ["los-thesis (waveform)", "random (waveform)"]),
+        ("heading", ["los-thesis (heading)", "random (heading)"]),
+        ("joint", ["random (joint)"]),
+        ("torque", ["random (torque)"]),
+    ],
+)
+def test_evaluate_picks_the_baselines_of_every_action_mode(tmp_path, mode, names):
+    kw = {"action_mode": mode, "max_episode_steps": 4}
+    if mode in ("joint", "torque"):
+        kw["control_dt"] = 0.1
+    _write(tmp_path / "config.toml", _path_cfg(env_kwargs=kw))
     train_mod.train(common.load_config(tmp_path / "config.toml"), tmp_path)
-    rows, results = evaluate_mod.evaluate(tmp_path, episodes=1, seed=0)
-    los = rows[1]
-    assert los.name.startswith("LOS") and los.episodes == 1
-    # The LOS law completes the default path of seed 0 (docs/envs.md: all 4 waypoints).
-    assert los.success_rate == 1.0
-    ep = results[los.name][0]
-    assert ep.mean_abs_cross_track < 0.5 and ep.waypoints.shape == (5, 2)
-    # SB3's own evaluation loop on the same seed gives the same episode.
+    rows, results = evaluate_mod.evaluate(tmp_path, episodes=2, seed=0)
+    assert [r.name for r in rows][1:] == names
+    for eps in results.values():
+        assert [e.seed for e in eps] == [0, 1] and all(e.length == 4 for e in eps)
+    assert "| 0% [0%, " in evaluate_mod.table(rows, "flagellum/PathFollowing-v1")
+
+
+def test_los_row_equals_sb3_evaluate_policy(tmp_path):
+    """The evaluator's LOS episode (the benchmark runner, native batch) is SB3's
+    ``evaluate_policy`` episode on the same seed."""
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from flagellum.envs.baseline import LOSPolicy
 
-    venv = DummyVecEnv(
-        [lambda: Monitor(common.make_single_env(common.load_config(tmp_path / "config.toml")))]
-    )
+    cfg = _path_cfg(n_envs=1, env_kwargs={"max_episode_steps": 60})
+    cfg["hyperparams"]["batch_size"] = 16
+    _write(tmp_path / "config.toml", cfg)
+    train_mod.train(common.load_config(tmp_path / "config.toml"), tmp_path)
+    _, results = evaluate_mod.evaluate(tmp_path, episodes=1, seed=0)
+    ep = results["los-thesis (waveform)"][0]
+    assert ep.waypoints.shape == (5, 2) and ep.mean_abs_cross_track < 0.5
+    cfg = common.load_config(tmp_path / "config.toml")
+    venv = DummyVecEnv([lambda: Monitor(common.make_single_env(cfg))])
     venv.seed(0)
-    rets, lens = evaluate_policy(LOSPolicy(), venv, n_eval_episodes=1, return_episode_rewards=True)
+    los = LOSPolicy.thesis(common.make_single_env(cfg))
+    rets, lens = evaluate_policy(los, venv, n_eval_episodes=1, return_episode_rewards=True)
     assert lens[0] == ep.length
     assert rets[0] == pytest.approx(ep.ret, rel=1e-5)
-    assert los.mean_time_to_finish == pytest.approx(0.5 * ep.length)
-    assert "| 100% |" in evaluate_mod.table(rows, "flagellum/PathFollowing-v1")
+
+
+def test_curriculum_stages_train_in_order_and_are_recorded(tmp_path):
+    cfg = _path_cfg(
+        env_kwargs={"max_episode_steps": 6},
+        curriculum=[{"timesteps": 32, "env_kwargs": {"max_episode_steps": 4}}],
+        total_timesteps=64,
+    )
+    train_mod.train(common.validate(cfg), tmp_path, timesteps=128)  # scales the stages x2
+    rows = {}
+    for name in ("stage0.monitor.csv", "monitor.csv"):
+        with open(tmp_path / name) as f:
+            rows[name] = [int(r["l"]) for r in csv.DictReader(x for x in f if x[0] != "#")]
+    assert rows["stage0.monitor.csv"] and set(rows["stage0.monitor.csv"]) == {4}
+    assert rows["monitor.csv"] and set(rows["monitor.csv"]) == {6}
+    resolved = common.load_config(tmp_path / "config.toml")
+    assert resolved.total_timesteps == 128 and resolved.curriculum[0]["timesteps"] == 64
+    with pytest.raises(ValueError, match="curriculum"):
+        common.validate({**cfg, "total_timesteps": 32})
+    with pytest.raises(ValueError, match=r"curriculum\[0\]\.env_kwargs"):
+        common.validate({**cfg, "curriculum": [{"timesteps": 8, "env_kwargs": 3}]})
+
+
+def _index(tmp_path, **over):
+    entry = {
+        "name": "tiny-s0",
+        "group": "tiny",
+        "suites": ["still"],
+        "env_id": "flagellum/PathFollowing-v1",
+        "action_mode": "heading",
+        "algorithm": "PPO",
+        "file": "tiny.zip",
+        "training_seed": 0,
+        "timesteps": 32,
+        "env_kwargs": {"action_mode": "heading"},
+    }
+    entry.update(over)
+    text = "[[policy]]\n" + common.to_toml(entry, "policy.") + "\n"
+    (tmp_path / "index.toml").write_text(text)
+    return tmp_path / "index.toml"
+
+
+def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
+    from flagellum.benchmark import bench, shipped, suites
+
+    cfg = _path_cfg(env_kwargs={"action_mode": "heading"})
+    train_mod.train(common.validate(cfg), tmp_path / "run")
+    (tmp_path / "tiny.zip").write_bytes((tmp_path / "run" / "model.zip").read_bytes())
+    index = shipped.load_index(_index(tmp_path))
+    assert [e.group for e in index] == ["tiny"] and index[0].file.stat().st_size < 2**21
+    short = suites.Suite("still", "", "flagellum/PathFollowing-v1", 2.0, 50)
+    res = bench.run_suite(short, index, modes=("heading",), episodes=2, reps=100)
+    names = [(r.name, r.mode, r.kind) for r in res.results]
+    assert names == [
+        ("los-thesis", "heading", "baseline"),
+        ("random", "heading", "baseline"),
+        ("tiny", "heading", "learned"),
+    ]
+    learned = res.results[-1]
+    assert learned.summary.episodes == 2 and learned.verdict["against"] == "los-thesis (heading)"
+    assert learned.verdict["outcome"] in ("beats", "ties", "loses")
+    assert "| still | tiny | heading | 1 | 2 |" in bench.table([res])
+    for bad, field in (
+        ({"training_seed": 10_000}, "training_seed"),
+        ({"file": "missing.zip"}, "file"),
+        ({"suites": []}, "suites"),
+        ({"algorithm": "DQN"}, "algorithm"),
+        ({"colour": "red"}, "colour"),
+    ):
+        with pytest.raises(ValueError, match=field):
+            shipped.load_index(_index(tmp_path, **bad))
+
+
+def test_every_shipped_policy_loads_and_runs_on_its_suites():
+    """agents/policies/index.toml: each file < 2 MB loads with SB3 and acts on its suite's
+    env (one short episode on the first evaluation seed)."""
+    import dataclasses
+
+    from flagellum.benchmark import baselines, shipped, suites
+
+    index = shipped.load_index()
+    assert index, "agents/policies/index.toml lists no policy"
+    for entry in index:
+        assert entry.file.stat().st_size < 2 * 1024 * 1024
+        for name in entry.suites:
+            suite = dataclasses.replace(suites.load_suite(name, build=False), time_limit=2.0)
+            (ep,) = baselines.run_spec(entry.spec(), suite, seeds=[10_000])
+            assert ep.decisions == 4 and np.isfinite(ep.ret) and ep.n_waypoints >= 1

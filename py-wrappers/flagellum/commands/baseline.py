@@ -38,7 +38,7 @@ def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[Episode
 
     u = env.unwrapped
     dt = float(u.task_config["control_dt"])
-    policy = LOSPolicy(k_ph=k_ph, v_ref=v_ref, body_length=u.body_length, control_dt=dt)
+    policy = LOSPolicy(env, k_ph=k_ph, v_ref=v_ref)
     obs, info = env.reset(seed=seed)
     state, start = None, np.ones(1, dtype=bool)
     cross, energy, xy = [], 0.0, [(info["x_position"], info["y_position"])]
@@ -47,7 +47,8 @@ def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[Episode
         start[:] = False
         obs, _, term, trunc, info = env.step(action[0])
         cross.append(abs(info["cross_track"]))
-        energy += info["dissipated_power"] * dt
+        # info["energy"]: integrated over every physics step; older builds: one sample.
+        energy += info["energy"] if "energy" in info else info["dissipated_power"] * dt
         xy.append((info["x_position"], info["y_position"]))
         if term or trunc:
             break
