@@ -25,9 +25,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser("bench", help="env-steps/s of Swim (single, native batch) vs Swimmer-v5")
     p.add_argument("--batch", default="1,16,64,256,1024", help="batch sizes (%(default)s)")
     p.add_argument("--threads", default="1,2", help="thread counts (%(default)s)")
-    p.add_argument(
-        "--path-batch", default="64,256", help="path-task batch sizes (%(default)s)"
-    )
+    p.add_argument("--path-batch", default="64,256", help="path-task batch sizes (%(default)s)")
     p.add_argument(
         "--path-modes",
         default="waveform,heading,joint,torque",

@@ -17,8 +17,8 @@ from gymnasium.vector.utils import batch_space
 from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
-from .render import draw_swimmer
 from ._info import FAILURES
+from .render import draw_swimmer
 from .swim import _BOOL_KEYS, _INT_KEYS, INFO_KEYS, observation_space
 
 _MODES = {

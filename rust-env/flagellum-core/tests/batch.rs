@@ -112,7 +112,11 @@ fn batch_steps_allocate_nothing() {
     // A path-task decision allocates nothing either (resets do: a new path).
     let path = short_path(0);
     for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
-        assert_eq!(step_allocations(&path, mode, 3, 2), 0, "PathFollowing, {mode:?}");
+        assert_eq!(
+            step_allocations(&path, mode, 3, 2),
+            0,
+            "PathFollowing, {mode:?}"
+        );
     }
 }
 
@@ -138,7 +142,10 @@ fn path_decisions_allocate_nothing_in_any_mode_or_task() {
             })
             .unwrap();
             let n = single_allocations(&env, 2, 3);
-            assert_eq!(n, 0, "vessel={vessel} {mode:?}: {n} allocations in 6 decisions");
+            assert_eq!(
+                n, 0,
+                "vessel={vessel} {mode:?}: {n} allocations in 6 decisions"
+            );
         }
     }
 }

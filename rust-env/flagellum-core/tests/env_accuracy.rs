@@ -36,7 +36,11 @@ fn check(cfg: PathFollowingConfig, label: &str) {
     let reference = run(cfg.clone(), Some(1e-4));
     let default = run(cfg, None);
     assert_eq!(reference.len(), default.len(), "{label}: episode lengths");
-    assert!(reference.len() >= 20, "{label}: ended after {} decisions", reference.len());
+    assert!(
+        reference.len() >= 20,
+        "{label}: ended after {} decisions",
+        reference.len()
+    );
     let (mut pos, mut ang, mut energy) = (0.0f64, 0.0f64, 0.0f64);
     for (r, d) in reference.iter().zip(&default) {
         ang = ang.max((r[0] - d[0]).abs());
@@ -47,7 +51,10 @@ fn check(cfg: PathFollowingConfig, label: &str) {
     assert!(pos < 1e-5, "{label}: head position off by {pos:e} m");
     assert!(ang < 1e-5, "{label}: head angle off by {ang:e} rad");
     // Each decision's dissipated energy to 0.1 % of the fine-step integral.
-    assert!(energy < 1e-3, "{label}: a decision's energy off by {energy:e} (relative)");
+    assert!(
+        energy < 1e-3,
+        "{label}: a decision's energy off by {energy:e} (relative)"
+    );
     println!("{label}: {pos:.1e} m, {ang:.1e} rad, energy {energy:.1e} relative");
 }
 

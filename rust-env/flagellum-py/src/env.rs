@@ -3,8 +3,8 @@
 
 use flagellum_core::env::{
     AutoresetMode, BatchBuffers, BatchEnv, BatchTask, INFO_KEYS, InfoField, N_INFO, PATH_INFO,
-    PATH_INFO_KEYS, PathEnv, SWIM_INFO,
-    PathFollowingConfig, SwimConfig, SwimEnv, obs_bounds, obs_names, path_obs_bounds,
+    PATH_INFO_KEYS, PathEnv, PathFollowingConfig, SWIM_INFO, SwimConfig, SwimEnv, obs_bounds,
+    obs_names, path_obs_bounds,
 };
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,

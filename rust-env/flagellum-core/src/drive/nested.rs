@@ -4,10 +4,10 @@
 //! PFL) and actuators (torque source, servo, DC motor) — the closed loop of
 //! [`crate::joint_control::run_tracking`], advanced one control interval at a time.
 
-use crate::guidance::{GaitCommand, InnerLoop};
 use crate::actuator::Actuator;
 use crate::config::RobotConfig;
 use crate::error::{Error, Result};
+use crate::guidance::{GaitCommand, InnerLoop};
 use crate::joint_control::{ClosedLoop, ControllerSpec, Sample};
 use crate::swimmer::Swimmer;
 use crate::waveform::{JointReference, WaveformReference};

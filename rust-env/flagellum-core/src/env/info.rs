@@ -51,15 +51,43 @@ pub const PATH_INFO: [InfoField; PATH_N_INFO] = [
     field("y_position", Float, "head y (m)"),
     field("theta_head", Float, "head angle (rad)"),
     field("waypoint", Int, "index of the target waypoint"),
-    field("waypoints_reached", Int, "waypoints reached (the start not counted)"),
-    field("cross_track", Float, "cross-track error e_w, positive left of the path (m)"),
-    field("along_track", Float, "along-track position on the current segment (m)"),
-    field("joint_power", Float, "joint power sum u_k alphadot_k now (W)"),
-    field("dissipated_power", Float, "power dissipated in the fluid now (W)"),
-    field("energy", Float, "energy dissipated in the fluid over the decision, integrated over every physics step (J)"),
+    field(
+        "waypoints_reached",
+        Int,
+        "waypoints reached (the start not counted)",
+    ),
+    field(
+        "cross_track",
+        Float,
+        "cross-track error e_w, positive left of the path (m)",
+    ),
+    field(
+        "along_track",
+        Float,
+        "along-track position on the current segment (m)",
+    ),
+    field(
+        "joint_power",
+        Float,
+        "joint power sum u_k alphadot_k now (W)",
+    ),
+    field(
+        "dissipated_power",
+        Float,
+        "power dissipated in the fluid now (W)",
+    ),
+    field(
+        "energy",
+        Float,
+        "energy dissipated in the fluid over the decision, integrated over every physics step (J)",
+    ),
     field("joint_energy", Float, "joint work over the decision (J)"),
     field("reward_progress", Float, "progress term of the reward"),
-    field("reward_cross_track", Float, "cross-track term of the reward"),
+    field(
+        "reward_cross_track",
+        Float,
+        "cross-track term of the reward",
+    ),
     field("reward_energy", Float, "energy term of the reward"),
     field("reward_waypoint", Float, "waypoint bonus of the reward"),
     field("reward_corridor", Float, "corridor penalty of the reward"),
@@ -67,12 +95,28 @@ pub const PATH_INFO: [InfoField; PATH_N_INFO] = [
     field("success", Bool, "every waypoint reached"),
     field("left_corridor", Bool, "|e_w| beyond the corridor"),
     field("wall_hit", Bool, "the body touched the vessel wall"),
-    field("wall_clearance", Float, "wall clearance of the body (m; inf without a vessel)"),
-    field("flow_speed", Float, "vessel centre-line speed (m/s, + downstream); without a vessel the fluid speed at the head"),
-    field("cardiac_phase", Float, "cardiac phase in [0, 1) (0 without a pulsatile flow)"),
+    field(
+        "wall_clearance",
+        Float,
+        "wall clearance of the body (m; inf without a vessel)",
+    ),
+    field(
+        "flow_speed",
+        Float,
+        "vessel centre-line speed (m/s, + downstream); without a vessel the fluid speed at the head",
+    ),
+    field(
+        "cardiac_phase",
+        Float,
+        "cardiac phase in [0, 1) (0 without a pulsatile flow)",
+    ),
     field("time", Float, "time since the episode's start (s)"),
     field("elapsed_steps", Int, "decisions since the reset"),
-    field("failure", Failure, "why the episode failed numerically, if it did"),
+    field(
+        "failure",
+        Failure,
+        "why the episode failed numerically, if it did",
+    ),
 ];
 
 /// Number of path-task info values.
@@ -121,14 +165,34 @@ const fn const_eq(a: &str, b: &str) -> bool {
 pub const SWIM_INFO: [InfoField; 10] = [
     field("x_position", Float, "head x (m)"),
     field("y_position", Float, "head y (m)"),
-    field("distance_from_origin", Float, "head distance from the origin (m)"),
-    field("x_velocity", Float, "head x velocity over the decision (m/s)"),
-    field("y_velocity", Float, "head y velocity over the decision (m/s)"),
+    field(
+        "distance_from_origin",
+        Float,
+        "head distance from the origin (m)",
+    ),
+    field(
+        "x_velocity",
+        Float,
+        "head x velocity over the decision (m/s)",
+    ),
+    field(
+        "y_velocity",
+        Float,
+        "head y velocity over the decision (m/s)",
+    ),
     field("reward_forward", Float, "forward term of the reward"),
     field("reward_ctrl", Float, "control cost term of the reward"),
     field("elapsed_steps", Int, "decisions since the reset"),
-    field("obs_clipped", Bool, "an observation value was clipped to its bound"),
-    field("failure", Failure, "why the episode failed numerically, if it did"),
+    field(
+        "obs_clipped",
+        Bool,
+        "an observation value was clipped to its bound",
+    ),
+    field(
+        "failure",
+        Failure,
+        "why the episode failed numerically, if it did",
+    ),
 ];
 
 #[cfg(test)]
@@ -142,7 +206,10 @@ mod tests {
             assert_eq!(PATH_INFO_KEYS[i], f.name);
             assert!(!f.doc.is_empty());
         }
-        assert_eq!(PATH_INFO[path_info_index("failure")].kind, InfoKind::Failure);
+        assert_eq!(
+            PATH_INFO[path_info_index("failure")].kind,
+            InfoKind::Failure
+        );
         let swim: Vec<&str> = SWIM_INFO.iter().map(|f| f.name).collect();
         assert_eq!(swim, super::super::INFO_KEYS);
     }

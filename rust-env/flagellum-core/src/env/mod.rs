@@ -19,8 +19,8 @@ mod path;
 mod swim;
 mod task;
 
-pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
 pub use crate::drive::{Drive, JointServo, TorqueDrive};
+pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
 pub use info::{
     InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
 };

@@ -191,7 +191,12 @@ impl PathConfig {
     pub fn validate(&self, vessel: bool) -> Result<()> {
         self.fixed()?;
         require_in_range("path.max_turn_deg", self.max_turn_deg, 0.0, 180.0)?;
-        require_in_range("path.min_turn_deg", self.min_turn_deg, 0.0, self.max_turn_deg)?;
+        require_in_range(
+            "path.min_turn_deg",
+            self.min_turn_deg,
+            0.0,
+            self.max_turn_deg,
+        )?;
         if vessel && self.max_turn_deg > 0.0 {
             return Err(Error::config(
                 "path.max_turn_deg",

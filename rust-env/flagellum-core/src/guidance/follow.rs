@@ -5,11 +5,11 @@
 use serde::{Deserialize, Serialize};
 
 use super::inner::{GaitCommand, InnerLoop};
-use crate::drive::{PrescribedLoop, TorqueLoop};
 use super::nested::{ControllerConfig, ControllerOutput, NestedController};
 use super::path::PathSpec;
 use crate::actuator::Actuator;
 use crate::config::RobotConfig;
+use crate::drive::{PrescribedLoop, TorqueLoop};
 use crate::error::{Error, Result, require_in_range};
 use crate::joint_control::ControllerSpec;
 use crate::waveform::WaveShape;

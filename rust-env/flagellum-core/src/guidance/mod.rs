@@ -26,12 +26,12 @@ mod nested;
 mod path;
 mod speed;
 
+pub use crate::drive::{PrescribedLoop, TorqueLoop};
 pub use averager::BeatAverager;
 pub use follow::{
     FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
     follow_with, from_json, run_follow, run_follow_torque, run_trial,
 };
-pub use crate::drive::{PrescribedLoop, TorqueLoop};
 pub use inner::{GaitCommand, InnerLoop};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};
 pub use path::{

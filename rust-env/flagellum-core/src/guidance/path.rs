@@ -497,7 +497,10 @@ mod tests {
         let (mut left, mut right) = (0, 0);
         for d in dirs.windows(2) {
             let turn = crate::guidance::wrap_angle(d[1] - d[0]);
-            assert!((0.8 - 1e-9..=1.5 + 1e-9).contains(&turn.abs()), "turn {turn}");
+            assert!(
+                (0.8 - 1e-9..=1.5 + 1e-9).contains(&turn.abs()),
+                "turn {turn}"
+            );
             if turn > 0.0 { left += 1 } else { right += 1 }
         }
         assert!(left > 5 && right > 5, "both ways: {left} {right}");

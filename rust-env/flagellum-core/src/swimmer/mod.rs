@@ -19,7 +19,8 @@ mod prescribed;
 pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
 pub use dynamics::PowerReport;
 pub use prescribed::{
-    ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, check_reference, prescribed_motion, smoothstep,
+    ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, check_reference, prescribed_motion,
+    smoothstep,
 };
 
 use nalgebra::{DMatrix, Matrix2, Vector2};
@@ -235,7 +236,8 @@ impl Swimmer {
             ));
         }
         let ws = &mut self.ws;
-        self.geometry.frames(&z[..n], &mut ws.tangent, &mut ws.normal);
+        self.geometry
+            .frames(&z[..n], &mut ws.tangent, &mut ws.normal);
         self.geometry
             .positions(Vector2::new(z[n], z[n + 1]), &ws.tangent, &mut ws.pos);
         for (i, o) in out.chunks_exact_mut(3).enumerate() {

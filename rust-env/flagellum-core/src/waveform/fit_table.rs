@@ -149,7 +149,10 @@ impl FitTable {
         };
         let err = table.max_error(exact);
         if std::env::var_os("FLAGELLUM_DEBUG_TABLE").is_some() {
-            eprintln!("fit table: {} harmonics, {} nodes, max error {err:e}", harmonics, nodes);
+            eprintln!(
+                "fit table: {} harmonics, {} nodes, max error {err:e}",
+                harmonics, nodes
+            );
         }
         let ok = err <= TABLE_TOLERANCE;
         exact.set_alpha_w(alpha0);

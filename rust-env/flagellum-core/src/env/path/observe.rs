@@ -44,7 +44,8 @@ pub fn path_obs_names(n_joints: usize, vessel: bool) -> Vec<String> {
     names.extend((0..n_joints).map(|k| format!("joint_angle_{k}")));
     names.extend((0..n_joints).map(|k| format!("joint_rate_{k}")));
     if vessel {
-        names.extend(["sin_cardiac_phase", "cos_cardiac_phase", "wall_clearance"].map(String::from));
+        names
+            .extend(["sin_cardiac_phase", "cos_cardiac_phase", "wall_clearance"].map(String::from));
     }
     names
 }
