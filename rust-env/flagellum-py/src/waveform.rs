@@ -142,12 +142,14 @@ impl PyGait {
             .iter()
             .position(|a| a.is_nan() || a.abs() > std::f64::consts::PI)
         {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `gait.angles[{}, {}]`: joint angles must be finite and in [-pi, pi] rad, got {}",
-                i / cols.max(1),
-                i % cols.max(1),
-                flagellum_core::error::fmt_num(flat[i])
-            )));
+            return Err(Error::input(
+                format!("gait.angles[{}, {}]", i / cols.max(1), i % cols.max(1)),
+                format!(
+                    "joint angles must be finite and in [-pi, pi] rad, got {}",
+                    flagellum_core::error::fmt_num(flat[i])
+                ),
+            ))
+            .py();
         }
         let inner = GaitTable::new(times.as_slice()?, &flat, cols, period).py()?;
         Ok(PyGait { inner })

@@ -357,6 +357,8 @@ impl Swimmer {
     ///
     /// (r = r_i^perp, R = R_i, w = v_f,i - u_i), solved by Cholesky. Equal to
     /// the dense projection `E^T K E y = E^T (g - K s)` to round-off (tested).
+    // Six per-link arrays are read at the same index: a range reads clearest.
+    #[allow(clippy::needless_range_loop)]
     fn low_re_body_rates(&mut self, s: &[f64], q: Vector2<f64>) -> Result<Vector3<f64>> {
         let n = self.n_links();
         let l = &self.links;
@@ -408,6 +410,7 @@ impl Swimmer {
     /// Omega_f) Omega_f)` (the second sum, the work done against the moving
     /// fluid, vanishes at rest), and the actuators add the springs' and dampers'
     /// share `K alpha alphadot + B alphadot^2` (u = tau + K alpha + B alphadot).
+    #[allow(clippy::needless_range_loop)]
     fn low_re_prescribed_power(
         &self,
         y: &Vector3<f64>,
