@@ -11,6 +11,9 @@
 //!   [`WAVEFORM_STEPS`] / [`JOINT_STEPS`] steps per sub-step. The body
 //!   ODE is not stiff (its state only integrates the balance's rates), and
 //!   its smoothness is set by the beat and by the one smoothstep per decision.
+//!   The joint mode keeps 4 steps: with 2 it meets the 1e-5 bound, but a
+//!   retraced stroke then moves the body by 2.4e-9 m, over the scallop-theorem
+//!   test's 1e-9 (`tests/env_modes.rs`).
 //! * `heading`: the heading loop re-commands the gait at every sub-step, so the
 //!   command ramps over 0.05 s and its second derivative is 100x larger:
 //!   [`HEADING_STEPS`] steps per sub-step.
@@ -34,7 +37,7 @@ pub const WAVEFORM_STEPS: f64 = 1.0;
 /// RK4 steps per sub-step in the heading mode.
 pub const HEADING_STEPS: f64 = 8.0;
 /// RK4 steps per sub-step in the joint mode.
-pub const JOINT_STEPS: f64 = 2.0;
+pub const JOINT_STEPS: f64 = 4.0;
 /// Relative tolerance of the torque mode's adaptive steps.
 pub const TORQUE_RTOL: f64 = 1e-8;
 /// Absolute tolerance of the torque mode's adaptive steps (rad, m, J).
