@@ -348,12 +348,17 @@ def test_bench_command_measures_every_case(capsys):
     )
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
-    # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts
-    # + PathFollowing single + VesselNavigation single + the path batch of 2 x 2 threads
-    assert len(rows) == 1 + 4 + 2 + 1 + 1 + 2
+    # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts,
+    # then both path tasks in 4 action modes: single + the path batch of 2 x 2 threads
+    assert len(rows) == 1 + 4 + 2 + 2 * 4 * (1 + 2)
     assert all(r["steps_per_s"] > 0 for r in rows)
     assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
-    assert [(r["batch"], r["threads"]) for r in rows[9:]] == [(2, 1), (2, 2)]
+    path = rows[7:]
+    assert [(r["batch"], r["threads"]) for r in path[:3]] == [(1, None), (2, 1), (2, 2)]
+    modes = ["waveform", "heading", "joint", "torque"]
+    cases = [r["case"] for r in path[::3]]
+    for task, chunk in (("PathFollowing", cases[:4]), ("VesselNavigation", cases[4:])):
+        assert [c.split()[0].startswith(task) and c.split()[1] for c in chunk] == modes
     assert main(["bench", "--seconds", "-1"]) == 2
 
 

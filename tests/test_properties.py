@@ -158,8 +158,10 @@ def test_path_task_kwargs_and_actions_finite_or_fail_named(task, mode, kwargs, s
         rng = np.random.default_rng(seed)
         for _ in range(2):
             a = rng.uniform(-3, 3, env.action_space.shape).astype(np.float32)
-            obs, reward, *_ = env.step(a)
+            obs, reward, terminated, truncated, _ = env.step(a)
             assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+            if terminated or truncated:
+                break
     finally:
         env.close()
 
