@@ -43,7 +43,7 @@ demo: build
 	@echo "== flagellum benchmark (a short run: learned policies vs LOS; the full one: flagellum benchmark --suite all)"
 	$(BIN)/flagellum benchmark --suite vessel --episodes 4 --modes waveform --no-progress
 	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
-	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco
+	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco --path-batch 64 --path-modes waveform,heading
 
 lint: build
 	$(CARGO) fmt --all -- --check
