@@ -5,6 +5,9 @@ use super::JointReference;
 use super::spline::{CyclicWork, cubic_segment};
 use crate::error::{Error, Result};
 
+/// Smallest time between two knots of a gait table (s).
+pub const MIN_INTERVAL: f64 = 1e-6;
+
 /// An arbitrary periodic gait: joint angles (rad) sampled over one period,
 /// interpolated by a periodic cubic spline (C2 across the period boundary), so
 /// alpha_dot (rad/s) and alpha_ddot (rad/s^2) are the spline's analytic
@@ -33,7 +36,8 @@ impl GaitTable {
     /// Errors ([`Error::InvalidInput`], fields `gait.times`, `gait.angles`,
     /// `gait.period`): fewer than 3 rows, non-finite or non-increasing times,
     /// zero joints, wrong number of values, non-finite angles, a non-positive
-    /// or non-finite period, or a period not longer than the time span.
+    /// or non-finite period, a period not longer than the time span, or knots
+    /// closer than [`MIN_INTERVAL`].
     pub fn new(
         times: &[f64],
         angles_row_major: &[f64],
@@ -119,11 +123,24 @@ impl GaitTable {
         knots.extend_from_slice(times);
         knots.push(times[0] + period);
         let h: Vec<f64> = (0..n).map(|i| knots[i + 1] - knots[i]).collect();
-        if h.iter().any(|&hi| hi <= 0.0) {
-            // Only possible through round-off when period - span is tiny.
+        // Knots closer than MIN_INTERVAL give a spline whose derivatives
+        // overflow (samples 1e-300 s apart); no gait is sampled that finely.
+        if let Some(i) = (0..n - 1).find(|&i| h[i] < MIN_INTERVAL) {
+            return Err(Error::input(
+                "gait.times",
+                format!(
+                    "samples must be at least {MIN_INTERVAL} s apart, got {} s between rows {i} and {}",
+                    h[i],
+                    i + 1
+                ),
+            ));
+        }
+        if h[n - 1] < MIN_INTERVAL {
             return Err(Error::input(
                 "gait.period",
-                format!("too close to the time span {span}, got {period}"),
+                format!(
+                    "must exceed the time span {span} by at least {MIN_INTERVAL} s, got {period}"
+                ),
             ));
         }
 

@@ -15,8 +15,12 @@
 //!   retraced stroke then moves the body by 2.4e-9 m, over the scallop-theorem
 //!   test's 1e-9 (`tests/env_modes.rs`).
 //! * `heading`: the heading loop re-commands the gait at every sub-step, so the
-//!   command ramps over 0.05 s and its second derivative is 100x larger:
-//!   [`HEADING_STEPS`] steps per sub-step.
+//!   command ramps over 0.05 s and its second derivative is 100x larger, by
+//!   an amount that depends on how far the command moves: adaptive
+//!   Dormand-Prince 5(4) with [`HEADING_RTOL`] / [`HEADING_ATOL`] (a fixed
+//!   step needed 8 RK4 steps per sub-step for the worst ramp; the adaptive
+//!   one costs 2.4x fewer instructions per decision at 4e-6 m of the
+//!   reference; rtol 1e-6 came within 9e-6 m, too near the 1e-5 bound).
 //! * `torque`: the spring stops make the dynamics stiff where they engage
 //!   (stiffness / rotational drag ~ 10^3 1/s) and non-smooth at the limit,
 //!   where a fixed step loses its order: adaptive Dormand-Prince 5(4) with
@@ -34,8 +38,10 @@ use crate::integrate::Stepper;
 
 /// RK4 steps per sub-step in the waveform mode.
 pub const WAVEFORM_STEPS: f64 = 1.0;
-/// RK4 steps per sub-step in the heading mode.
-pub const HEADING_STEPS: f64 = 8.0;
+/// Relative tolerance of the heading mode's adaptive steps.
+pub const HEADING_RTOL: f64 = 3e-7;
+/// Absolute tolerance of the heading mode's adaptive steps (rad, m, J).
+pub const HEADING_ATOL: f64 = 3e-9;
 /// RK4 steps per sub-step in the joint mode.
 pub const JOINT_STEPS: f64 = 4.0;
 /// Relative tolerance of the torque mode's adaptive steps.
@@ -54,7 +60,7 @@ pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
     }
     match cfg.action_mode {
         ActionMode::Waveform => Stepper::fixed(dim, sub / WAVEFORM_STEPS),
-        ActionMode::Heading => Stepper::fixed(dim, sub / HEADING_STEPS),
+        ActionMode::Heading => Ok(Stepper::adaptive(dim, HEADING_RTOL, HEADING_ATOL, sub)),
         ActionMode::Joint => Stepper::fixed(dim, sub / JOINT_STEPS),
         ActionMode::Torque => Ok(Stepper::adaptive(dim, TORQUE_RTOL, TORQUE_ATOL, sub)),
     }
