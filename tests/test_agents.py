@@ -336,6 +336,9 @@ def test_every_shipped_policy_loads_and_runs_on_its_suites():
     for entry in index:
         assert entry.file.stat().st_size < 2 * 1024 * 1024
         for name in entry.suites:
-            suite = dataclasses.replace(suites.load_suite(name, build=False), time_limit=2.0)
+            suite = suites.load_suite(name, build=False)
+            if isinstance(suite, suites.Frontier):  # its hardest point
+                suite = suite.points()[-1]
+            suite = dataclasses.replace(suite, time_limit=2.0)
             (ep,) = baselines.run_spec(entry.spec(), suite, seeds=[10_000])
             assert ep.decisions == 4 and np.isfinite(ep.ret) and ep.n_waypoints >= 1

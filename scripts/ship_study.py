@@ -1,0 +1,111 @@
+"""Ship a trained study's models: copy each seed's model to ``agents/policies/`` and list
+it in ``agents/policies/index.toml`` (docs/benchmark.md, "How to add an agent").
+
+    .venv/bin/python scripts/ship_study.py ppo_sharp_waveform --group ppo-sharp-waveform \
+        --suites sharp [--study runs/study] [--model best_model] [--notes "..."]
+
+Takes every ``<study>/<config>_s<seed>/`` with a finished ``model.zip``; the shipped file
+is ``best_model.zip`` by default (chosen by the run's EvalCallback on training seeds
+9,000-9,015, never an evaluation seed) or ``model.zip`` (the final one). Reads the env id,
+action mode, algorithm, seed, steps and env keywords from the run's resolved
+``config.toml``; replaces the index entries of the same group.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+POLICIES = ROOT / "agents" / "policies"
+MAX_BYTES = 2 * 1024 * 1024
+
+
+def toml_value(v: object) -> str:
+    """A TOML literal for a str, number, bool, list or inline table."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"no TOML literal for {v!r}")
+
+
+def toml_key(k: str) -> str:
+    """A bare key if it can be one, else quoted."""
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else toml_value(k)
+
+
+def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> tuple[str, Path]:
+    """The index entry of one run and the file to copy."""
+    cfg = tomllib.loads((run / "config.toml").read_text())
+    seed = int(cfg["seed"])
+    name = f"{group}-s{seed}"
+    src = run / f"{model}.zip"
+    if src.stat().st_size > MAX_BYTES:
+        sys.exit(f"{src}: {src.stat().st_size} bytes, over the 2 MB a shipped policy may have")
+    kwargs = cfg.get("env_kwargs", {})
+    lines = [
+        "[[policy]]",
+        f"name = {toml_value(name)}",
+        f"group = {toml_value(group)}",
+        f"suites = {toml_value(suites)}",
+        f"env_id = {toml_value(cfg['env_id'])}",
+        f"action_mode = {toml_value(kwargs.get('action_mode', 'waveform'))}",
+        f"algorithm = {toml_value(cfg['algorithm'])}",
+        f"file = {toml_value(name.replace('-', '_') + '.zip')}",
+        f"training_seed = {seed}",
+        f"timesteps = {int(cfg['total_timesteps'])}",
+    ]
+    if notes:
+        lines.append(f"notes = {toml_value(notes)}")
+    if kwargs:
+        lines.append("")
+        lines.append("[policy.env_kwargs]")
+        lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in kwargs.items()]
+    return "\n".join(lines) + "\n", src
+
+
+def drop_group(text: str, group: str) -> str:
+    """The index without the ``[[policy]]`` blocks of ``group``."""
+    blocks = re.split(r"(?m)^(?=\[\[policy\]\])", text)
+    keep = [b for b in blocks if f'group = "{group}"' not in b]
+    return "".join(keep).rstrip() + "\n"
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("config", help="the agent config's stem, e.g. ppo_sharp_waveform")
+    p.add_argument("--group", required=True)
+    p.add_argument("--suites", required=True, help="comma-separated suite names")
+    p.add_argument("--study", default=str(ROOT / "runs" / "study"))
+    p.add_argument("--model", choices=["best_model", "model"], default="best_model")
+    p.add_argument("--notes", default="")
+    args = p.parse_args()
+    runs = sorted(
+        r for r in Path(args.study).glob(f"{args.config}_s*") if (r / "model.zip").exists()
+    )
+    if not runs:
+        sys.exit(f"no finished runs {args.study}/{args.config}_s*")
+    index = POLICIES / "index.toml"
+    text = drop_group(index.read_text(), args.group)
+    for run in runs:
+        block, src = entry(run, args.group, args.suites.split(","), args.model, args.notes)
+        dst = POLICIES / re.search(r'file = "([^"]+)"', block).group(1)
+        shutil.copyfile(src, dst)
+        text += "\n" + block
+        print(f"shipped {src} -> {dst.relative_to(ROOT)}")
+    index.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
