@@ -89,3 +89,34 @@ fn vessel_navigation_default_integration_matches_the_fine_step() {
         check(cfg, &format!("VesselNavigation {mode:?}"));
     }
 }
+
+/// The episode clock counts sub-steps instead of summing them: after k
+/// decisions `info["time"]` is k control_dt to the last bit (the old sum of
+/// 0.05 s steps drifted by ~5e-14 s a decision), on both tasks, with and
+/// without a cardiac phase offset.
+#[test]
+fn the_episode_clock_does_not_drift() {
+    for mut cfg in [
+        PathFollowingConfig::default(),
+        PathFollowingConfig::vessel_navigation(),
+    ] {
+        cfg.max_episode_steps = 0;
+        cfg.corridor = 100.0;
+        let mut env = PathEnv::new(cfg.clone()).unwrap();
+        let mut obs = vec![0.0; env.obs_dim()];
+        env.reset(Some(3), &mut obs).unwrap();
+        let t = path_info_index("time");
+        for k in 1..=300 {
+            let o = env.step(&[0.0, 0.0], &mut obs).unwrap();
+            let time = env.info()[t];
+            if o.terminated {
+                // The last decision stops at the sub-step that ended the episode.
+                let h = cfg.inner_dt;
+                assert_eq!(time, (time / h).round() * h, "decision {k}");
+                assert!(time <= k as f64 * cfg.control_dt);
+                break;
+            }
+            assert_eq!(time, k as f64 * cfg.control_dt, "decision {k}");
+        }
+    }
+}

@@ -303,6 +303,12 @@ impl PrescribedLoop {
         }
     }
 
+    /// Sets the clock to `t` (s), within round-off of the current time (see
+    /// [`crate::drive::Drive::snap_time`]).
+    pub fn snap_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
     /// (Energy dissipated in the fluid, joint work) since the last restart (J),
     /// integrated with the motion.
     pub fn energy(&self) -> (f64, f64) {

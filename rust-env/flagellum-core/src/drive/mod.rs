@@ -61,6 +61,18 @@ impl Drive {
         }
     }
 
+    /// Sets the clock to `t` (s), a caller's exact count of sub-steps that
+    /// the drive's own running sum `t + dt` only approximates (it drifts by
+    /// an ulp per step); `t` must be within round-off of [`Drive::time`].
+    pub fn snap_time(&mut self, t: f64) {
+        debug_assert!((t - self.time()).abs() <= 1e-9 * t.abs().max(1.0));
+        match self {
+            Drive::Gait(g) => g.snap_time(t),
+            Drive::Joint(j) => j.snap_time(t),
+            Drive::Torque(d) => d.snap_time(t),
+        }
+    }
+
     /// Time now (s).
     pub fn time(&self) -> f64 {
         match self {

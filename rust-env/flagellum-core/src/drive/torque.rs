@@ -123,6 +123,12 @@ impl TorqueDrive {
         &self.swimmer
     }
 
+    /// Sets the clock to `t` (s), within round-off of the current time (see
+    /// [`crate::drive::Drive::snap_time`]).
+    pub fn snap_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
     /// Time now (s).
     pub fn time(&self) -> f64 {
         self.t

@@ -115,6 +115,9 @@ struct Episode {
     prev_pose: [f64; 3],
     /// Time into the cardiac beat at t = 0 of the flow table (s).
     t_start: f64,
+    /// Sub-steps swum this episode: the clock is `t_start + sub_steps h`,
+    /// counted rather than summed so it does not drift (`info["time"]`).
+    sub_steps: u64,
 }
 
 impl Episode {
@@ -470,6 +473,7 @@ impl PathEnv {
             prev_mean: pose[0],
             prev_pose: pose,
             t_start,
+            sub_steps: 0,
         });
         self.steps = 0;
         self.done = false;
@@ -571,6 +575,8 @@ impl PathEnv {
                 Drive::Joint(s) => s.run(h)?,
                 Drive::Torque(d) => d.advance(&self.targets, h)?,
             }
+            ep.sub_steps += 1;
+            self.drive.snap_time(ep.t_start + ep.sub_steps as f64 * h);
             let p = self.drive.head_pose();
             if ep.wm.update([p[1], p[2]]) {
                 switched += 1;
@@ -720,7 +726,7 @@ impl PathEnv {
             clear,
             flow_speed,
             self.cardiac_phase(),
-            t - ep.t_start,
+            ep.sub_steps as f64 * (self.cfg.control_dt / self.n_sub as f64),
             self.steps as f64,
             f64::from(Failure::None as u8),
         ];
