@@ -17,32 +17,15 @@ import argparse
 import re
 import shutil
 import sys
-import tomllib
 from pathlib import Path
+
+import tomllib
+
+from flagellum.agents.common import to_toml
 
 ROOT = Path(__file__).resolve().parent.parent
 POLICIES = ROOT / "agents" / "policies"
 MAX_BYTES = 2 * 1024 * 1024
-
-
-def toml_value(v: object) -> str:
-    """A TOML literal for a str, number, bool, list or inline table."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int | float):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"no TOML literal for {v!r}")
-
-
-def toml_key(k: str) -> str:
-    """A bare key if it can be one, else quoted."""
-    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else toml_value(k)
 
 
 def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> tuple[str, Path]:
@@ -54,25 +37,22 @@ def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> t
     if src.stat().st_size > MAX_BYTES:
         sys.exit(f"{src}: {src.stat().st_size} bytes, over the 2 MB a shipped policy may have")
     kwargs = cfg.get("env_kwargs", {})
-    lines = [
-        "[[policy]]",
-        f"name = {toml_value(name)}",
-        f"group = {toml_value(group)}",
-        f"suites = {toml_value(suites)}",
-        f"env_id = {toml_value(cfg['env_id'])}",
-        f"action_mode = {toml_value(kwargs.get('action_mode', 'waveform'))}",
-        f"algorithm = {toml_value(cfg['algorithm'])}",
-        f"file = {toml_value(name.replace('-', '_') + '.zip')}",
-        f"training_seed = {seed}",
-        f"timesteps = {int(cfg['total_timesteps'])}",
-    ]
+    record: dict = {
+        "name": name,
+        "group": group,
+        "suites": suites,
+        "env_id": cfg["env_id"],
+        "action_mode": kwargs.get("action_mode", "waveform"),
+        "algorithm": cfg["algorithm"],
+        "file": name.replace("-", "_") + ".zip",
+        "training_seed": seed,
+        "timesteps": int(cfg["total_timesteps"]),
+    }
     if notes:
-        lines.append(f"notes = {toml_value(notes)}")
+        record["notes"] = notes
     if kwargs:
-        lines.append("")
-        lines.append("[policy.env_kwargs]")
-        lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in kwargs.items()]
-    return "\n".join(lines) + "\n", src
+        record["env_kwargs"] = kwargs
+    return "[[policy]]\n" + to_toml(record, "policy.") + "\n", src
 
 
 def drop_group(text: str, group: str) -> str:
