@@ -41,7 +41,7 @@ demo: build
 	@echo "== flagellum baseline (the LOS policy on PathFollowing and VesselNavigation)"
 	$(BIN)/flagellum baseline --episodes 3
 	@echo "== flagellum benchmark (a short run: learned policies vs LOS; the full one: flagellum benchmark --suite all)"
-	$(BIN)/flagellum benchmark --suite vessel --episodes 4 --modes waveform --no-progress
+	$(BIN)/flagellum benchmark --suite sharp,vessel-upstream-hard --episodes 4 --modes waveform --no-progress
 	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
 	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco --path-batch 64 --path-modes waveform,heading
 
