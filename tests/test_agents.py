@@ -294,7 +294,7 @@ def _index(tmp_path, **over):
 
 
 def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
-    from flagellum.benchmark import bench, shipped, suites
+    from flagellum.benchmark import baselines, bench, shipped, suites
 
     cfg = _path_cfg(env_kwargs={"action_mode": "heading"})
     train_mod.train(common.validate(cfg), tmp_path / "run")
@@ -304,13 +304,19 @@ def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     short = suites.Suite("still", "", "flagellum/PathFollowing-v1", 2.0, 50)
     res = bench.run_suite(short, index, modes=("heading",), episodes=2, reps=100)
     names = [(r.name, r.mode, r.kind) for r in res.results]
+    # los-tuned runs where configs/benchmarks/los_tuned.json has this suite and mode.
+    tuned = (
+        [("los-tuned", "heading", "baseline")] if "still/heading" in baselines.load_tuned() else []
+    )
     assert names == [
         ("los-thesis", "heading", "baseline"),
+        *tuned,
         ("random", "heading", "baseline"),
         ("tiny", "heading", "learned"),
     ]
     learned = res.results[-1]
-    assert learned.summary.episodes == 2 and learned.verdict["against"] == "los-thesis (heading)"
+    los_rows = [f"{n} (heading)" for n, _, _ in names if n.startswith("los-")]
+    assert learned.summary.episodes == 2 and learned.verdict["against"] in los_rows
     assert learned.verdict["outcome"] in ("beats", "ties", "loses")
     assert "| still | tiny | heading | 1 | 2 |" in bench.table([res])
     for bad, field in (
