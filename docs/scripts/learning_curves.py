@@ -29,8 +29,12 @@ def main() -> None:
         if "successes" not in e.files or len(e["timesteps"]) == 0:
             continue
         groups[re.sub(r"_s\d+$", "", run)].append((e["timesteps"], e["successes"].mean(1)))
-    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.4), squeeze=False)
-    for ax, (name, runs) in zip(axes[0], sorted(groups.items()), strict=True):
+    cols = min(3, len(groups))
+    rows = -(-len(groups) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.2 * rows), squeeze=False)
+    for ax in axes.flat[len(groups) :]:
+        ax.axis("off")
+    for ax, (name, runs) in zip(axes.flat, sorted(groups.items()), strict=False):
         for t, s in runs:
             ax.plot(t / 1e3, 100 * s, lw=0.8, alpha=0.5, color="C0")
         n = min(len(t) for t, _ in runs)
@@ -39,7 +43,8 @@ def main() -> None:
         ax.set_xlabel("decisions (thousands)")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("success on training seeds (%)")
+    for row in axes:
+        row[0].set_ylabel("success on training seeds (%)")
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
