@@ -141,7 +141,7 @@ def test_a_sim_dt_override_forces_the_fixed_step() -> None:
 
 
 def test_info_schema_types_every_value() -> None:
-    schema = dict(_core.info_schema("path"))
+    schema = {k: t for k, t, _ in _core.info_schema("path")}
     env = gym.make(PF)
     _, info = env.reset(seed=0)
     for key, kind in schema.items():

@@ -16,12 +16,18 @@ random waypoint path and ``gymnasium.make("flagellum/VesselNavigation-v0")``
 its own (k threads busy from k envs on); a ``Swim`` batch splits into tasks of at least 8
 robots, so up to 8 envs step in the calling thread whatever ``threads`` says (the
 ``min_chunk`` property of the vector envs). Ray RLlib: :mod:`flagellum.rllib`.
+
+Every env, vector env and SB3 adapter pickles and deep-copies with its whole native
+state, and ``get_state()`` / ``set_state()`` (or :func:`get_state` / :func:`set_state` on
+an env from ``gymnasium.make``, its ``TimeLimit`` included) restore an episode bit for bit
+(:mod:`flagellum.envs._state`).
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
+from ._state import get_state, set_state
 from .path import PathFollowingEnv, VesselNavigationEnv
 from .path_vector import PathFollowingVectorEnv, VesselNavigationVectorEnv
 from .swim import SwimEnv
@@ -69,5 +75,7 @@ __all__ = [
     "SwimVectorEnv",
     "VesselNavigationEnv",
     "VesselNavigationVectorEnv",
+    "get_state",
     "register_envs",
+    "set_state",
 ]

@@ -74,13 +74,13 @@ def link_radii(robot_cfg: Mapping[str, Any]) -> list[float]:
     return [float(r) for r in links["radius"]]
 
 
-#: The path tasks' native names.
-SCENES = ("path_following", "vessel_navigation")
+#: The path tasks' names (the core's ``Task``; the Python classes' ``_task``).
+PATH_TASKS = ("path_following", "vessel_navigation")
 
 
-def path_defaults(scene: str = "path_following") -> dict[str, Any]:
+def path_defaults(task: str = "path_following") -> dict[str, Any]:
     """The task fields a path task accepts as keyword arguments, with their defaults."""
-    return {k: v for k, v in json.loads(_core.path_default_config(scene)).items() if k != "robot"}
+    return {k: v for k, v in json.loads(_core.path_default_config(task)).items() if k != "robot"}
 
 
 #: The task fields PathFollowing accepts as keyword arguments, with their defaults.
@@ -92,42 +92,41 @@ def path_config(
     robot_overrides: Iterable[str] | Mapping[str, Any] = (),
     model: str | None = None,
     max_episode_steps: int | None = None,
-    scene: str = "path_following",
-    **task: Any,
+    task: str = "path_following",
+    **fields: Any,
 ) -> tuple[str, dict[str, Any]]:
-    """Returns ``(config_json, robot_config)`` for a path task (``scene`` one of :data:`SCENES`).
+    """Returns ``(config_json, robot_config)`` for a path task (``task`` one of
+    :data:`PATH_TASKS`).
 
     The arguments are those of :func:`swim_config`, with the task fields of
-    :func:`path_defaults` (a ``vessel`` mapping is merged into the default vessel; a
-    VesselNavigation config always carries a ``vessel`` table, which is what makes the
-    native side lay it over the VesselNavigation defaults). The robot's waveform is made
+    :func:`path_defaults` as ``fields`` (a ``vessel`` mapping is merged into the default
+    vessel). The config is checked by building it natively for ``task``, whose defaults
+    it is laid over. The robot's waveform is made
     fractional with the projection discretization unless ``robot_overrides`` says
     otherwise. ``max_episode_steps`` None or 0 disables the native time limit.
     """
-    if scene not in SCENES:
-        raise ValueError(f"invalid input `scene`: must be one of {SCENES}, got {scene!r}")
+    if task not in PATH_TASKS:
+        raise ValueError(f"invalid input `task`: must be one of {PATH_TASKS}, got {task!r}")
     overrides: dict[str, Any] = {
         "waveform.shape": "fractional",
         "waveform.discretization": "projection",
     }
-    name = "PathFollowing" if scene == "path_following" else "VesselNavigation"
-    task = dict(task)
-    if isinstance(task.get("path"), str):
-        task["path"] = {"name": task["path"]}
-    elif isinstance(task.get("path"), Mapping) and "waypoints" in task["path"]:
+    name = "PathFollowing" if task == "path_following" else "VesselNavigation"
+    fields = dict(fields)
+    if isinstance(fields.get("path"), str):
+        fields["path"] = {"name": fields["path"]}
+    elif isinstance(fields.get("path"), Mapping) and "waypoints" in fields["path"]:
         from .path import _waypoints
 
-        task["path"] = dict(task["path"])
-        task["path"]["waypoints"] = _waypoints(task["path"]["waypoints"], "path.waypoints")
-    cfg = _task_config(name, path_defaults(scene), robot, overrides, robot_overrides, model, task)
+        fields["path"] = dict(fields["path"])
+        fields["path"]["waypoints"] = _waypoints(fields["path"]["waypoints"], "path.waypoints")
+    cfg = _task_config(name, path_defaults(task), robot, overrides, robot_overrides, model, fields)
     # A physics step the user sets for the robot forces fixed RK4 steps of it (the reference
     # of the accuracy-controlled default).
-    if _sets_sim_dt(robot_overrides) and "fixed_dt" not in task:
+    if _sets_sim_dt(robot_overrides) and "fixed_dt" not in fields:
         cfg["fixed_dt"] = float(cfg["robot"]["sim"]["dt"])
-    if scene == "vessel_navigation":
-        cfg.setdefault("vessel", {})
     cfg["max_episode_steps"] = _count("max_episode_steps", max_episode_steps or 0)
-    return to_json(cfg, lambda text: _core.PathEnv(text, scene)), cfg["robot"]
+    return to_json(cfg, lambda text: _core.PathEnv(text, task)), cfg["robot"]
 
 
 def _sets_sim_dt(robot_overrides: Iterable[str] | Mapping[str, Any]) -> bool:

@@ -1,7 +1,7 @@
 """The environments' ``info`` records, typed by the core.
 
 Each env's info values travel from Rust as one f64 row; their names and types (``float``,
-``int``, ``bool``, ``failure``) come from ``_core.info_schema(task)``, so this one converter
+``int``, ``bool``, ``failure``) and meanings come from ``_core.info_schema(task)``, so this one converter
 serves every env, single or batched, and no key list is kept by hand on this side.
 """
 
@@ -21,9 +21,10 @@ class InfoSchema:
     """The typed info record of one task (``"swim"`` or ``"path"``)."""
 
     def __init__(self, task: str) -> None:
-        self.fields: tuple[tuple[str, str], ...] = tuple(
-            (str(k), str(t)) for k, t in _core.info_schema(task)
-        )
+        schema = _core.info_schema(task)
+        self.fields: tuple[tuple[str, str], ...] = tuple((str(k), str(t)) for k, t, _ in schema)
+        #: Each key's unit and meaning (the docstrings' info tables).
+        self.docs: dict[str, str] = {str(k): str(d) for k, _, d in schema}
         self.keys: tuple[str, ...] = tuple(k for k, _ in self.fields)
         self.int_keys = frozenset(k for k, t in self.fields if t == "int")
         self.bool_keys = frozenset(k for k, t in self.fields if t == "bool")

@@ -15,7 +15,9 @@ from .. import _core
 from ..config import ConfigLike
 from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
 from ._config import link_radii, path_config, path_defaults
+from ._docs import info_doc_table, obs_doc_table
 from ._info import InfoSchema
+from ._state import EnvSnapshot
 from .render_path import NavigationRenderer
 
 #: The typed info record of the path tasks (names and types from the core).
@@ -40,11 +42,11 @@ def observation_space(n_joints: int, vessel: bool) -> spaces.Box:
     return spaces.Box(lo, hi, dtype=np.float32)
 
 
-class _PathTaskEnv(gym.Env):
+class _PathTaskEnv(EnvSnapshot, gym.Env):
     """The common body of the path tasks (see the subclasses' docstrings)."""
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
-    _scene: ClassVar[str] = "path_following"
+    _task: ClassVar[str] = "path_following"
     _title: ClassVar[str] = ""
 
     def __init__(
@@ -56,23 +58,23 @@ class _PathTaskEnv(gym.Env):
         width: int = 640,
         height: int = 480,
         max_episode_steps: int | None = None,
-        **task: Any,
+        **fields: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"invalid input `render_mode`: must be None or one of "
                 f"{self.metadata['render_modes']}, got {render_mode!r}"
             )
-        mode = task.get("action_mode")
+        mode = fields.get("action_mode")
         if mode is not None and mode not in ACTION_MODES:
             raise ValueError(
                 f"invalid config field `action_mode`: must be one of {ACTION_MODES}, got {mode!r}"
             )
         # The registry's TimeLimit wrapper truncates; a native limit is for direct use.
         config_json, robot_cfg = path_config(
-            robot, robot_overrides, model, max_episode_steps, scene=self._scene, **task
+            robot, robot_overrides, model, max_episode_steps, task=self._task, **fields
         )
-        self._env = _core.PathEnv(config_json, self._scene)
+        self._env = _core.PathEnv(config_json, self._task)
         self.config = robot_cfg
         self.task_config: dict[str, Any] = json.loads(self._env.config_json())
         n_joints = int(robot_cfg["body"]["n_links"]) - 1
@@ -113,6 +115,23 @@ class _PathTaskEnv(gym.Env):
         """Every link's (theta rad, x m, y m), shape (N, 3), index 0 the tail tip."""
         return self._env.link_poses()
 
+    def _python_state(self) -> dict[str, Any]:
+        return {"info": dict(self._info)}
+
+    def _restore_python_state(self, state: dict[str, Any]) -> None:
+        # The drawing starts over at the restored pose (its trail is not state).
+        self._info = dict(state["info"])
+        self._reset_renderer()
+
+    def _reset_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.reset(
+                self._env.link_poses(),
+                self.waypoints,
+                float(self.task_config["acceptance_radius"]),
+                self._vessel,
+            )
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -142,13 +161,7 @@ class _PathTaskEnv(gym.Env):
             waypoints = _waypoints(options.get("waypoints"), "options.waypoints")
         obs, values = self._env.reset(native, waypoints)
         self._info = info_dict(values)
-        if self._renderer is not None:
-            self._renderer.reset(
-                self._env.link_poses(),
-                self.waypoints,
-                float(self.task_config["acceptance_radius"]),
-                self._vessel,
-            )
+        self._reset_renderer()
         if self.render_mode == "human":
             self.render()
         return obs, dict(self._info)
@@ -220,7 +233,8 @@ def _link_lengths(robot_cfg: Mapping[str, Any]) -> list[float]:
     return [float(v) for v in links["length"]]
 
 
-_COMMON_DOC = """
+_COMMON_DOC = (
+    """
     ## Action Space
 
     ``Box(-1, 1, (d,), float32)`` by ``action_mode``:
@@ -244,23 +258,9 @@ _COMMON_DOC = """
     theta_bar the circular mean of the head angle over the decision times of the last beat,
     beta the current segment's direction, theta_LOS = beta + atan(-e_w / Delta), Delta = 0.3 m:
 
-    | index | observation | unit |
-    | --- | --- | --- |
-    | 0 | cross-track error e_w, positive left of the path | L |
-    | 1 | along-track distance left on the segment | L |
-    | 2, 3 | sin, cos of theta_bar - beta | - |
-    | 4, 5 | sin, cos of theta_bar - theta_LOS | - |
-    | 6, 7 | head displacement over the last decision / control_dt, along and across theta_bar | L/s |
-    | 8 | rate of theta_bar over the last decision | rad/s |
-    | 9 | current alpha_w (0 in the joint and torque modes) | - |
-    | 10 | current phi_t / phi_max (0 in the joint and torque modes) | - |
-    | 11, 12 | sin, cos of the next segment's direction relative to the current (0, 1 on the last) | - |
-    | 13 | distance from the head to the current waypoint | L |
-    | 14, 15 | fluid velocity at the head, along and across the head's axis | L/s |
-    | 16 .. 16+J | joint angles, tail joint first | rad |
-    | 16+J .. 16+2J | joint rates | rad/s |
-    | 16+2J, 17+2J | VesselNavigation only: sin, cos of the cardiac phase | - |
-    | 18+2J | VesselNavigation only: wall clearance of the body | L |
+"""
+    + obs_doc_table("path")
+    + """
 
     ## Rewards
 
@@ -280,13 +280,16 @@ _COMMON_DOC = """
       never a NaN).
     * Truncation: 600 decisions (300 s) through the registry's ``TimeLimit``.
 
-    ``info`` also holds ``x_position``, ``y_position`` (head, m), ``theta_head`` (rad),
-    ``waypoint`` (target index), ``waypoints_reached``, ``cross_track``, ``along_track``
-    (m), ``joint_power``, ``dissipated_power`` (W, at the decision's end), ``energy``,
-    ``joint_energy`` (J over the decision), ``wall_clearance`` (m, inf without a vessel), ``flow_speed`` (the vessel's centre-line speed, m/s, + downstream; without a vessel the
-    fluid speed at the head), ``cardiac_phase`` (in [0, 1)), ``time`` (s
-    since the episode's start) and ``elapsed_steps``.
+    ## Info
+
+    Every key, in the native order (``info["failure_message"]`` is added when a step
+    fails):
+
 """
+    + info_doc_table("path")
+    + """
+"""
+)
 
 
 class PathFollowingEnv(_PathTaskEnv):
@@ -338,7 +341,7 @@ class PathFollowingEnv(_PathTaskEnv):
     """
     )
 
-    _scene = "path_following"
+    _task = "path_following"
     _title = "flagellum/PathFollowing-v1"
 
 
@@ -385,5 +388,5 @@ class VesselNavigationEnv(_PathTaskEnv):
     """
     )
 
-    _scene = "vessel_navigation"
+    _task = "vessel_navigation"
     _title = "flagellum/VesselNavigation-v0"

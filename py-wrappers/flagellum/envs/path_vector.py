@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Iterable, Mapping
 from typing import Any, ClassVar
@@ -54,7 +55,7 @@ class PathFollowingVectorEnv(NativeVectorEnv):
     than a worker's wake-up), so ``threads=2`` keeps two cores busy from two envs on.
     """
 
-    _scene: ClassVar[str] = "path_following"
+    _task: ClassVar[str] = "path_following"
 
     def __init__(
         self,
@@ -70,24 +71,24 @@ class PathFollowingVectorEnv(NativeVectorEnv):
         width: int = 640,
         height: int = 480,
         seed_stride: int = 1,
-        **task: Any,
+        **fields: Any,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(
                 f"invalid input `render_mode`: must be None or 'rgb_array', got {render_mode!r}"
             )
         config_json, robot_cfg = path_config(
-            robot, robot_overrides, model, max_episode_steps, scene=self._scene, **task
+            robot, robot_overrides, model, max_episode_steps, task=self._task, **fields
         )
         n_joints = int(robot_cfg["body"]["n_links"]) - 1
         self._start(
-            _core.PathBatch,
+            functools.partial(_core.PathBatch, task=self._task),
             config_json,
             num_envs,
             threads,
             autoreset_mode,
             copy,
-            observation_space(n_joints, self._scene == "vessel_navigation"),
+            observation_space(n_joints, self._task == "vessel_navigation"),
             {"render_modes": ["rgb_array"]},
         )
         self._set_seed_stride(seed_stride)
@@ -102,8 +103,8 @@ class PathFollowingVectorEnv(NativeVectorEnv):
     ) -> None:
         """The drawing state of every env; the scene (vessel, flow, acceptance radius) is
         read once from one single env of the same config."""
-        one = _core.PathEnv(config_json, self._scene)
-        task = json.loads(one.config_json())
+        one = _core.PathEnv(config_json, self._task)
+        cfg = json.loads(one.config_json())
         vessel = one.vessel()
         self._vessel = (
             None
@@ -111,8 +112,8 @@ class PathFollowingVectorEnv(NativeVectorEnv):
             else (np.asarray(vessel[0]), np.asarray(vessel[1]), float(vessel[2]))
         )
         self._peak_flow = float(one.peak_flow_speed)
-        self._acceptance = float(task["acceptance_radius"])
-        self.metadata["render_fps"] = max(1, round(1.0 / float(task["control_dt"])))
+        self._acceptance = float(cfg["acceptance_radius"])
+        self.metadata["render_fps"] = max(1, round(1.0 / float(cfg["control_dt"])))
         lengths = np.asarray(_link_lengths(robot_cfg))
         radii = np.asarray(link_radii(robot_cfg))
         self._renderers = [
@@ -186,4 +187,4 @@ class VesselNavigationVectorEnv(PathFollowingVectorEnv):
     and :class:`flagellum.envs.VesselNavigationEnv` for the task. The flow table is computed
     once and shared by the M robots."""
 
-    _scene: ClassVar[str] = "vessel_navigation"
+    _task: ClassVar[str] = "vessel_navigation"

@@ -15,6 +15,7 @@ batch shares (spaces, ``config``, ``render_mode``).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -30,6 +31,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 from .. import _core
 from ..config import ConfigLike
 from ._config import path_config, swim_config
+from ._state import BatchSnapshot
 from .path import info_dict as path_info
 from .path import observation_space as path_observation_space
 from .swim import info_dict, observation_space
@@ -71,7 +73,7 @@ class PathEnvView(EnvView):
         return float(self._owner._batch.native.body_length)
 
 
-class NativeSB3VecEnv(VecEnv):
+class NativeSB3VecEnv(BatchSnapshot, VecEnv):
     """A native batch (same-step autoreset) seen by SB3 as a ``VecEnv``; the layer the
     tasks' adapters share. ``info_dict(values)`` turns one env's native info row into
     the single env's ``info`` dict.
@@ -144,6 +146,13 @@ class NativeSB3VecEnv(VecEnv):
             infos.append(info)
         return b.obs.copy(), b.reward.astype(np.float32), dones, infos
 
+    def _python_state(self) -> dict[str, Any]:
+        return {"reset_infos": [dict(i) for i in self.reset_infos]}
+
+    def _restore_python_state(self, state: dict[str, Any]) -> None:
+        self.reset_infos = [dict(i) for i in state["reset_infos"]]
+        self._actions = None
+
     def close(self) -> None:
         """Nothing to release: the native batch is freed with the object."""
 
@@ -213,7 +222,7 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
     Infos are the single env's (without ``failure_message``).
     """
 
-    _scene: ClassVar[str] = "path_following"
+    _task: ClassVar[str] = "path_following"
     _view_class: ClassVar[type[EnvView]] = PathEnvView
 
     def __init__(
@@ -224,16 +233,21 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
         model: str | None = None,
         max_episode_steps: int | None = 600,
         threads: int | None = None,
-        **task: Any,
+        **fields: Any,
     ) -> None:
         config_json, robot_cfg = path_config(
-            robot, robot_overrides, model, max_episode_steps, scene=self._scene, **task
+            robot, robot_overrides, model, max_episode_steps, task=self._task, **fields
         )
         self.config = robot_cfg
         n_joints = int(robot_cfg["body"]["n_links"]) - 1
-        obs_space = path_observation_space(n_joints, self._scene == "vessel_navigation")
+        obs_space = path_observation_space(n_joints, self._task == "vessel_navigation")
         super().__init__(
-            _core.PathBatch, config_json, num_envs, threads, obs_space, _path_info_dict
+            functools.partial(_core.PathBatch, task=self._task),
+            config_json,
+            num_envs,
+            threads,
+            obs_space,
+            _path_info_dict,
         )
 
 
@@ -246,4 +260,4 @@ class VesselNavigationSB3VecEnv(PathFollowingSB3VecEnv):
     (the keyword arguments of :class:`flagellum.envs.VesselNavigationEnv`, plus those of
     :class:`PathFollowingSB3VecEnv`)."""
 
-    _scene: ClassVar[str] = "vessel_navigation"
+    _task: ClassVar[str] = "vessel_navigation"

@@ -12,7 +12,9 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
+from ._docs import obs_doc_table
 from ._info import InfoSchema
+from ._state import EnvSnapshot
 from .render import HumanViewer, draw_swimmer
 
 #: The typed info record of Swim (names and types from the core).
@@ -33,8 +35,9 @@ def observation_space(n_links: int) -> spaces.Box:
     return spaces.Box(lo, hi, dtype=np.float32)
 
 
-class SwimEnv(gym.Env):
-    """Swim as fast as possible along +x by joint torques, like MuJoCo's ``Swimmer-v5``.
+class SwimEnv(EnvSnapshot, gym.Env):
+    __doc__ = (
+        """Swim as fast as possible along +x by joint torques, like MuJoCo's ``Swimmer-v5``.
 
     ## Description
 
@@ -56,15 +59,9 @@ class SwimEnv(gym.Env):
 
     ``Box(low, high, (2N+3,), float32)``, for N links and J = N-1 joints:
 
-    | index | observation | unit | bound |
-    | --- | --- | --- | --- |
-    | 0 | cos of the head angle | - | 1 |
-    | 1 | sin of the head angle | - | 1 |
-    | 2 .. 1+J | joint angles alpha_k = theta_{k+1} - theta_k, tail joint first | rad | pi |
-    | 2+J | head velocity along the head's axis (head first) | body lengths/s | 20 |
-    | 3+J | head velocity across the head's axis (to its left) | body lengths/s | 20 |
-    | 4+J | head angular rate | rad/s | 200 |
-    | 5+J .. 4+2J | joint rates alphadot_k | rad/s | 200 |
+"""
+        + obs_doc_table("swim")
+        + """
 
     Velocities are instantaneous at the end of the decision (at low Re: under the torque
     that was acting). Values are clipped to the bounds (``info["obs_clipped"]``; the tests
@@ -111,6 +108,7 @@ class SwimEnv(gym.Env):
 
     * v0: initial version.
     """
+    )
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
 

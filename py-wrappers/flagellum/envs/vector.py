@@ -18,6 +18,7 @@ from .. import _core
 from ..config import ConfigLike
 from ._config import link_radii, swim_config
 from ._info import FAILURES
+from ._state import BatchSnapshot, rng_from_state, rng_state
 from .render import draw_swimmer
 from .swim import _BOOL_KEYS, _INT_KEYS, INFO_KEYS, observation_space
 
@@ -178,7 +179,7 @@ def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
     return typed_info_arrays(values, INFO_KEYS, _INT_KEYS, _BOOL_KEYS, FAILURES)
 
 
-class NativeVectorEnv(gym.vector.VectorEnv):
+class NativeVectorEnv(BatchSnapshot, gym.vector.VectorEnv):
     """The Gymnasium layer every native batch shares: seeding, autoreset, infos, copies.
 
     A task's subclass builds its config and observation space, calls :meth:`_start`, and
@@ -305,6 +306,13 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             self._out(b.truncated),
             infos,
         )
+
+    def _python_state(self) -> dict[str, Any]:
+        return {"np_random": rng_state(self._np_random), "np_random_seed": self._np_random_seed}
+
+    def _restore_python_state(self, state: dict[str, Any]) -> None:
+        self._np_random = rng_from_state(state["np_random"])
+        self._np_random_seed = state["np_random_seed"]
 
     def close_extras(self, **kwargs: Any) -> None:
         """Nothing to release: the native batch is freed with the object."""

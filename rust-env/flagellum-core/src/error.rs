@@ -8,7 +8,7 @@
 use thiserror::Error as ThisError;
 
 /// Every failure the core reports.
-#[derive(Debug, Clone, PartialEq, ThisError)]
+#[derive(Debug, Clone, PartialEq, ThisError, serde::Serialize, serde::Deserialize)]
 pub enum Error {
     /// A configuration value is missing, malformed or out of range.
     #[error("invalid config field `{field}`: {reason}")]

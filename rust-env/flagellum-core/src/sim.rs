@@ -70,7 +70,7 @@ impl OdeSystem for TorqueSystem<'_> {
 }
 
 /// Which integrator a run uses.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Integrator {
     /// Fixed-step RK4 with step `dt` (s).
     Rk4 {
@@ -87,7 +87,7 @@ pub enum Integrator {
 }
 
 /// Options of a prescribed-shape swimming run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunOptions {
     /// Beat periods simulated in all, > 0.
     pub periods: f64,
@@ -115,7 +115,7 @@ impl Default for RunOptions {
 
 /// A sampled trajectory. Row-major arrays: `link_pose` is samples x N x 3
 /// (theta_i, x_i, y_i), the joint arrays samples x (N-1).
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 pub struct Trajectory {
     /// Sample times (s).
     pub time: Vec<f64>,
@@ -141,7 +141,7 @@ pub struct Trajectory {
 }
 
 /// What a swimming run measured (over the periods after the transient).
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, serde::Deserialize)]
 pub struct SwimSummary {
     /// Net head displacement over the measured periods divided by their duration (m/s).
     pub mean_speed: f64,
@@ -331,7 +331,7 @@ pub fn summarize(
 
 /// A torque-driven rollout, row-major: `state` is (K+1) x state_dim, the
 /// power arrays have one row per control interval, taken at its start.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 pub struct TorqueTrajectory {
     /// Times of the states (s), K+1.
     pub time: Vec<f64>,

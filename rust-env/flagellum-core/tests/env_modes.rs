@@ -6,7 +6,7 @@
 
 use approx::assert_abs_diff_eq;
 use flagellum_core::env::{
-    ActionMode, PATH_BASE_OBS, PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig,
+    ActionMode, PATH_BASE_OBS, PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig, Task,
     TravelDirection,
 };
 use flagellum_core::fluid::FlowRateConfig;
@@ -309,9 +309,10 @@ fn cardiac_phase_follows_the_clock() {
 
 #[test]
 fn mode_config_errors_are_named() {
-    let e = PathFollowingConfig::from_json(r#"{"action_mode": "fly"}"#).unwrap_err();
+    let e = PathFollowingConfig::from_json_for(r#"{"action_mode": "fly"}"#, Task::PathFollowing)
+        .unwrap_err();
     assert!(e.to_string().contains("action_mode"), "{e}");
-    let e = PathFollowingConfig::from_json(r#"{"inner_dt": 1.0}"#)
+    let e = PathFollowingConfig::from_json_for(r#"{"inner_dt": 1.0}"#, Task::PathFollowing)
         .and_then(PathEnv::new)
         .unwrap_err();
     assert!(e.to_string().contains("inner_dt"), "{e}");

@@ -3,7 +3,7 @@
 //! the default episode.
 
 use flagellum_core::env::{
-    PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig, path_obs_bounds,
+    PATH_INFO_KEYS, PathConfig, PathEnv, PathFollowingConfig, Task, path_obs_bounds,
 };
 
 fn info(env: &PathEnv, key: &str) -> f64 {
@@ -139,14 +139,17 @@ fn seeds_reproduce_paths_and_episodes() {
 
 #[test]
 fn bad_config_is_named() {
-    let e = PathFollowingConfig::from_json(r#"{"control_dt": 0}"#)
+    let e = PathFollowingConfig::from_json_for(r#"{"control_dt": 0}"#, Task::PathFollowing)
         .and_then(PathEnv::new)
         .err()
         .unwrap();
     assert!(e.to_string().contains("control_dt"), "{e}");
-    let e = PathFollowingConfig::from_json(r#"{"robot": {"waveform": {"shape": "harmonic"}}}"#)
-        .and_then(PathEnv::new)
-        .err()
-        .unwrap();
+    let e = PathFollowingConfig::from_json_for(
+        r#"{"robot": {"waveform": {"shape": "harmonic"}}}"#,
+        Task::PathFollowing,
+    )
+    .and_then(PathEnv::new)
+    .err()
+    .unwrap();
     assert!(e.to_string().contains("robot.waveform.shape"), "{e}");
 }

@@ -1,17 +1,22 @@
 //! The `Swim`, `PathFollowing` and `VesselNavigation` environments and their native batches
 //! (`flagellum.envs` builds the Gymnasium and Stable-Baselines3 layers on these).
+//!
+//! Every class comes from one of two macros, so the single environments share one
+//! calling convention (`step` and `reset` release the GIL and return fresh arrays) and
+//! the batches another (they write into the caller's buffers); every class pickles,
+//! deep-copies and saves its whole state ([`Snapshot`]) the same way.
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, INFO_KEYS, InfoField, N_INFO, PATH_INFO,
-    PATH_INFO_KEYS, PathEnv, PathFollowingConfig, SWIM_INFO, SwimConfig, SwimEnv, obs_bounds,
-    obs_names, path_obs_bounds,
+    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, InfoField, ObsField, PATH_INFO, PATH_OBS,
+    PathEnv, PathFollowingConfig, SWIM_INFO, SWIM_OBS, Snapshot, SwimConfig, SwimEnv, Task,
+    obs_bounds, path_obs_bounds,
 };
 use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
-    PyReadwriteArray2,
+    PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2,
 };
-use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyTuple, PyType};
 
 use crate::ToPyResult;
 
@@ -19,124 +24,246 @@ use crate::ToPyResult;
 type ObsInfo<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
 /// Lower and upper bounds.
 type Bounds<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
+/// What a single environment's `step` returns.
+type StepResult<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyArray1<f64>>,
+    Option<String>,
+);
 
-fn parse(config_json: &str) -> PyResult<SwimConfig> {
-    SwimConfig::from_json(config_json).py()
-}
-
-fn poses<'py>(py: Python<'py>, env: &SwimEnv) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = env.link_poses().py()?;
+/// Link poses as an (N, 3) array.
+fn poses_array<'py>(py: Python<'py>, p: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows: Vec<Vec<f64>> = p.iter().map(|r| r.to_vec()).collect();
     Ok(PyArray2::from_vec2(py, &rows)?)
 }
 
-/// One `Swim` environment (JSON text of a `SwimConfig`).
-#[pyclass(name = "SwimEnv", module = "flagellum._core")]
-pub struct PySwimEnv {
-    inner: SwimEnv,
+/// The task called `name` (ValueError naming `task` otherwise).
+fn task(name: &str) -> PyResult<Task> {
+    Task::parse(name).py()
 }
 
-#[pymethods]
-impl PySwimEnv {
-    /// Builds the environment; raises ValueError naming the bad field.
-    #[new]
-    fn new(config_json: &str) -> PyResult<Self> {
-        Ok(PySwimEnv {
-            inner: SwimEnv::new(parse(config_json)?).py()?,
-        })
-    }
+/// A path-task config from JSON laid over the defaults of the task `name`.
+pub(crate) fn parse_path(config_json: &str, name: &str) -> PyResult<PathFollowingConfig> {
+    PathFollowingConfig::from_json_for(config_json, task(name)?).py()
+}
 
-    /// Observation values, 2 N + 3.
-    #[getter]
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_dim()
-    }
+/// What the classes wrap: saves, loads and restores its whole state
+/// ([`Snapshot`] for the environments, the batch's own for batches).
+trait Saved: Sized {
+    fn save(&self) -> flagellum_core::Result<Vec<u8>>;
+    fn load(bytes: &[u8]) -> flagellum_core::Result<Self>;
+    fn restore(&mut self, bytes: &[u8]) -> flagellum_core::Result<()>;
+}
 
-    /// Action values (one per joint).
-    #[getter]
-    fn action_dim(&self) -> usize {
-        self.inner.action_dim()
-    }
-
-    /// Number of links N.
-    #[getter]
-    fn n_links(&self) -> usize {
-        self.inner.swimmer().n_links()
-    }
-
-    /// Link lengths (m), index 0 the tail tip.
-    #[getter]
-    fn link_lengths(&self) -> Vec<f64> {
-        self.inner.swimmer().links().length.clone()
-    }
-
-    /// Decisions taken in the current episode.
-    #[getter]
-    fn elapsed_steps(&self) -> u64 {
-        self.inner.elapsed_steps()
-    }
-
-    /// Simulated time of the episode (s).
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.time()
-    }
-
-    /// The torque-driven state (see `Swimmer.state_dim`).
-    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.inner.state())
-    }
-
-    /// Every link's (theta, x, y) (rad, m), shape (N, 3).
-    fn link_poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        poses(py, &self.inner)
-    }
-
-    /// Starts an episode (`seed=None` continues the random stream); returns
-    /// `(obs, info_values)`.
-    #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
-        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
-        {
-            let mut w = obs.readwrite();
-            self.inner.reset(seed, w.as_slice_mut()?).py()?;
+/// [`Saved`] through [`Snapshot`] for the single environments.
+macro_rules! saved_by_snapshot {
+    ($($env:ty),*) => {$(
+        impl Saved for $env {
+            fn save(&self) -> flagellum_core::Result<Vec<u8>> {
+                self.save_state()
+            }
+            fn load(bytes: &[u8]) -> flagellum_core::Result<Self> {
+                <$env>::load_state(bytes)
+            }
+            fn restore(&mut self, bytes: &[u8]) -> flagellum_core::Result<()> {
+                self.restore_state(bytes)
+            }
         }
-        Ok((obs, PyArray1::from_slice(py, self.inner.info())))
-    }
+    )*};
+}
 
-    /// One decision: returns `(obs, reward, terminated, truncated,
-    /// info_values, failure_message)`, a fresh observation array each call.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: PyReadonlyArray1<'_, f32>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyArray1<f64>>,
-        Option<String>,
-    )> {
-        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
-        let out = {
-            let mut w = obs.readwrite();
-            self.inner
-                .step(action.as_slice()?, w.as_slice_mut()?)
-                .py()?
-        };
-        let msg = self.inner.failure_message().map(str::to_string);
-        Ok((
-            obs,
-            out.reward,
-            out.terminated,
-            out.truncated,
-            PyArray1::from_slice(py, self.inner.info()),
-            msg,
-        ))
+saved_by_snapshot!(SwimEnv, PathEnv);
+
+impl<E: BatchTask + Snapshot> Saved for BatchEnv<E> {
+    fn save(&self) -> flagellum_core::Result<Vec<u8>> {
+        self.save_state()
+    }
+    fn load(bytes: &[u8]) -> flagellum_core::Result<Self> {
+        BatchEnv::load_state(bytes)
+    }
+    fn restore(&mut self, bytes: &[u8]) -> flagellum_core::Result<()> {
+        self.restore_state(bytes)
     }
 }
+
+/// `get_state`: the whole state as Python bytes.
+fn get_state<'py, S: Saved>(py: Python<'py>, inner: &S) -> PyResult<Bound<'py, PyBytes>> {
+    Ok(PyBytes::new(py, &inner.save().py()?))
+}
+
+/// `__reduce__`: `(type(obj).from_state, (state,))`, how pickle rebuilds `obj`.
+fn reduce<'py, S: Saved>(obj: &Bound<'py, PyAny>, inner: &S) -> PyResult<Bound<'py, PyTuple>> {
+    let py = obj.py();
+    let rebuild = obj.get_type().getattr("from_state")?;
+    let args = PyTuple::new(py, [PyBytes::new(py, &inner.save().py()?)])?;
+    PyTuple::new(py, [rebuild.into_any(), args.into_any()])
+}
+
+/// A single-environment pyclass `$py` (Python name `$name`) over `$env`: the
+/// dimensions, `link_poses`, `step` (the GIL released, fresh arrays back),
+/// the snapshot methods, copying, and the task's `$extra` methods (its
+/// constructor and `reset` among them).
+macro_rules! env_class {
+    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, { $($extra:tt)* }) => {
+        $(#[$doc])*
+        #[pyclass(name = $name, module = "flagellum._core")]
+        pub struct $py {
+            inner: $env,
+        }
+
+        #[pymethods]
+        impl $py {
+            /// Observation values.
+            #[getter]
+            fn obs_dim(&self) -> usize {
+                self.inner.obs_dim()
+            }
+
+            /// Action values.
+            #[getter]
+            fn action_dim(&self) -> usize {
+                self.inner.action_dim()
+            }
+
+            /// Every link's (theta, x, y) (rad, m), shape (N, 3), index 0 the tail tip.
+            fn link_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                poses_array(py, &self.inner.link_poses().py()?)
+            }
+
+            /// One decision, the GIL released: `(obs, reward, terminated, truncated,
+            /// info_values, failure_message)`.
+            fn step<'py>(
+                &mut self,
+                py: Python<'py>,
+                action: PyReadonlyArray1<'_, f32>,
+            ) -> PyResult<StepResult<'py>> {
+                // A copy: the caller's array may change while the GIL is released.
+                let a = action.as_slice()?.to_vec();
+                let mut obs = vec![0f32; self.inner.obs_dim()];
+                let inner = &mut self.inner;
+                let out = crate::interrupt::detach(py, || inner.step(&a, &mut obs))?;
+                let msg = self.inner.failure_message().map(str::to_string);
+                Ok((
+                    PyArray1::from_vec(py, obs),
+                    out.reward,
+                    out.terminated,
+                    out.truncated,
+                    PyArray1::from_slice(py, self.inner.info()),
+                    msg,
+                ))
+            }
+
+            /// The whole state as bytes (config, robot, integrator, episode and the
+            /// random generator): `set_state` or `from_state` continue from it bit for bit.
+            fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+                get_state(py, &self.inner)
+            }
+
+            /// Restores `get_state`'s bytes, which must come from an environment of the
+            /// same config (ValueError naming `state` otherwise; nothing changes then).
+            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+                self.inner.restore(state).py()
+            }
+
+            /// A new environment from `get_state`'s bytes.
+            #[classmethod]
+            fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
+                Ok(Self { inner: <$env>::load(state).py()? })
+            }
+
+            /// Pickling: rebuilt by `from_state` from the saved state.
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                reduce(slf.as_any(), &slf.borrow().inner)
+            }
+
+            /// An independent copy, state and random generator included.
+            fn __copy__(&self) -> Self {
+                Self {
+                    inner: self.inner.clone(),
+                }
+            }
+
+            /// As `__copy__` (the environment holds no Python objects).
+            fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+                self.__copy__()
+            }
+
+            $($extra)*
+        }
+    };
+}
+
+/// Starts an episode of `env` (see the classes' `reset`), a fresh observation back.
+fn start<'py, E>(
+    py: Python<'py>,
+    env: &mut E,
+    reset: impl FnOnce(&mut E, &mut [f32]) -> flagellum_core::Result<()> + Send,
+) -> PyResult<ObsInfo<'py>>
+where
+    E: BatchTask,
+{
+    let mut obs = vec![0f32; env.obs_dim()];
+    crate::interrupt::detach(py, || reset(env, &mut obs))?;
+    Ok((
+        PyArray1::from_vec(py, obs),
+        PyArray1::from_slice(py, env.info()),
+    ))
+}
+
+env_class!(
+    /// One `Swim` environment (JSON text of a `SwimConfig`).
+    PySwimEnv,
+    "SwimEnv",
+    SwimEnv,
+    {
+        /// Builds the environment; raises ValueError naming the bad field.
+        #[new]
+        fn new(config_json: &str) -> PyResult<Self> {
+            Ok(PySwimEnv {
+                inner: SwimEnv::new(SwimConfig::from_json(config_json).py()?).py()?,
+            })
+        }
+
+        /// Number of links N.
+        #[getter]
+        fn n_links(&self) -> usize {
+            self.inner.swimmer().n_links()
+        }
+
+        /// Link lengths (m), index 0 the tail tip.
+        #[getter]
+        fn link_lengths(&self) -> Vec<f64> {
+            self.inner.swimmer().links().length.clone()
+        }
+
+        /// Decisions taken in the current episode.
+        #[getter]
+        fn elapsed_steps(&self) -> u64 {
+            self.inner.elapsed_steps()
+        }
+
+        /// Simulated time of the episode (s).
+        #[getter]
+        fn time(&self) -> f64 {
+            self.inner.time()
+        }
+
+        /// The torque-driven state (see `Swimmer.state_dim`).
+        fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+            PyArray1::from_slice(py, self.inner.state())
+        }
+
+        /// Starts an episode (`seed=None` continues the random stream); returns
+        /// `(obs, info_values)`.
+        #[pyo3(signature = (seed=None))]
+        fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
+            start(py, &mut self.inner, |e, obs| e.reset(seed, obs))
+        }
+    }
+);
 
 /// The caller's numpy buffers, a tuple `(obs, reward, terminated, truncated,
 /// info, final_obs, final_info, final_mask)` borrowed for one call; every one
@@ -179,16 +306,13 @@ fn new_batch<E: BatchTask>(
     threads: usize,
     autoreset: &str,
 ) -> PyResult<BatchEnv<E>> {
-    let mode = match autoreset {
-        "next_step" => AutoresetMode::NextStep,
-        "same_step" => AutoresetMode::SameStep,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `autoreset`: must be \"next_step\" or \"same_step\", got {other:?}"
-            )));
-        }
-    };
-    BatchEnv::from_env(env, num_envs, threads, mode).py()
+    BatchEnv::from_env(
+        env,
+        num_envs,
+        threads,
+        AutoresetMode::parse(autoreset).py()?,
+    )
+    .py()
 }
 
 /// Environment `i` of a batch, or IndexError.
@@ -203,7 +327,7 @@ fn batch_env<E: BatchTask>(batch: &BatchEnv<E>, i: usize) -> PyResult<&E> {
 /// into one environment), the dimensions, `reset` and `step` writing into
 /// the caller's buffers with the GIL released, and the task's `$extra` methods.
 macro_rules! batch_class {
-    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, $build:expr, { $($extra:tt)* }) => {
+    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, $task:literal, $build:expr, { $($extra:tt)* }) => {
         $(#[$doc])*
         #[pyclass(name = $name, module = "flagellum._core")]
         pub struct $py {
@@ -212,19 +336,21 @@ macro_rules! batch_class {
 
         #[pymethods]
         impl $py {
-            /// `num_envs` environments of one config (JSON text) on `threads`
-            /// threads; `autoreset` is "next_step" or "same_step".
+            /// `num_envs` environments of one config (JSON text; `task` picks the
+            /// defaults where a class serves two) on `threads` threads; `autoreset`
+            /// is "next_step" or "same_step".
             #[new]
-            #[pyo3(signature = (config_json, num_envs, threads=1, autoreset="next_step"))]
+            #[pyo3(signature = (config_json, num_envs, threads=1, autoreset="next_step", task=$task))]
             fn new(
                 config_json: &str,
                 num_envs: usize,
                 threads: usize,
                 autoreset: &str,
+                task: &str,
             ) -> PyResult<Self> {
-                let build: fn(&str) -> PyResult<$env> = $build;
+                let build: fn(&str, &str) -> PyResult<$env> = $build;
                 Ok($py {
-                    inner: new_batch(build(config_json)?, num_envs, threads, autoreset)?,
+                    inner: new_batch(build(config_json, task)?, num_envs, threads, autoreset)?,
                 })
             }
 
@@ -281,6 +407,42 @@ macro_rules! batch_class {
                 with_buffers!(buffers, b, crate::interrupt::detach(py, || inner.step(a, &mut b)))
             }
 
+            /// Worker threads (1: the calling thread).
+            #[getter]
+            fn threads(&self) -> usize {
+                self.inner.threads()
+            }
+
+            /// Fewest environments a parallel task steps: a batch of at most this many
+            /// steps in the calling thread whatever `threads` says.
+            #[getter]
+            fn min_chunk(&self) -> usize {
+                self.inner.min_chunk()
+            }
+
+            /// Every environment's whole state, the pending autoresets and the thread
+            /// count as bytes: `set_state` or `from_state` continue from it bit for bit.
+            fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+                get_state(py, &self.inner)
+            }
+
+            /// Restores `get_state`'s bytes, which must come from a batch of as many
+            /// environments of the same config (ValueError naming `state` otherwise).
+            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+                self.inner.restore(state).py()
+            }
+
+            /// A new batch from `get_state`'s bytes (its thread pool started anew).
+            #[classmethod]
+            fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
+                Ok(Self { inner: BatchEnv::<$env>::load(state).py()? })
+            }
+
+            /// Pickling: rebuilt by `from_state` from the saved state.
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                reduce(slf.as_any(), &slf.borrow().inner)
+            }
+
             $($extra)*
         }
     };
@@ -292,7 +454,16 @@ batch_class!(
     PySwimBatch,
     "SwimBatch",
     SwimEnv,
-    |json| SwimEnv::new(parse(json)?).py(),
+    "swim",
+    |json, task| {
+        if Task::parse(task).py()? != Task::Swim {
+            return Err(crate::invalid_input(
+                "task",
+                format!("must be \"swim\" for a SwimBatch, got {task:?}"),
+            ));
+        }
+        SwimEnv::new(SwimConfig::from_json(json).py()?).py()
+    },
     {
         /// Link poses (N, 3) of environment `i`.
         fn link_poses<'py>(
@@ -300,26 +471,20 @@ batch_class!(
             py: Python<'py>,
             i: usize,
         ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-            poses(py, batch_env(&self.inner, i)?)
-        }
-
-        /// Fewest environments a parallel task steps: a batch of at most this many
-        /// steps in the calling thread whatever `threads` says.
-        #[getter]
-        fn min_chunk(&self) -> usize {
-            self.inner.min_chunk()
+            poses_array(py, &batch_env(&self.inner, i)?.link_poses().py()?)
         }
     }
 );
 
 batch_class!(
-    /// M `PathFollowing` or `VesselNavigation` environments (a config with a
-    /// `vessel` table is the latter) stepped in parallel in Rust, writing into
+    /// M `PathFollowing` or `VesselNavigation` environments (`task`; the config JSON
+    /// is laid over the task's defaults) stepped in parallel in Rust, writing into
     /// numpy buffers in place with the GIL released.
     PyPathBatch,
     "PathBatch",
     PathEnv,
-    |json| PathEnv::new(PathFollowingConfig::from_json(json).py()?).py(),
+    "path_following",
+    |json, task| PathEnv::new(parse_path(json, task)?).py(),
     {
         /// Total chain length L (m), shared by every environment.
         #[getter]
@@ -342,42 +507,86 @@ batch_class!(
                 .inner
                 .env_mut(i)
                 .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))?;
-            let rows: Vec<Vec<f64>> = env.link_poses().py()?.iter().map(|r| r.to_vec()).collect();
-            Ok(PyArray2::from_vec2(py, &rows)?)
-        }
-
-        /// Fewest environments a parallel task steps: a batch of at most this many
-        /// steps in the calling thread whatever `threads` says.
-        #[getter]
-        fn min_chunk(&self) -> usize {
-            self.inner.min_chunk()
+            poses_array(py, &env.link_poses().py()?)
         }
     }
 );
 
-/// Names of the info values returned by the environments, in order.
-#[pyfunction]
-fn swim_info_keys() -> Vec<&'static str> {
-    INFO_KEYS.to_vec()
-}
+env_class!(
+    /// One `PathFollowing` or `VesselNavigation` environment (JSON text of a
+    /// `PathFollowingConfig` laid over the defaults of `task`).
+    PyPathEnv,
+    "PathEnv",
+    PathEnv,
+    {
+        /// Builds the environment; raises ValueError naming the bad field.
+        #[new]
+        #[pyo3(signature = (config_json, task="path_following"))]
+        fn new(config_json: &str, task: &str) -> PyResult<Self> {
+            Ok(PyPathEnv {
+                inner: PathEnv::new(parse_path(config_json, task)?).py()?,
+            })
+        }
 
-/// Names of the observation values of an `n_links` robot.
-#[pyfunction]
-fn swim_obs_names(n_links: usize) -> PyResult<Vec<String>> {
-    if n_links < 2 {
-        return Err(PyValueError::new_err(
-            "invalid input `n_links`: must be >= 2",
-        ));
+        /// The task: "path_following" or "vessel_navigation".
+        #[getter]
+        fn task(&self) -> &'static str {
+            self.inner.config().task().name()
+        }
+
+        /// The full config in use, as JSON text.
+        fn config_json(&self) -> String {
+            serde_json::to_string(self.inner.config()).expect("config serializes")
+        }
+
+        /// Total chain length L (m).
+        #[getter]
+        fn body_length(&self) -> f64 {
+            self.inner.body_length()
+        }
+
+        /// Largest centre-line flow speed over a beat (m/s); 0 without a vessel.
+        #[getter]
+        fn peak_flow_speed(&self) -> f64 {
+            self.inner.peak_flow_speed()
+        }
+
+        /// The vessel as (axis_point, axis_direction, radius), or None.
+        fn vessel(&self) -> Option<([f64; 2], [f64; 2], f64)> {
+            self.inner.vessel().map(|v| {
+                let e = v.direction();
+                let a = v.axis_point();
+                ([a.x, a.y], [e.x, e.y], v.radius())
+            })
+        }
+
+        /// The current episode's waypoints (m), the start first.
+        fn waypoints(&self) -> Vec<[f64; 2]> {
+            self.inner.waypoints()
+        }
+
+        /// Starts an episode (`seed=None` continues the random stream), on
+        /// `waypoints` (m, the first the start) for this episode if given;
+        /// returns `(obs, info_values)`.
+        #[pyo3(signature = (seed=None, waypoints=None))]
+        fn reset<'py>(
+            &mut self,
+            py: Python<'py>,
+            seed: Option<u64>,
+            waypoints: Option<Vec<[f64; 2]>>,
+        ) -> PyResult<ObsInfo<'py>> {
+            start(py, &mut self.inner, |e, obs| e.reset_with(seed, waypoints, obs))
+        }
     }
-    Ok(obs_names(n_links))
-}
+);
 
-/// Lower and upper observation bounds of an `n_links` robot (float32 arrays).
+/// Lower and upper observation bounds of a `Swim` robot of `n_links` links (float32 arrays).
 #[pyfunction]
 fn swim_obs_bounds(py: Python<'_>, n_links: usize) -> PyResult<Bounds<'_>> {
     if n_links < 2 {
-        return Err(PyValueError::new_err(
-            "invalid input `n_links`: must be >= 2",
+        return Err(crate::invalid_input(
+            "n_links",
+            format!("must be >= 2, got {n_links}"),
         ));
     }
     let (lo, hi) = obs_bounds(n_links);
@@ -390,171 +599,59 @@ fn swim_default_config() -> String {
     serde_json::to_string(&SwimConfig::default()).expect("config serializes")
 }
 
-pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PySwimEnv>()?;
-    m.add_class::<PySwimBatch>()?;
-    m.add_function(wrap_pyfunction!(swim_info_keys, m)?)?;
-    m.add_function(wrap_pyfunction!(swim_obs_names, m)?)?;
-    m.add_function(wrap_pyfunction!(swim_obs_bounds, m)?)?;
-    m.add_function(wrap_pyfunction!(swim_default_config, m)?)?;
-    m.add("SWIM_N_INFO", N_INFO)?;
-    register_path(m)
-}
-
-/// A path-task config from JSON laid over the defaults of `task`
-/// ("path_following" or "vessel_navigation").
-pub(crate) fn parse_path(config_json: &str, task: &str) -> PyResult<PathFollowingConfig> {
-    let defaults = match task {
-        "path_following" => PathFollowingConfig::default(),
-        "vessel_navigation" => PathFollowingConfig::vessel_navigation(),
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `task`: must be \"path_following\" or \"vessel_navigation\", got {other:?}"
-            )));
-        }
-    };
-    PathFollowingConfig::from_json_over(config_json, &defaults).py()
-}
-
-/// One `PathFollowing` or `VesselNavigation` environment (JSON text of a
-/// `PathFollowingConfig` laid over the task's defaults).
-#[pyclass(name = "PathEnv", module = "flagellum._core")]
-pub struct PyPathEnv {
-    inner: PathEnv,
-}
-
-#[pymethods]
-impl PyPathEnv {
-    /// Builds the environment; raises ValueError naming the bad field.
-    #[new]
-    #[pyo3(signature = (config_json, task="path_following"))]
-    fn new(config_json: &str, task: &str) -> PyResult<Self> {
-        let cfg = parse_path(config_json, task)?;
-        Ok(PyPathEnv {
-            inner: PathEnv::new(cfg).py()?,
-        })
-    }
-
-    /// The full config in use, as JSON text.
-    fn config_json(&self) -> String {
-        serde_json::to_string(self.inner.config()).expect("config serializes")
-    }
-
-    /// Total chain length L (m).
-    #[getter]
-    fn body_length(&self) -> f64 {
-        self.inner.body_length()
-    }
-
-    /// Observation values.
-    #[getter]
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_dim()
-    }
-
-    /// Action values.
-    #[getter]
-    fn action_dim(&self) -> usize {
-        self.inner.action_dim()
-    }
-
-    /// Largest centre-line flow speed over a beat (m/s); 0 without a vessel.
-    #[getter]
-    fn peak_flow_speed(&self) -> f64 {
-        self.inner.peak_flow_speed()
-    }
-
-    /// The vessel as (axis_point, axis_direction, radius), or None.
-    fn vessel(&self) -> Option<([f64; 2], [f64; 2], f64)> {
-        self.inner.vessel().map(|v| {
-            let e = v.direction();
-            let a = v.axis_point();
-            ([a.x, a.y], [e.x, e.y], v.radius())
-        })
-    }
-
-    /// The current episode's waypoints (m), the start first.
-    fn waypoints(&self) -> Vec<[f64; 2]> {
-        self.inner.waypoints()
-    }
-
-    /// Every link's (theta, x, y) (rad, m), shape (N, 3).
-    fn link_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let p = self.inner.link_poses().py()?;
-        let rows: Vec<Vec<f64>> = p.iter().map(|r| r.to_vec()).collect();
-        Ok(PyArray2::from_vec2(py, &rows)?)
-    }
-
-    /// Starts an episode (`seed=None` continues the random stream), on
-    /// `waypoints` (m, the first the start) for this episode if given;
-    /// returns `(obs, info_values)`.
-    #[pyo3(signature = (seed=None, waypoints=None))]
-    fn reset<'py>(
-        &mut self,
-        py: Python<'py>,
-        seed: Option<u64>,
-        waypoints: Option<Vec<[f64; 2]>>,
-    ) -> PyResult<ObsInfo<'py>> {
-        let obs = PyArray1::<f32>::zeros(py, self.inner.obs_dim(), false);
-        {
-            let mut w = obs.readwrite();
-            self.inner
-                .reset_with(seed, waypoints, w.as_slice_mut()?)
-                .py()?;
-        }
-        Ok((obs, PyArray1::from_slice(py, self.inner.info())))
-    }
-
-    /// One decision: `(obs, reward, terminated, truncated, info_values, failure_message)`.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: PyReadonlyArray1<'_, f32>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyArray1<f64>>,
-        Option<String>,
-    )> {
-        let a = action.as_slice()?.to_vec();
-        let mut buf = vec![0f32; self.inner.obs_dim()];
-        let inner = &mut self.inner;
-        let out = crate::interrupt::detach(py, || inner.step(&a, &mut buf))?;
-        let msg = self.inner.failure_message().map(str::to_string);
-        Ok((
-            PyArray1::from_vec(py, buf),
-            out.reward,
-            out.terminated,
-            out.truncated,
-            PyArray1::from_slice(py, self.inner.info()),
-            msg,
-        ))
-    }
-}
-
-/// Names of the PathFollowing info values, in order.
+/// The info record of `task` ("swim" or "path"): (name, type, doc) in order,
+/// the type one of "float", "int", "bool", "failure", the doc its unit and meaning.
 #[pyfunction]
-fn path_info_keys() -> Vec<&'static str> {
-    PATH_INFO_KEYS.to_vec()
-}
-
-/// The info record of `task` ("swim" or "path"): (name, type) pairs in order,
-/// the type one of "float", "int", "bool", "failure".
-#[pyfunction]
-fn info_schema(task: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
+fn info_schema(task: &str) -> PyResult<Vec<(&'static str, &'static str, &'static str)>> {
     let fields: &[InfoField] = match task {
         "swim" => &SWIM_INFO,
         "path" => &PATH_INFO,
         other => {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `task`: must be \"swim\" or \"path\", got {other:?}"
-            )));
+            return Err(crate::invalid_input(
+                "task",
+                format!("must be \"swim\" or \"path\", got {other:?}"),
+            ));
         }
     };
-    Ok(fields.iter().map(|f| (f.name, f.kind.name())).collect())
+    Ok(fields
+        .iter()
+        .map(|f| (f.name, f.kind.name(), f.doc))
+        .collect())
+}
+
+/// One row of an observation table: (name, group, doc, unit, low, high).
+type ObsRow = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+    f32,
+    f32,
+);
+
+/// The observation table of `task` ("swim" or "path"), one row per entry or
+/// per-joint group: (name, group, doc, unit, low, high), the group "once",
+/// "per_joint" (named `{name}_{k}`, tail joint first) or "vessel"
+/// (VesselNavigation only).
+#[pyfunction]
+fn obs_table(task: &str) -> PyResult<Vec<ObsRow>> {
+    let table: &[ObsField] = match task {
+        "swim" => &SWIM_OBS,
+        "path" => &PATH_OBS,
+        other => {
+            return Err(crate::invalid_input(
+                "task",
+                format!("must be \"swim\" or \"path\", got {other:?}"),
+            ));
+        }
+    };
+    Ok(table
+        .iter()
+        .map(|f| {
+            let low = if f.non_negative { 0.0 } else { -f.bound };
+            (f.name, f.group.name(), f.doc, f.unit, low, f.bound)
+        })
+        .collect())
 }
 
 /// Names of a path task's observation values for an `n_joints` robot, in order.
@@ -581,11 +678,15 @@ fn path_default_config(task: &str) -> PyResult<String> {
     Ok(serde_json::to_string(&cfg).expect("config serializes"))
 }
 
-pub(crate) fn register_path(m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySwimEnv>()?;
+    m.add_class::<PySwimBatch>()?;
     m.add_class::<PyPathEnv>()?;
     m.add_class::<PyPathBatch>()?;
-    m.add_function(wrap_pyfunction!(path_info_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(swim_obs_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(swim_default_config, m)?)?;
     m.add_function(wrap_pyfunction!(info_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(obs_table, m)?)?;
     m.add_function(wrap_pyfunction!(path_obs_names, m)?)?;
     m.add_function(wrap_pyfunction!(path_obs_bounds_py, m)?)?;
     m.add_function(wrap_pyfunction!(path_default_config, m)?)?;

@@ -33,6 +33,11 @@ pub(crate) fn to_py(e: Error) -> PyErr {
     }
 }
 
+/// A `ValueError` naming the bad argument `field` (through [`to_py`], like every error).
+pub(crate) fn invalid_input(field: &str, reason: impl Into<String>) -> PyErr {
+    to_py(Error::input(field, reason))
+}
+
 /// Result conversion used by every binding.
 pub(crate) trait ToPyResult<T> {
     fn py(self) -> PyResult<T>;

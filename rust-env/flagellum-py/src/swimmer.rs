@@ -11,7 +11,6 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -28,10 +27,10 @@ enum RefArg<'py> {
 fn finite_slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
     let s = a.as_slice()?;
     if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "invalid input `{name}`: element {i} is not finite ({})",
-            s[i]
-        )));
+        return Err(crate::invalid_input(
+            name,
+            format!("element {i} is not finite ({})", s[i]),
+        ));
     }
     Ok(s)
 }
@@ -40,12 +39,15 @@ fn finite_slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'
 fn count_arg(name: &str, v: &Bound<'_, PyAny>, min: i64) -> PyResult<u64> {
     match v.extract::<i64>() {
         Ok(n) if n >= min && !v.is_instance_of::<pyo3::types::PyBool>() => Ok(n as u64),
-        _ => Err(PyValueError::new_err(format!(
-            "invalid input `{name}`: must be an integer >= {min}, got {}",
-            v.repr()
-                .map(|r| r.to_string())
-                .unwrap_or_else(|_| "?".into())
-        ))),
+        _ => Err(crate::invalid_input(
+            name,
+            format!(
+                "must be an integer >= {min}, got {}",
+                v.repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "?".into())
+            ),
+        )),
     }
 }
 
@@ -53,9 +55,10 @@ fn finite_arg(name: &str, v: f64) -> PyResult<()> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(PyValueError::new_err(format!(
-            "invalid input `{name}`: must be a finite number, got {v}"
-        )))
+        Err(crate::invalid_input(
+            name,
+            format!("must be a finite number, got {v}"),
+        ))
     }
 }
 
@@ -63,10 +66,13 @@ fn finite_arg(name: &str, v: f64) -> PyResult<()> {
 fn step_size(h: f64) -> PyResult<f64> {
     flagellum_core::error::require_in_range("dt", h, 1e-9, 1.0)
         .map_err(|_| {
-            PyValueError::new_err(format!(
-                "invalid input `dt`: must be a finite number in [1e-9, 1] s (the range of sim.dt), got {}",
-                flagellum_core::error::fmt_num(h)
-            ))
+            crate::invalid_input(
+                "dt",
+                format!(
+                    "must be a finite number in [1e-9, 1] s (the range of sim.dt), got {}",
+                    flagellum_core::error::fmt_num(h)
+                ),
+            )
         })
         .map(|()| h)
 }
@@ -163,9 +169,7 @@ impl PySwimmer {
             None => &zeros,
         };
         if !(theta_head.is_finite() && q.0.is_finite() && q.1.is_finite()) {
-            return Err(PyValueError::new_err(
-                "invalid input `theta_head/q`: must be finite",
-            ));
+            return Err(crate::invalid_input("theta_head/q", "must be finite"));
         }
         Ok(self
             .inner
@@ -209,11 +213,10 @@ impl PySwimmer {
         finite_arg("t", t)?;
         interrupt::check_work("n_steps", n_steps as f64, "this call").py()?;
         if u.len() != self.inner.n_joints() {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `torque`: expected {} values, got {}",
-                self.inner.n_joints(),
-                u.len()
-            )));
+            return Err(crate::invalid_input(
+                "torque",
+                format!("expected {} values, got {}", self.inner.n_joints(), u.len()),
+            ));
         }
         let inner = &mut self.inner;
         crate::interrupt::detach(py, || {
@@ -244,10 +247,10 @@ impl PySwimmer {
         let y0 = finite_slice("state", &state)?.to_vec();
         let nj = self.inner.n_joints();
         if torques.shape()[1] != nj {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `torques`: expected shape (K, {nj}), got {:?}",
-                torques.shape()
-            )));
+            return Err(crate::invalid_input(
+                "torques",
+                format!("expected shape (K, {nj}), got {:?}", torques.shape()),
+            ));
         }
         let substeps = substeps.map_or(Ok(1), |n| count_arg("substeps", n, 1))? as usize;
         let u: Vec<f64> = torques.as_array().iter().copied().collect();
@@ -277,10 +280,10 @@ impl PySwimmer {
         let z = finite_slice("z", &z)?;
         let n = self.inner.n_links();
         if z.len() < n + 2 {
-            return Err(PyValueError::new_err(format!(
-                "invalid input `z`: needs at least {} values",
-                n + 2
-            )));
+            return Err(crate::invalid_input(
+                "z",
+                format!("needs at least {} values", n + 2),
+            ));
         }
         let p = self.inner.link_positions(&z[..n + 2]).py()?;
         array2(py, p.into_iter().flatten().collect(), n, 2)
@@ -335,9 +338,10 @@ impl PySwimmer {
             },
             "adaptive" => Integrator::Adaptive { rtol, atol },
             other => {
-                return Err(PyValueError::new_err(format!(
-                    "invalid input `integrator`: `{other}`, allowed: rk4, adaptive"
-                )));
+                return Err(crate::invalid_input(
+                    "integrator",
+                    format!("`{other}`, allowed: rk4, adaptive"),
+                ));
             }
         };
         let opts = RunOptions {

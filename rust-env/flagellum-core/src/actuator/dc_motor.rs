@@ -63,7 +63,7 @@ impl Default for DcMotor {
 }
 
 /// Electrical and mechanical quantities of one motor at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct MotorState {
     /// Applied (saturated) voltage V.
     pub voltage: f64,

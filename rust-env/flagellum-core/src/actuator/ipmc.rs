@@ -16,7 +16,7 @@ use super::super::fractional::{Biquad, OustaloupFilter};
 use crate::error::{Error, Result, require_positive};
 
 /// Identified second-order IPMC link model G_1 (Table 6.3), behind s^-0.5.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IpmcLink {
     /// Gain a0 (m per V s^0.5 as identified; the thesis gives mm-scale units).
     pub a0: f64,
@@ -76,7 +76,7 @@ impl IpmcLink {
 }
 
 /// The streaming discrete IPMC model: voltage samples in, deflection out.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IpmcFilter {
     half: OustaloupFilter,
     mode: Biquad,

@@ -54,7 +54,7 @@ impl Servo {
 }
 
 /// Which actuator drives every actuated joint.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Actuator {
     /// The command is the joint torque (N m).
     Torque,

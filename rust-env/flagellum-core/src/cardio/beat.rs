@@ -21,7 +21,7 @@ pub enum FlowSite {
 }
 
 /// One settled beat: the last of `numerics.beats` simulated beats.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SettledBeat {
     /// The parameters it was computed with.
     pub params: CvsParams,

@@ -211,7 +211,7 @@ impl ElastanceShapes {
 }
 
 /// E(t) of one parameter set, optionally tabulated on a uniform grid of one beat.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Elastance {
     kind: ElastanceKind,
     shapes: ElastanceShapes,

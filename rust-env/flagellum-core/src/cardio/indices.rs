@@ -7,7 +7,7 @@ use super::model::{CvsModel, Flows};
 use super::params::CvsParams;
 
 /// One beat sampled on a uniform grid, 0 to t_c inclusive.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct BeatSamples {
     /// Time since the start of the beat (s).
     pub t: Vec<f64>,
@@ -29,7 +29,7 @@ pub struct BeatSamples {
 
 /// Per-beat hemodynamic indices. Field names carry their units; "AP" is the
 /// descending-aorta pressure x3 and "AoP" the ascending-aorta pressure x4.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 #[allow(non_snake_case)]
 pub struct HemoIndices {
     /// Heart rate (bpm).

@@ -22,7 +22,7 @@ pub fn diode(x: f64) -> f64 {
 }
 
 /// The flows of the circuit at one instant (ml/s).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Flows {
     /// Mitral-valve flow Q_M = d(x2 - x1) / R_M.
     pub mitral: f64,
@@ -35,7 +35,7 @@ pub struct Flows {
 }
 
 /// The model as an ODE system for the engine's integrators.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CvsModel {
     p: CvsParams,
     elastance: Elastance,

@@ -239,7 +239,7 @@ impl OdeSystem for Plant {
 }
 
 /// The settled beat of the platform and its tracking error.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PlatformBeat {
     /// The platform config (gains resolved in `gains`).
     pub config: PlatformConfig,

@@ -11,7 +11,7 @@ use crate::waveform::{JointReference, WaveShape, WaveformReference};
 
 /// A command ramp: from (phi0, the previous wave) at `t0` to (phi1, the
 /// current wave) at `t0 + h`, along the smoothstep.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Ramp {
     t0: f64,
     h: f64,
@@ -72,7 +72,7 @@ impl ShapeSource for Ramped<'_> {
 ///
 /// Integration: fixed RK4 with step `sim.dt` by default; the path tasks set
 /// their accuracy-controlled rule ([`PrescribedLoop::set_stepper`]).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PrescribedLoop {
     swimmer: Swimmer,
     /// phi_t and alpha_w of the config, restored by [`PrescribedLoop::restart`].

@@ -32,7 +32,7 @@ use crate::guidance::{GaitCommand, InnerLoop};
 use crate::swimmer::Swimmer;
 
 /// The joint level of one path-task environment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Drive {
     /// Waveform and heading modes.
     Gait(Box<PrescribedLoop>),

@@ -33,7 +33,7 @@ impl ShapeSource for Smoothstep<'_> {
 /// ends, and the rate is zero there, so the reaction on the body is always
 /// the one of a consistent motion. The body follows by [`PrescribedOde`],
 /// with the dissipated energy and joint work integrated alongside.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct JointServo {
     swimmer: Swimmer,
     state: Vec<f64>,

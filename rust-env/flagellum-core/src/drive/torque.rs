@@ -70,7 +70,7 @@ impl OdeSystem for LimitedTorque<'_> {
 
 /// Joint torques on the torque-driven dynamics, with spring stops at the
 /// joint limits, the energies integrated alongside.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TorqueDrive {
     swimmer: Swimmer,
     state: Vec<f64>,

@@ -19,6 +19,7 @@
 
 use rayon::prelude::*;
 
+use super::snapshot::{self, Snapshot};
 use super::swim::{SwimConfig, SwimEnv};
 use super::task::BatchTask;
 
@@ -26,13 +27,28 @@ use crate::error::{Error, Result};
 use crate::interrupt;
 
 /// When a finished environment of a batch is reset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum AutoresetMode {
     /// On the step after the one that ended the episode (Gymnasium's default).
     #[default]
     NextStep,
     /// In the step that ended the episode.
     SameStep,
+}
+
+impl AutoresetMode {
+    /// The mode called `name` ("next_step" or "same_step", Gymnasium's
+    /// names); `InvalidInput` on `autoreset` otherwise.
+    pub fn parse(name: &str) -> Result<AutoresetMode> {
+        match name {
+            "next_step" => Ok(AutoresetMode::NextStep),
+            "same_step" => Ok(AutoresetMode::SameStep),
+            other => Err(Error::input(
+                "autoreset",
+                format!("must be \"next_step\" or \"same_step\", got {other:?}"),
+            )),
+        }
+    }
 }
 
 /// Caller-owned output buffers of [`BatchEnv::step`] and [`BatchEnv::reset`],
@@ -59,7 +75,7 @@ pub struct BatchBuffers<'a> {
 
 /// One environment of the batch with its autoreset bookkeeping and the
 /// scalar results of its last step.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Slot<E> {
     env: E,
     pending_reset: bool,
@@ -155,8 +171,7 @@ impl<E: BatchTask> BatchEnv<E> {
                 format!("must be in [1, 1024], got {threads}"),
             ));
         }
-        let (obs_dim, act_dim, n_info) = (env.obs_dim(), env.action_dim(), env.n_info());
-        let min_chunk = env.min_chunk().max(1);
+        let n_info = env.n_info();
         let slot = Slot {
             env,
             pending_reset: false,
@@ -167,6 +182,14 @@ impl<E: BatchTask> BatchEnv<E> {
             final_info: vec![0.0; n_info],
             error: None,
         };
+        BatchEnv::assemble(vec![slot; num_envs], threads, mode)
+    }
+
+    /// The batch of `slots` (at least one) on `threads` worker threads.
+    fn assemble(slots: Vec<Slot<E>>, threads: usize, mode: AutoresetMode) -> Result<BatchEnv<E>> {
+        let first = &slots[0].env;
+        let (obs_dim, act_dim, n_info) = (first.obs_dim(), first.action_dim(), first.n_info());
+        let min_chunk = first.min_chunk().max(1);
         let pool = if threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -178,7 +201,7 @@ impl<E: BatchTask> BatchEnv<E> {
             None
         };
         Ok(BatchEnv {
-            slots: vec![slot; num_envs],
+            slots,
             pool,
             mode,
             obs_dim,
@@ -206,6 +229,11 @@ impl<E: BatchTask> BatchEnv<E> {
     /// Info values per environment.
     pub fn n_info(&self) -> usize {
         self.n_info
+    }
+
+    /// Worker threads (1: the caller's thread).
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
     }
 
     /// The autoreset mode.
@@ -371,5 +399,86 @@ impl<E: BatchTask> BatchEnv<E> {
             }
             Some((i, e)) => Err(Error::Numerical(format!("env {i}: {e}"))),
         }
+    }
+}
+
+/// A batch's snapshot as written: every slot (environment and autoreset
+/// bookkeeping), the autoreset mode and the thread count.
+#[derive(serde::Serialize)]
+struct BatchStateRef<'a, E> {
+    slots: &'a [Slot<E>],
+    mode: AutoresetMode,
+    threads: usize,
+}
+
+/// A batch's snapshot as read.
+#[derive(serde::Deserialize)]
+struct BatchState<E> {
+    slots: Vec<Slot<E>>,
+    mode: AutoresetMode,
+    threads: usize,
+}
+
+impl<E: BatchTask + Snapshot> BatchEnv<E> {
+    /// What a batch snapshot's header calls this batch.
+    fn kind() -> String {
+        format!("batch of {}", E::KIND)
+    }
+
+    /// The whole batch as bytes ([`Snapshot`]): every environment, the
+    /// pending autoresets, the mode and the thread count.
+    pub fn save_state(&self) -> Result<Vec<u8>> {
+        snapshot::encode(
+            &Self::kind(),
+            &BatchStateRef {
+                slots: &self.slots,
+                mode: self.mode,
+                threads: self.threads(),
+            },
+        )
+    }
+
+    /// A batch from [`BatchEnv::save_state`]'s bytes (its worker pool started
+    /// anew with the saved thread count).
+    pub fn load_state(bytes: &[u8]) -> Result<BatchEnv<E>> {
+        let st: BatchState<E> = snapshot::decode(&Self::kind(), bytes)?;
+        if st.slots.is_empty() || st.threads == 0 || st.threads > 1024 {
+            return Err(Error::input(
+                "state",
+                format!(
+                    "holds {} environments on {} threads; needs at least 1 environment and 1-1024 threads",
+                    st.slots.len(),
+                    st.threads
+                ),
+            ));
+        }
+        BatchEnv::assemble(st.slots, st.threads, st.mode)
+    }
+
+    /// Replaces every environment's state by the snapshot's, which must come
+    /// from a batch of as many environments of the same config (else
+    /// `InvalidInput` on `state`, and the batch is unchanged); the thread
+    /// count stays this batch's.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let st: BatchState<E> = snapshot::decode(&Self::kind(), bytes)?;
+        if st.slots.len() != self.slots.len() {
+            return Err(Error::input(
+                "state",
+                format!(
+                    "comes from a batch of {} environments, this one has {}",
+                    st.slots.len(),
+                    self.slots.len()
+                ),
+            ));
+        }
+        if st.slots[0].env.config_key()? != self.slots[0].env.config_key()? {
+            return Err(Error::input(
+                "state",
+                format!("comes from a batch of {} of another config", E::KIND),
+            ));
+        }
+        self.slots = st.slots;
+        self.mode = st.mode;
+        Ok(())
     }
 }

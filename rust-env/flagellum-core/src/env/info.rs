@@ -4,7 +4,7 @@
 //! for every env).
 
 /// How an info value is read back.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum InfoKind {
     /// A real number (SI units).
     Float,
@@ -29,7 +29,7 @@ impl InfoKind {
 }
 
 /// One named, typed info value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct InfoField {
     /// Key in the Python `info` dict.
     pub name: &'static str,

@@ -8,6 +8,9 @@
 //!   one call, in parallel on a local rayon pool, writing into caller-provided
 //!   flat buffers, with autoreset handled here.
 //!
+//! * [`Snapshot`]: an environment's or a batch's whole state as bytes,
+//!   restored bit for bit (pickling, `get_state` / `set_state`).
+//!
 //! Every environment is a plain struct with no global state (`Send`), seeded
 //! per episode with a portable generator (xoshiro256++), so a batch of M gives
 //! exactly the results of M single environments with the same seeds.
@@ -15,9 +18,12 @@
 mod batch;
 mod info;
 mod nav_config;
+mod obs_table;
 mod path;
+mod snapshot;
 mod swim;
 mod task;
+mod task_id;
 
 pub use crate::drive::{Drive, JointServo, TorqueDrive};
 pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
@@ -27,8 +33,11 @@ pub use info::{
 pub use nav_config::{
     ActionMode, CurrentConfig, PathConfig, PathFollowingConfig, TravelDirection, VesselTask,
 };
-pub use path::{PATH_BASE_OBS, PathEnv, PathOutcome, path_obs_bounds, path_obs_names};
+pub use obs_table::{ObsField, ObsGroup};
+pub use path::{PATH_BASE_OBS, PATH_OBS, PathEnv, PathOutcome, path_obs_bounds, path_obs_names};
+pub use snapshot::Snapshot;
 pub use swim::{
-    Failure, INFO_KEYS, N_INFO, StepOutcome, SwimConfig, SwimEnv, obs_bounds, obs_names,
+    Failure, INFO_KEYS, N_INFO, SWIM_OBS, StepOutcome, SwimConfig, SwimEnv, obs_bounds, obs_names,
 };
 pub use task::BatchTask;
+pub use task_id::Task;

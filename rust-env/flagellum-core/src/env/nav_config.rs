@@ -11,6 +11,8 @@ use crate::fluid::{FlowRateConfig, PhysiologicalVessel, Profile};
 use crate::guidance::{Path, PathSpec, RandomPathConfig, SpeedConfig};
 use crate::waveform::{Discretization, WaveShape};
 
+use super::Task;
+
 /// What the agent sets (ENVS.md, "Actions"); every action value is in [-1, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -403,17 +405,32 @@ impl PathFollowingConfig {
         }
     }
 
-    /// Parses JSON text over the `PathFollowing` defaults, or over the
-    /// `VesselNavigation` ones if it has a `vessel` table; errors name the field's dotted path.
-    pub fn from_json(text: &str) -> Result<PathFollowingConfig> {
-        let has_vessel = serde_json::from_str::<serde_json::Value>(text)
-            .map(|v| v.get("vessel").is_some_and(|t| t.is_object()))
-            .unwrap_or(false);
-        if has_vessel {
-            Self::from_json_over(text, &PathFollowingConfig::vessel_navigation())
-        } else {
-            Self::from_json_over(text, &PathFollowingConfig::default())
+    /// The defaults of a path task (`InvalidInput` on `task` for `Swim`).
+    pub fn for_task(task: Task) -> Result<PathFollowingConfig> {
+        match task {
+            Task::PathFollowing => Ok(PathFollowingConfig::default()),
+            Task::VesselNavigation => Ok(PathFollowingConfig::vessel_navigation()),
+            Task::Swim => Err(Error::input(
+                "task",
+                "must be \"path_following\" or \"vessel_navigation\", got \"swim\"",
+            )),
         }
+    }
+
+    /// The task this config sets up: `VesselNavigation` with a vessel,
+    /// `PathFollowing` without.
+    pub fn task(&self) -> Task {
+        if self.vessel.is_some() {
+            Task::VesselNavigation
+        } else {
+            Task::PathFollowing
+        }
+    }
+
+    /// Parses JSON text over the defaults of `task` (a path task); errors
+    /// name the field's dotted path.
+    pub fn from_json_for(text: &str, task: Task) -> Result<PathFollowingConfig> {
+        Self::from_json_over(text, &Self::for_task(task)?)
     }
 
     /// Parses JSON text laid over `defaults` (nested tables merge key by key;

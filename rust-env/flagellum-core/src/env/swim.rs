@@ -43,6 +43,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::obs_table::{self, ObsField, ObsGroup, entry};
 use crate::config::{Model, RobotConfig};
 use crate::drive::LimitedTorque;
 use crate::error::{Error, Result, require_non_negative, require_positive};
@@ -53,8 +54,10 @@ use crate::swimmer::Swimmer;
 const JOINT_ANGLE_BOUND: f64 = std::f64::consts::PI;
 /// Bound of the head velocity components in the observation (body lengths/s).
 const HEAD_SPEED_BOUND: f64 = 20.0;
-/// Bound of the angular rates in the observation (rad/s).
-const RATE_BOUND: f64 = 200.0;
+/// Bound of the angular rates in the `Swim` observation (rad/s): twice the path
+/// tasks' 100 rad/s, as a torque-driven robot's joints may whip faster than a
+/// prescribed gait's.
+const SWIM_RATE_BOUND: f64 = 200.0;
 /// A raw observation beyond this many times its bound is a diverged (failed) integration.
 const DIVERGED: f64 = 10.0;
 
@@ -143,7 +146,7 @@ impl SwimConfig {
 }
 
 /// Why an episode ended abnormally.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Failure {
     /// No failure.
@@ -172,7 +175,7 @@ pub const INFO_KEYS: [&str; N_INFO] = [
 pub const N_INFO: usize = 10;
 
 /// What one decision produced.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct StepOutcome {
     /// Reward of the decision.
     pub reward: f64,
@@ -184,7 +187,7 @@ pub struct StepOutcome {
 
 /// One `Swim` environment: a robot, its state, its episode counters and its
 /// random generator. Stepping allocates nothing.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SwimEnv {
     cfg: SwimConfig,
     swimmer: Swimmer,
@@ -266,11 +269,6 @@ impl SwimEnv {
     /// Simulated time of the episode (s).
     pub fn time(&self) -> f64 {
         self.t
-    }
-
-    /// True when the episode has ended and [`SwimEnv::reset`] is due.
-    pub fn is_done(&self) -> bool {
-        self.done
     }
 
     /// The torque-driven state (see [`Swimmer::state_dim`]).
@@ -499,11 +497,11 @@ impl SwimEnv {
         };
         for k in 0..nj {
             put(&mut obs[2 + k], z[k + 1] - z[k], JOINT_ANGLE_BOUND);
-            put(&mut obs[5 + nj + k], zdot[k + 1] - zdot[k], RATE_BOUND);
+            put(&mut obs[5 + nj + k], zdot[k + 1] - zdot[k], SWIM_RATE_BOUND);
         }
         put(&mut obs[2 + nj], (vx * c + vy * s) / l, HEAD_SPEED_BOUND);
         put(&mut obs[3 + nj], (-vx * s + vy * c) / l, HEAD_SPEED_BOUND);
-        put(&mut obs[4 + nj], zdot[n - 1], RATE_BOUND);
+        put(&mut obs[4 + nj], zdot[n - 1], SWIM_RATE_BOUND);
         if diverged {
             return Err(Error::Numerical(format!(
                 "the state diverged at t = {} (a velocity or joint angle beyond {DIVERGED} times its observation bound)",
@@ -526,36 +524,57 @@ pub(crate) fn check_obs_len(obs: &[f32], n: usize) -> Result<()> {
     }
 }
 
-/// Lower and upper bounds of the observation of an `n_links` robot (see the module docs).
+/// The `Swim` observation vector (the env docstring's table comes from it).
+pub const SWIM_OBS: [ObsField; 7] = {
+    use ObsGroup::{Once, PerJoint};
+    let (a, v, r) = (
+        JOINT_ANGLE_BOUND as f32,
+        HEAD_SPEED_BOUND as f32,
+        SWIM_RATE_BOUND as f32,
+    );
+    [
+        entry("cos_theta_head", Once, "cos of the head angle", "-", 1.0),
+        entry("sin_theta_head", Once, "sin of the head angle", "-", 1.0),
+        entry(
+            "alpha",
+            PerJoint,
+            "joint angles alpha_k = theta_{k+1} - theta_k, tail joint first",
+            "rad",
+            a,
+        ),
+        entry(
+            "head_forward_velocity",
+            Once,
+            "head velocity along the head's axis (head first)",
+            "L/s",
+            v,
+        ),
+        entry(
+            "head_lateral_velocity",
+            Once,
+            "head velocity across the head's axis (to its left)",
+            "L/s",
+            v,
+        ),
+        entry("head_angular_rate", Once, "head angular rate", "rad/s", r),
+        entry(
+            "alphadot",
+            PerJoint,
+            "joint rates alphadot_k, tail joint first",
+            "rad/s",
+            r,
+        ),
+    ]
+};
+
+/// Lower and upper bounds of the observation of an `n_links` robot ([`SWIM_OBS`] expanded).
 pub fn obs_bounds(n_links: usize) -> (Vec<f32>, Vec<f32>) {
-    let nj = n_links - 1;
-    let mut hi = vec![1.0f32; 2];
-    hi.extend(std::iter::repeat_n(JOINT_ANGLE_BOUND as f32, nj));
-    hi.extend([
-        HEAD_SPEED_BOUND as f32,
-        HEAD_SPEED_BOUND as f32,
-        RATE_BOUND as f32,
-    ]);
-    hi.extend(std::iter::repeat_n(RATE_BOUND as f32, nj));
-    let lo = hi.iter().map(|v| -v).collect();
-    (lo, hi)
+    obs_table::bounds(&SWIM_OBS, n_links - 1, false)
 }
 
-/// Names of the observation values of an `n_links` robot, in order.
+/// Names of the observation values of an `n_links` robot, in order ([`SWIM_OBS`] expanded).
 pub fn obs_names(n_links: usize) -> Vec<String> {
-    let nj = n_links - 1;
-    let mut v = vec!["cos_theta_head".to_string(), "sin_theta_head".to_string()];
-    v.extend((0..nj).map(|k| format!("alpha_{k}")));
-    v.extend(
-        [
-            "head_forward_velocity",
-            "head_lateral_velocity",
-            "head_angular_rate",
-        ]
-        .map(String::from),
-    );
-    v.extend((0..nj).map(|k| format!("alphadot_{k}")));
-    v
+    obs_table::names(&SWIM_OBS, n_links - 1, false)
 }
 
 #[cfg(test)]

@@ -22,7 +22,7 @@ pub use vessel::{
 };
 
 /// Fluid velocity, its time derivative and gradient at one point and time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowSample {
     /// Fluid velocity v_f (m/s).
     pub velocity: Vector2<f64>,
@@ -383,7 +383,7 @@ impl FlowConfig {
 
 /// A built field: the closed set of built-in fields (dispatched without a
 /// virtual call) plus any [`FlowField`] behind an `Arc`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Flow {
     /// At rest.
     Rest,
@@ -404,7 +404,9 @@ pub enum Flow {
     Shear(f64),
     /// A straight vessel with a wall.
     Vessel(Arc<Vessel>),
-    /// Any other field.
+    /// Any other field (a Rust caller's own; an environment snapshot
+    /// refuses it, as a trait object has no serialized form).
+    #[serde(skip)]
     Custom(Arc<dyn FlowField>),
 }
 

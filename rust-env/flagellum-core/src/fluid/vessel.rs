@@ -35,7 +35,7 @@ pub enum Profile {
 }
 
 /// The volumetric flow rate Q(t) through the vessel (m^3/s).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FlowRate {
     /// Steady Q.
     Constant(f64),
@@ -61,7 +61,7 @@ impl FlowRate {
 ///
 /// The flow rate is one precomputed beat (a table) read at time t + phase, so
 /// sampling the field never integrates the heart.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vessel {
     point: Vector2<f64>,
     dir: Vector2<f64>,
@@ -294,7 +294,7 @@ pub struct Physiological {
 
 /// Scale factors from the physiological vessel to the platform
 /// (platform value = factor x physiological value).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Scales {
     /// Length: R_m / R_p.
     pub length: f64,

@@ -59,7 +59,7 @@ pub fn gl_weights(mu: f64, n: usize) -> Vec<f64> {
 /// `window + 1` samples and the precomputed weights; no allocation per step.
 /// Samples before the first one fed are taken as zero (the derivative is
 /// the one with lower terminal at the first sample minus `h`).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct GlDerivative {
     mu: f64,
     scale: f64,

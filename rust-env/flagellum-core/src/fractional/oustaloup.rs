@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 pub const MAX_POLES: usize = 64;
 
 /// The continuous Oustaloup approximation of s^gamma.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Oustaloup {
     /// Fractional order gamma (negative: integrator).
     pub gamma: f64,
@@ -121,7 +121,7 @@ impl Oustaloup {
 
 /// One second-order section y/u = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2),
 /// transposed direct form II.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Biquad {
     /// Numerator coefficients b0, b1, b2.
     pub b: [f64; 3],
@@ -189,7 +189,7 @@ impl Biquad {
 
 /// The Tustin-discretized Oustaloup filter: a gain and a cascade of
 /// second-order sections. `step(u)` advances one sample, no allocation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OustaloupFilter {
     /// Overall gain K.
     pub gain: f64,

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 /// q(t) - q(t - m h), projected on the mean head direction, over m h [the
 /// beat-averaged x_n' of 4.47]. Before a full beat has been seen the averages
 /// use the samples available and [`BeatAverager::is_full`] is false.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct BeatAverager {
     h: f64,
     m: usize,

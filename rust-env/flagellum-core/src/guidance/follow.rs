@@ -116,7 +116,7 @@ impl Default for TrialConfig {
 }
 
 /// Time series of a guided run, one entry per control sample.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 pub struct GuidedRecord {
     /// Sample times (s).
     pub time: Vec<f64>,
@@ -190,7 +190,7 @@ impl GuidedRecord {
 }
 
 /// What a path-following run achieved.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FollowMetrics {
     /// Waypoints reached (the start does not count).
     pub reached: usize,
@@ -221,7 +221,7 @@ pub struct FollowMetrics {
 }
 
 /// A path-following run: the waypoints, the time series and the metrics.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct FollowResult {
     /// The waypoints followed (m).
     pub waypoints: Vec<[f64; 2]>,

@@ -6,7 +6,7 @@
 use crate::error::Result;
 
 /// What the guidance loops ask of the joint level.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaitCommand {
     /// Turning offset phi_t (rad) on the joint next to the head (MODEL.md section 5).
     pub phi_t: f64,

@@ -4,7 +4,7 @@
 use super::wrap_angle;
 
 /// Position in the frame of the segment from `w0` to `w1`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathFrame {
     /// Path-tangential angle beta_k = atan2 of the segment [4.48] (rad).
     pub beta: f64,

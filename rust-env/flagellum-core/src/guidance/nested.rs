@@ -87,7 +87,7 @@ impl ControllerConfig {
 }
 
 /// What one control step decided, with the signals behind it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerOutput {
     /// The gait command for the joint level.
     pub command: GaitCommand,
@@ -111,7 +111,7 @@ pub struct ControllerOutput {
 }
 
 /// Waypoint manager + LOS heading + speed PI on beat averages, at sample time h.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct NestedController {
     h: f64,
     k_ph: f64,

@@ -23,7 +23,7 @@ pub const THESIS_PATH: [[f64; 2]; 7] = [
 pub const MAX_WAYPOINTS: usize = 10_000;
 
 /// A polyline of at least two waypoints (m), consecutive ones distinct.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Path {
     points: Vec<[f64; 2]>,
 }
@@ -254,7 +254,7 @@ impl PathSpec {
 /// acceptance region, the circle of radius r_a about it or (optionally) the
 /// half-plane past it (along-track s_w >= segment length), and the next
 /// segment becomes current. At most one switch happens per update.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WaypointManager {
     path: Path,
     target: usize,

@@ -86,7 +86,7 @@ impl SpeedConfig {
 /// step where the unclamped output leaves [0, 1] and the error pushes it further
 /// out, the integral advances only up to the value that puts the output on the
 /// bound, and stops there.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SpeedPi {
     cfg: SpeedConfig,
     integral: f64,

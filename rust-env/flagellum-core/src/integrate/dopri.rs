@@ -49,7 +49,7 @@ const EXPO: f64 = 1.0 / 5.0;
 /// `err = sqrt(mean_i((e_i / (atol + rtol * max(|y_i|, |y_new_i|)))^2))` and the
 /// standard step-size controller (safety 0.9, factor limits `[0.2, 5]`, no growth
 /// right after a rejection). Steps are capped to `[h_min, h_max]`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DormandPrince {
     /// Relative tolerance (>= 0).
     pub rtol: f64,
@@ -69,7 +69,7 @@ pub struct DormandPrince {
 }
 
 /// Counters of one [`DormandPrince::integrate`] call.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdaptiveStats {
     /// Accepted steps.
     pub accepted: usize,

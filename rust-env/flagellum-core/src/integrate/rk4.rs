@@ -4,7 +4,7 @@ use super::OdeSystem;
 use crate::error::{Error, Result};
 
 /// Classical fixed-step 4th-order Runge-Kutta with a preallocated workspace (no allocation per step).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Rk4 {
     k1: Vec<f64>,
     k2: Vec<f64>,

@@ -6,7 +6,7 @@ use super::{DormandPrince, OdeSystem, Rk4};
 use crate::error::{Error, Result};
 
 /// The integration rule of a drive, with its preallocated workspace.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Stepper {
     /// Classical RK4 with equal steps of at most `h` s per interval.
     Fixed {

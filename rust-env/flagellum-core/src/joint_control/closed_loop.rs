@@ -14,7 +14,7 @@ use crate::waveform::JointReference;
 
 /// Everything one controller sample produces: the measurement, the new
 /// (held) command and the instant's torques and powers under it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Sample {
     /// Measured joint angles (rad).
     pub alpha: Vec<f64>,

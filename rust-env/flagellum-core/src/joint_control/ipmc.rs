@@ -31,7 +31,7 @@ use crate::waveform::GaitTable;
 
 /// Linear Carangiform reference of the IPMC robot (Table 6.5) and its
 /// per-link deflections.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CarangiformReference {
     /// Amplitude slope c1 (m of amplitude per m along the body).
     pub c1: f64,
@@ -96,7 +96,7 @@ impl CarangiformReference {
 }
 
 /// A tracking controller of one IPMC link.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum IpmcController {
     /// Parallel PID [6.12] with derivative filter s / (t_f s + 1).
     Pid {
@@ -211,7 +211,7 @@ impl Discrete {
 }
 
 /// Sampling and plant-approximation options of a tracking run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IpmcTrackingOptions {
     /// Sample time (s) of controller and plant (Tustin).
     pub ts: f64,
@@ -237,7 +237,7 @@ impl Default for IpmcTrackingOptions {
 }
 
 /// One link's closed-loop run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkTracking {
     /// Sample times t_k = k ts (s).
     pub time: Vec<f64>,

@@ -7,7 +7,7 @@ use crate::error::{Error, Result, require_non_negative, require_positive};
 use crate::fractional::{GlDerivative, OustaloupFilter};
 
 /// How D^mu is realized.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum FracDerivative {
     /// Grunwald-Letnikov with a fixed memory window.
     Gl(GlDerivative),
@@ -32,7 +32,7 @@ impl FracDerivative {
 }
 
 /// One PD^mu channel.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PdMu {
     /// Proportional gain K_p.
     pub kp: f64,

@@ -24,7 +24,7 @@ use crate::swimmer::Swimmer;
 
 /// The affine map from joint torques to joint accelerations (medium Re) or
 /// rates (low Re) at one state.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct JointResponse {
     /// Drift a0 (N-1): the response to zero torque.
     pub a0: DVector<f64>,
@@ -73,7 +73,7 @@ impl JointResponse {
 }
 
 /// The PFL joint controller with its outer PD.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pfl {
     /// Outer proportional gain K_p (1/s^2 at medium Re, 1/s at low Re).
     pub kp: f64,

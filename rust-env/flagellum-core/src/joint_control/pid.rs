@@ -13,7 +13,7 @@ use super::{check_limit, saturate};
 use crate::error::{Result, require_non_negative, require_positive};
 
 /// One PID channel.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pid {
     /// Proportional gain K_p.
     pub kp: f64,

@@ -11,7 +11,7 @@ use crate::config::{Model, from_params as parse_params};
 use crate::error::{Error, Result};
 
 /// Which joint controller, with its parameters (the same on every joint).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ControllerSpec {
     /// PID [4.35] with derivative filter T_f (s).
     Pid {
@@ -100,7 +100,7 @@ impl ControllerSpec {
 
 /// PID parameters [4.35] by name; every one optional, defaulting to the
 /// thesis's ITAE tuning (Table 6.1).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PidParams {
     /// K_p. Default 466.69.
@@ -136,7 +136,7 @@ impl From<PidParams> for ControllerSpec {
 }
 
 /// How PD^mu realizes s^mu.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PdMuMethod {
     /// An Oustaloup filter on [w_b, w_h] with `n` pole/zero pairs (Tustin). The default.
@@ -148,7 +148,7 @@ pub enum PdMuMethod {
 
 /// PD^mu parameters [4.38] by name; every one optional, defaulting to the
 /// thesis's ITAE tuning (Table 6.1) realized as in Section 6.2's setup.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PdMuParams {
     /// K_p. Default 499.68.
@@ -209,7 +209,7 @@ impl From<PdMuParams> for ControllerSpec {
 
 /// Partial feedback linearization's outer PD gains by name; a missing one
 /// takes the default of the robot's model ([`PflParams::default_gains`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PflParams {
     /// Outer K_p (1/s at low Re, 1/s^2 at medium Re).
@@ -254,7 +254,7 @@ fn count<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<usize, D::Error
 /// One sampled joint-controller channel, PID or PD^mu, built from a spec:
 /// error in, command out. [`run_tracking`](super::run_tracking) runs one per
 /// joint; alone it serves offline tuning on identified actuator models.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum JointController {
     /// A PID [4.35].
     Pid(Pid),

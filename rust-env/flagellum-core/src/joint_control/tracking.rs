@@ -14,7 +14,7 @@ use crate::swimmer::Swimmer;
 use crate::waveform::JointReference;
 
 /// Options of a tracking run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackingOptions {
     /// Simulated time (s), > 0.
     pub duration: f64,
@@ -46,7 +46,7 @@ impl Default for TrackingOptions {
 }
 
 /// Sampled signals of a tracking run (row-major, samples x joints).
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 pub struct TrackingTrace {
     /// Sample times (s).
     pub time: Vec<f64>,
@@ -77,7 +77,7 @@ pub struct TrackingTrace {
 }
 
 /// What a tracking run measured.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, serde::Deserialize)]
 pub struct TrackingSummary {
     /// Controller name.
     pub controller: String,

@@ -34,7 +34,7 @@
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
 /// Geometry coefficients of the chain Jacobians.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ChainGeometry {
     /// Link lengths l_i (m).
     pub length: Vec<f64>,
@@ -231,7 +231,7 @@ impl ChainGeometry {
 /// solve to round-off; one division per column and no square root keep the
 /// serial chain of the factorization short. Holds the generators (no
 /// allocation per solve).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct ChainSolver {
     /// Per coordinate of z: the row generator u_k and the factor's column
     /// generator w_k.
@@ -239,7 +239,7 @@ pub(crate) struct ChainSolver {
 }
 
 /// The generators of one row and column of the factor L.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct Generators {
     /// u_k: `L[k][j] = u_k . w_j` for j < k.
     u: Vector2<f64>,
@@ -249,7 +249,7 @@ struct Generators {
 
 /// A symmetric 2x2 matrix by its three distinct entries (the chain solve's
 /// running sums; half the flops of a general `Matrix2`).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct Sym2 {
     xx: f64,
     xy: f64,

@@ -20,7 +20,7 @@ use crate::config::Model;
 use crate::error::{Error, Result};
 
 /// Instantaneous power budget of a swimmer (W).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PowerReport {
     /// Mechanical power per joint, u_k alphadot_k (W).
     pub joint: Vec<f64>,

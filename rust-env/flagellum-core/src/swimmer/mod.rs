@@ -30,7 +30,7 @@ use crate::error::{Error, Result};
 use crate::fluid::{Flow, FlowSample};
 
 /// Preallocated scratch storage for one swimmer's dynamics.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Workspace {
     theta: Vec<f64>,
     thetadot: Vec<f64>,
@@ -81,7 +81,7 @@ impl Workspace {
 }
 
 /// One simulated robot.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Swimmer {
     geometry: ChainGeometry,
     links: LinkParams,

@@ -10,7 +10,7 @@ use crate::config::{Model, PerItem, RobotConfig};
 use crate::error::{Error, Result, require_non_negative, require_positive};
 
 /// Per-link physical parameters after defaults are applied (SoA, index 0 = tail tip).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkParams {
     /// Lengths l_i (m).
     pub length: Vec<f64>,
@@ -35,7 +35,7 @@ pub struct LinkParams {
 }
 
 /// Per-joint parameters after defaults are applied (index k joins links k and k+1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointParams {
     /// True where the joint takes a torque.
     pub actuated: Vec<bool>,

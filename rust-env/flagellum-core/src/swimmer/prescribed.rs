@@ -29,7 +29,7 @@ pub fn smoothstep(dt: f64, h: f64) -> (f64, f64, f64) {
 
 /// Joint angles, rates and accelerations of one evaluation (N-1 each),
 /// allocated once by the drive that owns them.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShapeBuffers {
     /// Joint angles alpha (rad).
     pub alpha: Vec<f64>,

@@ -45,7 +45,7 @@ const FD_STEP_FRACTION: f64 = 1e-4;
 /// Time derivatives are analytic for both methods; for the fitting method they
 /// follow from the chord constraints by implicit differentiation (one root
 /// solve per link and evaluation, see `fitting_derivatives`).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WaveformReference {
     wave: Wave,
     method: Discretization,
@@ -67,7 +67,7 @@ pub struct WaveformReference {
 
 /// A projection knot x_j with the parts of y_w(x_j, t) = c_t x_j + E_j sin(k x_j - omega t)
 /// that do not depend on t.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Knot {
     /// c_t x_j (m).
     tilt: f64,

@@ -50,7 +50,7 @@ const TRUNCATION: f64 = 1e-13;
 pub(crate) const TABLE_TOLERANCE: f64 = 1e-8;
 
 /// Fourier-Chebyshev table of the fitted relative angles (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct FitTable {
     /// Relative angles N-1 (robot order, index 0 the tail tip).
     n_rel: usize,

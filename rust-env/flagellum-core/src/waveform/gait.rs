@@ -12,7 +12,7 @@ pub const MIN_INTERVAL: f64 = 1e-6;
 /// interpolated by a periodic cubic spline (C2 across the period boundary), so
 /// alpha_dot (rad/s) and alpha_ddot (rad/s^2) are the spline's analytic
 /// derivatives. Time wraps modulo the period.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaitTable {
     n_joints: usize,
     /// Number of sample rows n (spline intervals = n, knots = n + 1).

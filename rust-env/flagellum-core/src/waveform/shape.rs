@@ -5,7 +5,7 @@ use crate::error::Result;
 use std::f64::consts::PI;
 
 /// y_w and its partial derivatives at one point (x, t) (see [`Wave::jet`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WaveJet {
     /// y_w in m.
     pub y: f64,
@@ -37,7 +37,7 @@ pub struct WaveJet {
 /// c0 = c0'; linear c1 = c0' / L [4.9]; quadratic c1, c2 from [4.10-4.11] with
 /// lambda replaced by L (the tail-end amplitude equals c0' when m_q = 1);
 /// fractional c3 = c0' / L^alpha_w [4.12] (alpha_w = 0 is harmonic, 1 linear).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wave {
     shape: WaveShape,
     /// c0' in m.

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 /// A scalar periodic signal f(t) sampled at n >= 3 knots over one period and
 /// interpolated by a periodic cubic spline (C2 across the period boundary);
 /// f' and f'' are the spline's exact derivatives. Time wraps modulo the period.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PeriodicSpline {
     period: f64,
     /// Knot times t_0..t_n, t_n = t_0 + period.

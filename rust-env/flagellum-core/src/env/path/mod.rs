@@ -65,7 +65,7 @@
 mod integration;
 mod observe;
 
-pub use observe::{PATH_BASE_OBS, path_obs_bounds, path_obs_names};
+pub use observe::{PATH_BASE_OBS, PATH_OBS, path_obs_bounds, path_obs_names};
 
 use std::sync::Arc;
 
@@ -90,7 +90,7 @@ const I_STEPS: usize = path_info_index("elapsed_steps");
 const I_FAILURE: usize = path_info_index("failure");
 
 /// What one decision of a [`PathEnv`] produced.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct PathOutcome {
     /// Reward of the decision.
     pub reward: f64,
@@ -101,7 +101,7 @@ pub struct PathOutcome {
 }
 
 /// The running episode's guidance state.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Episode {
     wm: WaypointManager,
     /// Heading mode: heading and speed loops.
@@ -138,7 +138,7 @@ impl Episode {
 }
 
 /// One `PathFollowing` or `VesselNavigation` environment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PathEnv {
     cfg: PathFollowingConfig,
     rng: Xoshiro256PlusPlus,

@@ -4,6 +4,7 @@
 use nalgebra::Vector2;
 
 use super::PathEnv;
+use crate::env::obs_table::{self, ObsField, ObsGroup, entry, non_negative};
 use crate::error::{Error, Result};
 use crate::guidance::los::los_heading;
 use crate::guidance::{GaitCommand, wrap_angle};
@@ -12,60 +13,176 @@ use crate::guidance::{GaitCommand, wrap_angle};
 pub const PATH_BASE_OBS: usize = 16;
 /// Bound of the length-like observations (body lengths) and speeds (L/s).
 pub(crate) const LENGTH_BOUND: f32 = 100.0;
-/// Bound of the angular rate observations (rad/s).
-pub(crate) const RATE_BOUND: f32 = 100.0;
+/// Bound of the path tasks' angular rate observations (rad/s; `Swim` has its own).
+pub(crate) const PATH_RATE_BOUND: f32 = 100.0;
 /// Bound of the joint angle observations (rad).
 pub(crate) const ANGLE_BOUND: f32 = std::f32::consts::PI;
 
-/// Names of the observation values of a robot with `n_joints` joints (with
-/// the vessel entries if `vessel`), in order; the docstrings' tables follow them.
-pub fn path_obs_names(n_joints: usize, vessel: bool) -> Vec<String> {
-    let mut names: Vec<String> = [
-        "cross_track",
-        "along_track_left",
-        "sin_heading_error",
-        "cos_heading_error",
-        "sin_los_error",
-        "cos_los_error",
-        "forward_speed",
-        "lateral_speed",
-        "turn_rate",
-        "alpha_w",
-        "phi_t",
-        "sin_next_turn",
-        "cos_next_turn",
-        "waypoint_distance",
-        "flow_forward",
-        "flow_lateral",
+/// The path tasks' observation vector (docs/envs.md, the env docstrings).
+pub const PATH_OBS: [ObsField; 21] = {
+    use ObsGroup::{Once, PerJoint, VesselOnly};
+    let (l, r, a) = (LENGTH_BOUND, PATH_RATE_BOUND, ANGLE_BOUND);
+    [
+        entry(
+            "cross_track",
+            Once,
+            "cross-track error e_w, positive left of the path",
+            "L",
+            l,
+        ),
+        entry(
+            "along_track_left",
+            Once,
+            "along-track distance left on the segment",
+            "L",
+            l,
+        ),
+        entry(
+            "sin_heading_error",
+            Once,
+            "sin of theta_bar - beta",
+            "-",
+            1.0,
+        ),
+        entry(
+            "cos_heading_error",
+            Once,
+            "cos of theta_bar - beta",
+            "-",
+            1.0,
+        ),
+        entry(
+            "sin_los_error",
+            Once,
+            "sin of theta_bar - theta_LOS",
+            "-",
+            1.0,
+        ),
+        entry(
+            "cos_los_error",
+            Once,
+            "cos of theta_bar - theta_LOS",
+            "-",
+            1.0,
+        ),
+        entry(
+            "forward_speed",
+            Once,
+            "head displacement over the last decision / control_dt, along theta_bar",
+            "L/s",
+            l,
+        ),
+        entry(
+            "lateral_speed",
+            Once,
+            "head displacement over the last decision / control_dt, across theta_bar (to its left)",
+            "L/s",
+            l,
+        ),
+        entry(
+            "turn_rate",
+            Once,
+            "rate of theta_bar over the last decision",
+            "rad/s",
+            r,
+        ),
+        non_negative(entry(
+            "alpha_w",
+            Once,
+            "current alpha_w (0 in the joint and torque modes)",
+            "-",
+            1.0,
+        )),
+        entry(
+            "phi_t",
+            Once,
+            "current phi_t / phi_max (0 in the joint and torque modes)",
+            "-",
+            1.0,
+        ),
+        entry(
+            "sin_next_turn",
+            Once,
+            "sin of the next segment's direction relative to the current (0 on the last)",
+            "-",
+            1.0,
+        ),
+        entry(
+            "cos_next_turn",
+            Once,
+            "cos of the next segment's direction relative to the current (1 on the last)",
+            "-",
+            1.0,
+        ),
+        non_negative(entry(
+            "waypoint_distance",
+            Once,
+            "distance from the head to the current waypoint",
+            "L",
+            l,
+        )),
+        entry(
+            "flow_forward",
+            Once,
+            "fluid velocity at the head, along the head's axis",
+            "L/s",
+            l,
+        ),
+        entry(
+            "flow_lateral",
+            Once,
+            "fluid velocity at the head, across the head's axis (to its left)",
+            "L/s",
+            l,
+        ),
+        entry(
+            "joint_angle",
+            PerJoint,
+            "joint angles, tail joint first",
+            "rad",
+            a,
+        ),
+        entry(
+            "joint_rate",
+            PerJoint,
+            "joint rates, tail joint first",
+            "rad/s",
+            r,
+        ),
+        entry(
+            "sin_cardiac_phase",
+            VesselOnly,
+            "sin of the cardiac phase",
+            "-",
+            1.0,
+        ),
+        entry(
+            "cos_cardiac_phase",
+            VesselOnly,
+            "cos of the cardiac phase",
+            "-",
+            1.0,
+        ),
+        entry(
+            "wall_clearance",
+            VesselOnly,
+            "wall clearance of the body (the nearest link's capsule to the wall)",
+            "L",
+            l,
+        ),
     ]
-    .iter()
-    .map(|s| (*s).to_string())
-    .collect();
-    names.extend((0..n_joints).map(|k| format!("joint_angle_{k}")));
-    names.extend((0..n_joints).map(|k| format!("joint_rate_{k}")));
-    if vessel {
-        names
-            .extend(["sin_cardiac_phase", "cos_cardiac_phase", "wall_clearance"].map(String::from));
-    }
-    names
+};
+
+/// Names of the observation values of a robot with `n_joints` joints (with
+/// the vessel entries if `vessel`), in order ([`PATH_OBS`] expanded).
+pub fn path_obs_names(n_joints: usize, vessel: bool) -> Vec<String> {
+    obs_table::names(&PATH_OBS, n_joints, vessel)
 }
 
 /// Lower and upper observation bounds of a [`PathEnv`] with `n_joints`
-/// joints, with the vessel entries if `vessel`.
+/// joints, with the vessel entries if `vessel` ([`PATH_OBS`] expanded).
 pub fn path_obs_bounds(n_joints: usize, vessel: bool) -> (Vec<f32>, Vec<f32>) {
-    let (lb, rb, ab) = (LENGTH_BOUND, RATE_BOUND, ANGLE_BOUND);
-    let mut hi = vec![
-        lb, lb, 1.0, 1.0, 1.0, 1.0, lb, lb, rb, 1.0, 1.0, 1.0, 1.0, lb, lb, lb,
-    ];
-    hi.extend(std::iter::repeat_n(ab, n_joints));
-    hi.extend(std::iter::repeat_n(rb, n_joints));
-    if vessel {
-        hi.extend([1.0, 1.0, lb]);
-    }
-    let mut lo: Vec<f32> = hi.iter().map(|v| -v).collect();
-    lo[9] = 0.0; // alpha_w
-    lo[13] = 0.0; // a distance
-    (lo, hi)
+    obs_table::bounds(&PATH_OBS, n_joints, vessel)
 }
 
 impl PathEnv {
@@ -120,7 +237,7 @@ impl PathEnv {
         let (hs, hc) = p[0].sin_cos();
         let (lb, rb, ab) = (
             f64::from(LENGTH_BOUND),
-            f64::from(RATE_BOUND),
+            f64::from(PATH_RATE_BOUND),
             f64::from(ANGLE_BOUND),
         );
         let (vx, vy) = (v.velocity.x, v.velocity.y);

@@ -1,0 +1,175 @@
+"""Snapshots of the environments: ``get_state()`` / ``set_state()`` and pickling.
+
+The native part of a snapshot is the core's (``_core.PathEnv.get_state()`` and the
+like): the whole Rust state as bytes (config, robot, integrator, episode, random
+generator), restored bit for bit. The Python layers add the little they keep
+themselves: whether the env was seeded, Gymnasium's ``np_random`` and, for a path
+task, the last info. A snapshot is a plain dict of bytes, numbers and dicts, so it
+pickles, and restoring it into an environment of the same config continues the
+episode exactly (checkpoints, tree search, debugging). Pickling and ``copy.deepcopy``
+of the environments go through the same native state, never through a re-created
+env. A human-mode window is not part of the state: an unpickled env opens its own.
+
+:func:`get_state` / :func:`set_state` also take an env from ``gymnasium.make``: they
+save and restore the ``TimeLimit`` wrapper's step count with the env, so a restored
+episode truncates where the original would have.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+#: The format of the Python layer's snapshot dict.
+STATE_VERSION = 1
+
+
+def rng_state(rng: np.random.Generator | None) -> dict[str, Any] | None:
+    """A numpy generator's bit-generator state (a plain dict), or None."""
+    return None if rng is None else dict(rng.bit_generator.state)
+
+
+def rng_from_state(state: dict[str, Any] | None) -> np.random.Generator | None:
+    """The generator :func:`rng_state` saved, or None."""
+    if state is None:
+        return None
+    bit_generator = getattr(np.random, str(state["bit_generator"]))()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)
+
+
+def check_state(state: Any, kind: str) -> dict[str, Any]:
+    """``state`` as a snapshot dict of ``kind``, or ``ValueError`` naming ``state``."""
+    if not isinstance(state, dict) or "native" not in state:
+        raise ValueError(
+            f"invalid input `state`: expected the dict get_state() returns, got "
+            f"{type(state).__name__}"
+        )
+    if state.get("kind") != kind or state.get("version") != STATE_VERSION:
+        raise ValueError(
+            f"invalid input `state`: a snapshot of {state.get('kind')!r} (version "
+            f"{state.get('version')!r}), expected {kind!r} (version {STATE_VERSION})"
+        )
+    return state
+
+
+class EnvSnapshot:
+    """``get_state`` / ``set_state`` and pickling of a single env whose native env is
+    ``self._env`` (mixed into :class:`SwimEnv` and the path tasks)."""
+
+    _env: Any
+    _seeded: bool
+    _np_random: np.random.Generator | None
+    _np_random_seed: int | None
+    _viewer: Any
+
+    def _python_state(self) -> dict[str, Any]:
+        """The Python layer's own episode state (the subclass adds to it)."""
+        return {}
+
+    def _restore_python_state(self, state: dict[str, Any]) -> None:
+        """Restores :meth:`_python_state` (the subclass restores its own)."""
+
+    def get_state(self) -> dict[str, Any]:
+        """The whole state of the environment (the native state as bytes, the seeding
+        and the random generators): :meth:`set_state` continues from it bit for bit."""
+        return {
+            "kind": type(self).__name__,
+            "version": STATE_VERSION,
+            "native": self._env.get_state(),
+            "seeded": self._seeded,
+            "np_random": rng_state(self._np_random),
+            "np_random_seed": self._np_random_seed,
+            **self._python_state(),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restores :meth:`get_state`'s snapshot, which must come from an environment of
+        the same class and config (``ValueError`` naming ``state`` otherwise)."""
+        state = check_state(state, type(self).__name__)
+        self._env.set_state(state["native"])
+        self._seeded = bool(state["seeded"])
+        self._np_random = rng_from_state(state["np_random"])
+        self._np_random_seed = state["np_random_seed"]
+        self._restore_python_state(state)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The native env pickles itself (its whole state); a window does not travel.
+        return {**self.__dict__, "_viewer": None}
+
+
+class BatchSnapshot:
+    """``get_state`` / ``set_state`` of a native batch holder (the vector envs and the
+    SB3 adapters, whose :class:`~flagellum.envs.vector.NativeBatch` is ``self._batch``):
+    every robot's state, the autoresets pending and whether the batch was started."""
+
+    _batch: Any
+    _started: bool
+
+    def _python_state(self) -> dict[str, Any]:
+        """The Python layer's own state (the subclass adds to it)."""
+        return {}
+
+    def _restore_python_state(self, state: dict[str, Any]) -> None:
+        """Restores :meth:`_python_state` (the subclass restores its own)."""
+
+    def get_state(self) -> dict[str, Any]:
+        """The whole state of every environment of the batch: :meth:`set_state`
+        continues from it bit for bit (the thread count stays the restoring batch's)."""
+        return {
+            "kind": type(self).__name__,
+            "version": STATE_VERSION,
+            "native": self._batch.native.get_state(),
+            "started": self._started,
+            **self._python_state(),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restores :meth:`get_state`'s snapshot, which must come from a batch of the same
+        class, size and config (``ValueError`` naming ``state`` otherwise)."""
+        state = check_state(state, type(self).__name__)
+        self._batch.native.set_state(state["native"])
+        self._started = bool(state["started"])
+        self._restore_python_state(state)
+
+
+def _time_limits(env: gym.Env) -> list[Any]:
+    """The ``TimeLimit`` wrappers around ``env``, outermost first."""
+    out = []
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.TimeLimit):
+            out.append(env)
+        env = env.env
+    return out
+
+
+def get_state(env: gym.Env) -> dict[str, Any]:
+    """The state of a flagellum env, bare or from ``gymnasium.make`` (with its
+    ``TimeLimit`` step counts); restore it with :func:`set_state`."""
+    base = env.unwrapped
+    if not hasattr(base, "get_state"):
+        raise ValueError(
+            f"invalid input `env`: {type(base).__name__} has no get_state(); expected a "
+            f"flagellum environment"
+        )
+    return {
+        "env": base.get_state(),
+        "time_limits": [w._elapsed_steps for w in _time_limits(env)],
+    }
+
+
+def set_state(env: gym.Env, state: dict[str, Any]) -> None:
+    """Restores :func:`get_state`'s snapshot into ``env`` (the same wrappers and config)."""
+    if not isinstance(state, dict) or "env" not in state or "time_limits" not in state:
+        raise ValueError("invalid input `state`: expected the dict get_state(env) returns")
+    limits = _time_limits(env)
+    if len(limits) != len(state["time_limits"]):
+        raise ValueError(
+            f"invalid input `state`: saved with {len(state['time_limits'])} TimeLimit "
+            f"wrapper(s), this env has {len(limits)}"
+        )
+    env.unwrapped.set_state(state["env"])
+    for w, n in zip(limits, state["time_limits"], strict=True):
+        w._elapsed_steps = n
