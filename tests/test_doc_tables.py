@@ -59,7 +59,11 @@ def test_observation_rows_name_what_the_env_puts_there(
         first, _, last = index.partition("..")
         a, b = _eval(first, joints), _eval(last or first, joints)
         assert a == len(full), f"{name}: row at {a}, expected {len(full)}"
-        full += [name] if not last else [f"{name}_{k}" for k in range(b - a + 1)]
+        if last:  # a per-joint row: ``name_k`` for k = 0 .. J-1
+            assert name.endswith("_k"), name
+            full += [f"{name[:-2]}_{k}" for k in range(b - a + 1)]
+        else:
+            full.append(name)
         low, high = _bounds(bound)
         np.testing.assert_allclose(space.high[a : b + 1], high, rtol=1e-6, err_msg=name)
         np.testing.assert_allclose(space.low[a : b + 1], low, rtol=1e-6, err_msg=name)

@@ -110,7 +110,7 @@ def test_snapshots_of_another_config_kind_or_shape_are_refused() -> None:
         env.unwrapped.set_state(gym.make(SWIM_ID).unwrapped.get_state())
     with pytest.raises(ValueError, match="`state`"):
         env.unwrapped.set_state({"native": b"garbage", "kind": "PathFollowingEnv", "version": 1})
-    with pytest.raises(ValueError, match="TimeLimit"):
+    with pytest.raises(ValueError, match="wrappers"):
         set_state(env.unwrapped, get_state(env))
     # The native classes: another task's bytes name what they are.
     with pytest.raises(ValueError, match="SwimEnv"):

@@ -11,8 +11,8 @@ of the environments go through the same native state, never through a re-created
 env. A human-mode window is not part of the state: an unpickled env opens its own.
 
 :func:`get_state` / :func:`set_state` also take an env from ``gymnasium.make``: they
-save and restore the ``TimeLimit`` wrapper's step count with the env, so a restored
-episode truncates where the original would have.
+save and restore the ``TimeLimit`` wrapper's step count (and the state of
+``OrderEnforcing`` and the env checker) with the env, so a restored episode truncates where the original would have.
 """
 
 from __future__ import annotations
@@ -135,19 +135,39 @@ class BatchSnapshot:
         self._restore_python_state(state)
 
 
-def _time_limits(env: gym.Env) -> list[Any]:
-    """The ``TimeLimit`` wrappers around ``env``, outermost first."""
+#: The state ``gymnasium.make``'s wrappers keep of an episode, by wrapper class (the
+#: attributes a Gymnasium version has; the env checker's are which checks it has run).
+_WRAPPER_STATE: dict[type, tuple[str, ...]] = {
+    gym.wrappers.TimeLimit: ("_elapsed_steps",),
+    gym.wrappers.OrderEnforcing: ("_has_reset",),
+    gym.wrappers.PassiveEnvChecker: (
+        "checked_reset",
+        "checked_step",
+        "checked_render",
+        "checked_data_reuse",
+        "_previous_data",
+    ),
+}
+
+
+def _wrappers(env: gym.Env) -> list[gym.Wrapper]:
+    """The wrappers around ``env``, outermost first."""
     out = []
     while isinstance(env, gym.Wrapper):
-        if isinstance(env, gym.wrappers.TimeLimit):
-            out.append(env)
+        out.append(env)
         env = env.env
     return out
 
 
+def _wrapper_state(w: gym.Wrapper) -> dict[str, Any]:
+    names = next((v for k, v in _WRAPPER_STATE.items() if isinstance(w, k)), ())
+    return {n: getattr(w, n) for n in names if hasattr(w, n)}
+
+
 def get_state(env: gym.Env) -> dict[str, Any]:
-    """The state of a flagellum env, bare or from ``gymnasium.make`` (with its
-    ``TimeLimit`` step counts); restore it with :func:`set_state`."""
+    """The state of a flagellum env, bare or from ``gymnasium.make`` (with the step count
+    of its ``TimeLimit`` and whether ``OrderEnforcing`` saw a reset); restore it with
+    :func:`set_state`."""
     base = env.unwrapped
     if not hasattr(base, "get_state"):
         raise ValueError(
@@ -156,20 +176,22 @@ def get_state(env: gym.Env) -> dict[str, Any]:
         )
     return {
         "env": base.get_state(),
-        "time_limits": [w._elapsed_steps for w in _time_limits(env)],
+        "wrappers": [(type(w).__name__, _wrapper_state(w)) for w in _wrappers(env)],
     }
 
 
 def set_state(env: gym.Env, state: dict[str, Any]) -> None:
     """Restores :func:`get_state`'s snapshot into ``env`` (the same wrappers and config)."""
-    if not isinstance(state, dict) or "env" not in state or "time_limits" not in state:
+    if not isinstance(state, dict) or "env" not in state or "wrappers" not in state:
         raise ValueError("invalid input `state`: expected the dict get_state(env) returns")
-    limits = _time_limits(env)
-    if len(limits) != len(state["time_limits"]):
+    chain = _wrappers(env)
+    names = [type(w).__name__ for w in chain]
+    saved = [name for name, _ in state["wrappers"]]
+    if names != saved:
         raise ValueError(
-            f"invalid input `state`: saved with {len(state['time_limits'])} TimeLimit "
-            f"wrapper(s), this env has {len(limits)}"
+            f"invalid input `state`: saved through the wrappers {saved}, this env has {names}"
         )
     env.unwrapped.set_state(state["env"])
-    for w, n in zip(limits, state["time_limits"], strict=True):
-        w._elapsed_steps = n
+    for w, (_, attrs) in zip(chain, state["wrappers"], strict=True):
+        for name, value in attrs.items():
+            setattr(w, name, value)

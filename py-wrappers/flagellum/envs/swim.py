@@ -57,7 +57,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (2N+3,), float32)``, for N links and J = N-1 joints:
+    ``Box(low, high, (2N+3,), float32)``, for N links and J = N-1 joints, L the body length:
 
 """
         + obs_doc_table("swim")
