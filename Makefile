@@ -95,7 +95,7 @@ test-rllib: rllib-venv
 	unshare --net bash -c 'ip link set lo up && $(RLLIB_BIN)/pytest -m rllib tests/test_rllib.py'; \
 	code=$$?; if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; \
 	[ $$code -eq 0 ] || exit $$code; \
-	$(RLLIB_BIN)/pytest -q tests/test_envs.py tests/test_path_vector.py tests/test_vector_conveniences.py; \
+	$(RLLIB_BIN)/pytest -q tests/test_envs.py tests/test_path_vector.py tests/test_vector_conveniences.py tests/test_state.py; \
 	code=$$?; if [ $$code -eq 5 ]; then echo "pytest collected no tests: failing" >&2; fi; exit $$code
 
 clean:

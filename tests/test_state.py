@@ -153,8 +153,8 @@ def test_a_vector_env_copies_and_restores_with_autoresets_pending(env_id: str) -
         smaller.set_state(state)
 
 
-@pytest.mark.torch
 def test_the_sb3_adapter_pickles_and_restores() -> None:
+    pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv
 
     venv = PathFollowingSB3VecEnv(num_envs=2, max_episode_steps=3)
