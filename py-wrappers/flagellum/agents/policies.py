@@ -1,6 +1,6 @@
-"""Baseline policies for Swim with Stable-Baselines3's ``predict`` signature.
+"""Baseline policies with Stable-Baselines3's ``predict`` signature.
 
-:class:`RandomPolicy` samples uniform torques; :class:`TravellingWavePolicy` is an
+:class:`RandomPolicy` samples uniform actions (any task: the benchmark's floor too); :class:`TravellingWavePolicy` is an
 open-loop travelling torque wave a_j = A sin(2 pi f t - j lag) (t counted per episode in the
 policy's state, reset by ``episode_start``), the kind of stroke the env tests show swims.
 PathFollowing's baseline is :class:`flagellum.envs.baseline.LOSPolicy`.

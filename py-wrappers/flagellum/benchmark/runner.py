@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..agents.policies import RandomPolicy as RandomPolicy  # the floor (re-exported)
 from .metrics import EpisodeMetrics, EpisodeRecorder
 from .suites import Suite
 
@@ -45,28 +46,6 @@ class PolicySpec:
     params: dict[str, Any] = field(default_factory=dict)
     kind: str = "baseline"  # "baseline" or "learned"
     seed: int | None = None  # training seed of a learned policy
-
-
-class RandomPolicy:
-    """Uniform actions in [-1, 1]^``action_dim``, from a seeded generator (the floor)."""
-
-    def __init__(self, action_dim: int, seed: int = 0) -> None:
-        if action_dim < 1:
-            raise ValueError(f"invalid input `action_dim`: must be >= 1, got {action_dim}")
-        self.action_dim = int(action_dim)
-        self.rng = np.random.default_rng(seed)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Random actions shaped like the observation's batch."""
-        batch = np.shape(observation)[:-1]
-        a = self.rng.uniform(-1.0, 1.0, (*batch, self.action_dim)).astype(np.float32)
-        return a, state
 
 
 def vector_env(suite: Suite, num_envs: int, **overrides: Any) -> tuple[Any, Any]:

@@ -68,6 +68,14 @@ def swim_config(
     return to_json(cfg, _core.SwimEnv), cfg["robot"]
 
 
+def check_render_mode(render_mode: str | None, allowed: list[str]) -> None:
+    """``ValueError`` naming ``render_mode`` unless it is None or one of ``allowed``."""
+    if render_mode is not None and render_mode not in allowed:
+        raise ValueError(
+            f"invalid input `render_mode`: must be None or one of {allowed}, got {render_mode!r}"
+        )
+
+
 def link_radii(robot_cfg: Mapping[str, Any]) -> list[float]:
     """Per-link radii (m) of a resolved robot config, for drawing."""
     links, _ = resolve_parameters(robot_cfg)

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
-from ._config import link_radii, path_config, path_defaults
+from ._config import check_render_mode, link_radii, path_config, path_defaults
 from ._docs import info_doc_table, obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
@@ -60,11 +60,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         max_episode_steps: int | None = None,
         **fields: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"invalid input `render_mode`: must be None or one of "
-                f"{self.metadata['render_modes']}, got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata["render_modes"])
         mode = fields.get("action_mode")
         if mode is not None and mode not in ACTION_MODES:
             raise ValueError(

@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import link_radii, path_config
+from ._config import check_render_mode, link_radii, path_config
 from ._info import FAILURES
 from .path import BOOL_KEYS, INFO_KEYS, INT_KEYS, _link_lengths, observation_space
 from .render_path import NavigationRenderer
@@ -73,10 +73,7 @@ class PathFollowingVectorEnv(NativeVectorEnv):
         seed_stride: int = 1,
         **fields: Any,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(
-                f"invalid input `render_mode`: must be None or 'rgb_array', got {render_mode!r}"
-            )
+        check_render_mode(render_mode, ["rgb_array"])
         config_json, robot_cfg = path_config(
             robot, robot_overrides, model, max_episode_steps, task=self._task, **fields
         )

@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import link_radii, swim_config
+from ._config import check_render_mode, link_radii, swim_config
 from ._docs import obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
@@ -123,11 +123,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
         max_episode_steps: int | None = None,
         **task: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"invalid input `render_mode`: must be None or one of "
-                f"{self.metadata['render_modes']}, got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata["render_modes"])
         # The registry's TimeLimit wrapper truncates; the native limit is for direct use.
         task["max_episode_steps"] = int(max_episode_steps or 0)
         config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)

@@ -16,7 +16,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import link_radii, swim_config
+from ._config import check_render_mode, link_radii, swim_config
 from ._info import FAILURES
 from ._state import BatchSnapshot, rng_from_state, rng_state
 from .render import draw_swimmer
@@ -353,10 +353,7 @@ class SwimVectorEnv(NativeVectorEnv):
         seed_stride: int = 1,
         **task: Any,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(
-                f"invalid input `render_mode`: must be None or 'rgb_array', got {render_mode!r}"
-            )
+        check_render_mode(render_mode, ["rgb_array"])
         task["max_episode_steps"] = int(max_episode_steps or 0)
         config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
         self._start(
