@@ -16,10 +16,12 @@ Every field is checked on load; a bad one raises
 
 from __future__ import annotations
 
+import argparse
 import copy
 import inspect
 import math
-from collections.abc import Mapping
+import sys
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -426,3 +428,22 @@ def to_toml(d: Mapping[str, Any], _prefix: str = "") -> str:
             if body:
                 lines.append(body)
     return "\n".join(lines).strip("\n")
+
+
+def command_main(
+    prog: str,
+    doc: str,
+    add_arguments: Callable[[argparse.ArgumentParser], None],
+    run: Callable[[argparse.Namespace], int],
+    argv: Sequence[str] | None = None,
+) -> int:
+    """A command's entry point: parses ``argv`` with ``add_arguments``, calls ``run``, and
+    turns a ``ValueError`` or ``RuntimeError`` into ``error: ...`` on stderr and exit 2."""
+    p = argparse.ArgumentParser(prog=prog, description=doc.splitlines()[0])
+    add_arguments(p)
+    args = p.parse_args(argv)
+    try:
+        return run(args)
+    except (ValueError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2

@@ -32,6 +32,7 @@ from .common import (
     VESSEL_ID,
     AgentConfig,
     algorithm_class,
+    command_main,
     load_config,
     make_single_env,
 )
@@ -362,14 +363,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line entry point."""
-    p = argparse.ArgumentParser(prog="flagellum evaluate", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    args = p.parse_args(argv)
-    try:
-        return run(args)
-    except (ValueError, RuntimeError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    return command_main("flagellum evaluate", __doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":

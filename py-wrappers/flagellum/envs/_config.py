@@ -83,7 +83,7 @@ def link_radii(robot_cfg: Mapping[str, Any]) -> list[float]:
 
 
 #: The path tasks' names (the core's ``Task``; the Python classes' ``_task``).
-PATH_TASKS = ("path_following", "vessel_navigation")
+PATH_TASK_NAMES = ("path_following", "vessel_navigation")
 
 
 def path_defaults(task: str = "path_following") -> dict[str, Any]:
@@ -104,7 +104,7 @@ def path_config(
     **fields: Any,
 ) -> tuple[str, dict[str, Any]]:
     """Returns ``(config_json, robot_config)`` for a path task (``task`` one of
-    :data:`PATH_TASKS`).
+    :data:`PATH_TASK_NAMES`).
 
     The arguments are those of :func:`swim_config`, with the task fields of
     :func:`path_defaults` as ``fields`` (a ``vessel`` mapping is merged into the default
@@ -113,8 +113,8 @@ def path_config(
     fractional with the projection discretization unless ``robot_overrides`` says
     otherwise. ``max_episode_steps`` None or 0 disables the native time limit.
     """
-    if task not in PATH_TASKS:
-        raise ValueError(f"invalid input `task`: must be one of {PATH_TASKS}, got {task!r}")
+    if task not in PATH_TASK_NAMES:
+        raise ValueError(f"invalid input `task`: must be one of {PATH_TASK_NAMES}, got {task!r}")
     overrides: dict[str, Any] = {
         "waveform.shape": "fractional",
         "waveform.discretization": "projection",
