@@ -210,23 +210,28 @@ def _init(address: str | None) -> None:
     ray.init(address=address, log_to_driver=False, include_dashboard=False)
 
 
+def _args_config(args: argparse.Namespace, **extra: Any) -> Any:
+    """The PPO config of the command line's env and runner arguments (``extra``: more
+    :func:`ppo_config` keywords)."""
+    return ppo_config(
+        _env_id(args.env),
+        env_config=json.loads(args.env_config),
+        env_runners=args.env_runners,
+        envs_per_runner=args.envs_per_runner,
+        cpus_per_runner=args.cpus_per_runner,
+        gamma=args.gamma,
+        rollout_fragment_length=args.fragment,
+        **extra,
+    )
+
+
 def train(args: argparse.Namespace) -> dict[str, Any]:
     """PPO for ``args.iterations`` iterations; returns the run record (also in results.json)."""
     import ray
 
     _init(args.address)
     cluster = cluster_info()
-    config = ppo_config(
-        _env_id(args.env),
-        env_config=json.loads(args.env_config),
-        env_runners=args.env_runners,
-        envs_per_runner=args.envs_per_runner,
-        cpus_per_runner=args.cpus_per_runner,
-        seed=args.seed,
-        lr=args.lr[0],
-        gamma=args.gamma,
-        rollout_fragment_length=args.fragment,
-    )
+    config = _args_config(args, seed=args.seed, lr=args.lr[0])
     algo = config.build_algo()
     runner_nodes = _runner_nodes(algo)
     print(json.dumps({"cluster": cluster, "runner_nodes": runner_nodes}), flush=True)
@@ -284,15 +289,7 @@ def tune_sweep(args: argparse.Namespace) -> dict[str, Any]:
 
     _init(args.address)
     cluster = cluster_info()
-    config = ppo_config(
-        _env_id(args.env),
-        env_config=json.loads(args.env_config),
-        env_runners=args.env_runners,
-        envs_per_runner=args.envs_per_runner,
-        cpus_per_runner=args.cpus_per_runner,
-        gamma=args.gamma,
-        rollout_fragment_length=args.fragment,
-    )
+    config = _args_config(args)
     config.training(
         lr=tune.grid_search(list(args.lr)), entropy_coeff=tune.grid_search(list(args.entropy))
     )
