@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from flagellum import Robot
+from flagellum import Robot, _core
 from flagellum.cli import main
 from flagellum.guidance import THESIS_PATH, NestedController, follow, trial
 
@@ -121,3 +121,23 @@ def test_builtin_and_random_paths(capsys):
     assert main(["follow", "--path", "random:3", "--set", PROJ, "--json"]) == 0
     m = json.loads(capsys.readouterr().out)
     assert m["completed"] and m["total"] == 4
+
+
+def test_los_phi_t_is_the_los_law_4_53_4_54() -> None:
+    """The core's heading loop over arrays against [4.53]-[4.54] written out: theta_ref =
+    beta + atan(-e_w / Delta), phi_t = K_ph wrap(theta_ref - theta_bar) saturated."""
+    rng = np.random.default_rng(4)
+    n = 200
+    beta, cross = rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n)
+    mean = rng.uniform(-np.pi, np.pi, n)
+    delta, k, phi_max = 0.3, 1.4, 0.8
+    ref = beta + np.arctan(-cross / delta)
+    err = np.angle(np.exp(1j * (ref - mean)))  # wrapped to (-pi, pi]
+    want = np.clip(k * err, -phi_max, phi_max)
+    got = _core.los_phi_t(beta, cross, mean, delta, k, phi_max)
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    assert np.any(np.abs(got) == phi_max) and np.any(np.abs(got) < phi_max)
+    with pytest.raises(ValueError, match="`k_ph`"):
+        _core.los_phi_t(beta, cross, mean, delta, 0.0, phi_max)
+    with pytest.raises(ValueError, match="length of beta"):
+        _core.los_phi_t(beta, cross[:-1], mean, delta, k, phi_max)

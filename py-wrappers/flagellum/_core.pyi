@@ -385,6 +385,10 @@ class PathBatch:
 
 # --- speed loop (flagellum-py/src/guidance.rs) ---
 
+def los_phi_t(
+    beta: Array, cross: Array, mean_theta: Array, lookahead: float, k_ph: float, phi_max: float
+) -> Array: ...
+
 class SpeedPi:
     """The speed PI [4.47] with anti-windup (config: a SpeedConfig as JSON)."""
 

@@ -3,7 +3,8 @@
 
 :class:`LOSPolicy` (waveform mode), from the observation alone (one or a batch of envs):
 
-* heading loop: theta_LOS = beta + atan(-e_w / Delta) [4.53] and the law [4.54]
+* heading loop: the core's LOS law (``_core.los_phi_t``, the one the heading mode and
+  ``flagellum follow`` run): theta_LOS = beta + atan(-e_w / Delta) [4.53] and [4.54]
   ``phi_t = clip(-k_ph (theta_bar - theta_LOS), -phi_max, phi_max)``. With the env's
   look-ahead Delta the error is the observation's sin/cos of theta_bar - theta_LOS; with a
   look-ahead of its own it is rebuilt from the cross-track error (observation 0 times L)
@@ -175,6 +176,20 @@ class LOSPolicy:
         err = rel - np.arctan(-e / self.lookahead)
         return np.arctan2(np.sin(err), np.cos(err))
 
+    def phi_t(self, batch: np.ndarray) -> np.ndarray:
+        """The heading loop's phi_t (rad) per row of (M, >= 16) observations: the core's LOS
+        law [4.53]-[4.54] (``_core.los_phi_t``), in the frame of the current segment
+        (beta = 0) with the env's look-ahead folded into observations 4-5, or with this
+        policy's own from the cross-track error and theta_bar - beta."""
+        m = batch.shape[0]
+        zeros = np.zeros(m)
+        if not self._own_lookahead:
+            err = np.arctan2(batch[:, 4], batch[:, 5])  # theta_bar - theta_LOS
+            return _core.los_phi_t(zeros, zeros, err, 1.0, self.k_ph, self.phi_max)
+        e = np.ascontiguousarray(batch[:, 0] * self.body_length)
+        rel = np.arctan2(batch[:, 2], batch[:, 3])  # theta_bar - beta
+        return _core.los_phi_t(zeros, e, rel, self.lookahead, self.k_ph, self.phi_max)
+
     def predict(
         self,
         observation: np.ndarray,
@@ -191,7 +206,7 @@ class LOSPolicy:
             )
         batch = obs.reshape(-1, obs.shape[-1])
         m = batch.shape[0]
-        phi = np.clip(-self.k_ph * self.heading_error(batch), -self.phi_max, self.phi_max)
+        phi = self.phi_t(batch)
         alpha = np.full(m, self.alpha_w)
         if self.speed:
             kept = self._loops if state is None else state
