@@ -34,12 +34,17 @@ struct Ramped<'a> {
 
 impl ShapeSource for Ramped<'_> {
     fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
-        out.eval(self.reference, t);
         let r = self.ramp;
         let (s, ds, dds) = smoothstep(t - r.t0, r.h);
         if r.blend && s < 1.0 {
+            // Both waves at once (they share the phase's trig).
             let b = &mut *self.scratch;
-            b.eval(self.previous, t);
+            self.reference.eval_pair(
+                self.previous,
+                t,
+                [&mut out.alpha, &mut out.alphadot, &mut out.alphaddot],
+                [&mut b.alpha, &mut b.alphadot, &mut b.alphaddot],
+            );
             for k in 0..out.alpha.len() {
                 let (a1, ad1, add1) = (out.alpha[k], out.alphadot[k], out.alphaddot[k]);
                 let (a0, ad0, add0) = (b.alpha[k], b.alphadot[k], b.alphaddot[k]);
@@ -48,6 +53,8 @@ impl ShapeSource for Ramped<'_> {
                 out.alphaddot[k] =
                     (1.0 - s) * add0 + s * add1 + 2.0 * ds * (ad1 - ad0) + dds * (a1 - a0);
             }
+        } else {
+            out.eval(self.reference, t);
         }
         let last = out.alpha.len() - 1;
         let dphi = r.phi1 - r.phi0;

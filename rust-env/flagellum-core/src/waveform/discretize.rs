@@ -285,12 +285,25 @@ impl WaveformReference {
         rel_d: &mut [f64],
         rel_dd: &mut [f64],
     ) {
+        let (sw, cw) = libm::sincos(self.wave.omega() * t);
+        self.projection_at(sw, cw, rel, rel_d, rel_dd);
+    }
+
+    /// [`WaveformReference::projection_derivatives`] given the sine and
+    /// cosine of omega t (shared by the two waves of a blend).
+    fn projection_at(
+        &self,
+        sw: f64,
+        cw: f64,
+        rel: &mut [f64],
+        rel_d: &mut [f64],
+        rel_dd: &mut [f64],
+    ) {
         let nm1 = self.tail.len();
         // y = c_t x + E sin p, p = k x - omega t: with (s, c) = sin_cos(omega t),
         // sin p = sin(kx) c - cos(kx) s and cos p = cos(kx) c + sin(kx) s, so
         // y_t = -omega E cos p and y_tt = -omega^2 E sin p need no further trig.
         let omega = self.wave.omega();
-        let (sw, cw) = (omega * t).sin_cos();
         let at = |k: &Knot| {
             let sp = k.sin_kx * cw - k.cos_kx * sw;
             let cp = k.cos_kx * cw + k.sin_kx * sw;
@@ -305,21 +318,57 @@ impl WaveformReference {
         for j in 1..self.x_proj.len() {
             let x1 = self.x_proj[j];
             let (y1, yt1, ytt1) = at(&self.knots[j]);
-            // phi = atan2(e, d) with d constant: phi' = d e' / r2,
-            // phi'' = d e'' / r2 - 2 d e e'^2 / r2^2, r2 = d^2 + e^2.
-            let d = x1 - x0;
-            let e = y1 - y0;
-            let ed = yt1 - yt0;
-            let edd = ytt1 - ytt0;
-            let r2 = d * d + e * e;
             let i = nm1 - j;
-            rel[i] = e.atan2(d);
-            rel_d[i] = d * ed / r2;
-            rel_dd[i] = d * edd / r2 - 2.0 * d * e * ed * ed / (r2 * r2);
+            (rel[i], rel_d[i], rel_dd[i]) = chord_angle(x1 - x0, y1 - y0, yt1 - yt0, ytt1 - ytt0);
             x0 = x1;
             y0 = y1;
             yt0 = yt1;
             ytt0 = ytt1;
+        }
+    }
+
+    /// True if `other` discretizes the same wave by projection on the same
+    /// knots, up to alpha_w and phi_t (so the two can share the phase's trig).
+    fn shares_projection_knots(&self, other: &WaveformReference) -> bool {
+        let (a, b) = (&self.wave, &other.wave);
+        self.method == Discretization::Projection
+            && other.method == Discretization::Projection
+            && self.table.is_none()
+            && other.table.is_none()
+            && a.omega() == b.omega()
+            && a.period() == b.period()
+            && a.wavenumber() == b.wavenumber()
+            && a.tilt() == b.tilt()
+            && self.x_proj == other.x_proj
+    }
+
+    /// [`JointReference::eval`] of `self` into `out` and of `other` into
+    /// `other_out` (each `[alpha, alpha_dot, alpha_ddot]`) at the same time
+    /// `t`: one sine and cosine of the phase when both project the same wave
+    /// onto the same knots at different alpha_w (the two ends of a command
+    /// ramp's blend), else two evaluations. Allocation-free.
+    pub fn eval_pair(
+        &self,
+        other: &WaveformReference,
+        t: f64,
+        out: [&mut [f64]; 3],
+        other_out: [&mut [f64]; 3],
+    ) {
+        let [a, ad, add] = out;
+        let [b, bd, bdd] = other_out;
+        if !self.shares_projection_knots(other) {
+            self.eval(t, a, ad, add);
+            other.eval(t, b, bd, bdd);
+            return;
+        }
+        let (sw, cw) = libm::sincos(self.wave.omega() * self.reduce(t));
+        self.projection_at(sw, cw, a, ad, add);
+        other.projection_at(sw, cw, b, bd, bdd);
+        for (v, offset) in [(a, self.phi_t), (ad, 0.0), (add, 0.0)] {
+            rel_to_joints(v, offset);
+        }
+        for (v, offset) in [(b, other.phi_t), (bd, 0.0), (bdd, 0.0)] {
+            rel_to_joints(v, offset);
         }
     }
 
@@ -414,6 +463,20 @@ impl WaveformReference {
             *dd -= 30.0 * wdd * r;
         }
     }
+}
+
+/// Angle phi = atan2(e, d) of a chord with constant run d > 0 and rise e
+/// (rates e', e''), and its first two time derivatives: phi' = d e' / r^2,
+/// phi'' = d e'' / r^2 - 2 d e e'^2 / r^4 with r^2 = d^2 + e^2. With d > 0,
+/// atan2(e, d) = atan(e / d), which is about half the cost.
+#[inline]
+fn chord_angle(d: f64, e: f64, ed: f64, edd: f64) -> (f64, f64, f64) {
+    let inv_r2 = 1.0 / (d * d + e * e);
+    (
+        libm::atan(e / d),
+        d * ed * inv_r2,
+        d * inv_r2 * (edd - 2.0 * e * ed * ed * inv_r2),
+    )
 }
 
 /// Converts relative angles rel_i (i = 0..N-2, rel_{N-1} = 0) in place into
