@@ -40,6 +40,31 @@ fn link_tensor(t: &Vector2<f64>, c_t: f64, c_n: f64) -> Matrix2<f64> {
     Matrix2::new(c_t * cc + c_n * ss, off, off, c_t * ss + c_n * cc)
 }
 
+/// The low-Re rigid-motion balance A y = b of a prescribed shape and the
+/// sums of its power budget ([`Swimmer::low_re_body_rates`]).
+#[derive(Default)]
+struct BodyBalance {
+    a: Matrix3<f64>,
+    b: Vector3<f64>,
+    /// Dissipation with the body held still, sum w^T R w + c_rot sigma^2 (W).
+    c: f64,
+    /// The exchange with the fluid is beta . y - gamma (W).
+    beta: Vector3<f64>,
+    gamma: f64,
+}
+
+impl BodyBalance {
+    /// (Dissipated power c - b . y, exchanged power beta . y - gamma) at the
+    /// solution y of A y = b (W); the dissipation is clamped at 0 against
+    /// round-off.
+    fn power(&self, y: &Vector3<f64>) -> (f64, f64) {
+        (
+            (self.c - self.b.dot(y)).max(0.0),
+            self.beta.dot(y) - self.gamma,
+        )
+    }
+}
+
 impl Swimmer {
     /// Fills the frames from `theta`, and positions and fluid samples where
     /// the fluid moves (at rest, `ws.flow` holds [`crate::fluid::FlowSample::REST`], kept so
@@ -342,32 +367,47 @@ impl Swimmer {
 
     /// Low-Re body rates ydot = (omega, v) of a prescribed shape, in O(N): the
     /// prepared frames (and fluid samples), the shape part of the link rates
-    /// `s` (N+2, [`Swimmer::shape_vector`]) and the head position `q`.
+    /// `s` (N+2, [`Swimmer::shape_vector`]) and the head position `q`; with
+    /// `power` also the (power dissipated in the fluid, power exchanged with
+    /// the moving fluid) of that motion (W), else zeros.
     ///
     /// Link i moves with v_i = v + omega r_i^perp + u_i, r_i = p_i - q,
     /// r^perp = (-r_y, r_x), u_i the link velocity of the shape change with
     /// the head held still, and turns at omega + s_i. Zero net fluid force and
     /// torque about q (the projection E^T of the generalized balance onto the
-    /// rigid motions) give the 3 x 3 SPD system
+    /// rigid motions) give the 3 x 3 SPD system A y = b,
     ///
     /// ```text
-    /// [ sum r^T R r + c_rot   sum (R r)^T ] [omega]   [ sum r^T R w + c_rot (Omega_f - s_i) ]
-    /// [ sum R r               sum R       ] [  v  ] = [ sum R w                             ]
+    /// [ sum r^T R r + c_rot   sum (R r)^T ] [omega]   [ sum r^T R w + c_rot sigma_i ]
+    /// [ sum R r               sum R       ] [  v  ] = [ sum R w                     ]
     /// ```
     ///
-    /// (r = r_i^perp, R = R_i, w = v_f,i - u_i), solved by Cholesky. Equal to
-    /// the dense projection `E^T K E y = E^T (g - K s)` to round-off (tested).
+    /// (r = r_i^perp, R = R_i, w = v_f,i - u_i, sigma_i = Omega_f,i - s_i),
+    /// solved by Cholesky. Equal to the dense projection `E^T K E y = E^T (g -
+    /// K s)` to round-off (tested).
+    ///
+    /// The power comes from the same sums ([`BodyBalance::power`]): the
+    /// dissipation `sum (J_i y - w)^T R (J_i y - w) + c_rot (omega - sigma_i)^2`
+    /// is the quadratic `y^T A y - 2 b . y + c` with `c = sum w^T R w + c_rot
+    /// sigma_i^2`, which at the balance A y = b is `c - b . y`; the exchange
+    /// with the fluid `sum (J_i y - w)^T R v_f + c_rot (omega - sigma_i) Omega_f`
+    /// is linear in y. Equal to the per-link sums to round-off (tested).
     // Six per-link arrays are read at the same index: a range reads clearest.
     #[allow(clippy::needless_range_loop)]
-    fn low_re_body_rates(&mut self, s: &[f64], q: Vector2<f64>) -> Result<Vector3<f64>> {
+    fn low_re_body_rates(
+        &mut self,
+        s: &[f64],
+        q: Vector2<f64>,
+        power: bool,
+    ) -> Result<(Vector3<f64>, (f64, f64))> {
         let n = self.n_links();
         let l = &self.links;
         let ws = &mut self.ws;
         self.geometry.positions(q, &ws.tangent, &mut ws.pos);
         self.geometry
             .velocities(&s[..n], Vector2::zeros(), &ws.normal, &mut ws.vel);
-        let mut a = Matrix3::zeros();
-        let mut b = Vector3::zeros();
+        let mut bal = BodyBalance::default();
+        let (a, b) = (&mut bal.a, &mut bal.b);
         for i in 0..n {
             let (t, nr) = (ws.tangent[i], ws.normal[i]);
             let r = ws.pos[i] - q;
@@ -377,70 +417,46 @@ impl Swimmer {
             let rr = t * (cp * t.dot(&rp)) + nr * (cn * nr.dot(&rp));
             let fl = &ws.flow[i];
             let w = fl.velocity - ws.vel[i];
-            let rw = t * (cp * t.dot(&w)) + nr * (cn * nr.dot(&w));
+            let (wt, wn) = (t.dot(&w), nr.dot(&w));
+            let rw = t * (cp * wt) + nr * (cn * wn);
             let omega_f = nr.dot(&(fl.gradient * t));
+            let sigma = omega_f - s[i];
             a[(0, 0)] += rp.dot(&rr) + l.c_rot[i];
             a[(1, 0)] += rr.x;
             a[(2, 0)] += rr.y;
             a[(1, 1)] += cp * t.x * t.x + cn * nr.x * nr.x;
             a[(2, 1)] += cp * t.x * t.y + cn * nr.x * nr.y;
             a[(2, 2)] += cp * t.y * t.y + cn * nr.y * nr.y;
-            b[0] += rp.dot(&rw) + l.c_rot[i] * (omega_f - s[i]);
+            b[0] += rp.dot(&rw) + l.c_rot[i] * sigma;
             b[1] += rw.x;
             b[2] += rw.y;
+            if power {
+                let vf = fl.velocity;
+                let rvf = t * (cp * t.dot(&vf)) + nr * (cn * nr.dot(&vf));
+                bal.c += cp * wt * wt + cn * wn * wn + l.c_rot[i] * sigma * sigma;
+                bal.beta[0] += rp.dot(&rvf) + l.c_rot[i] * omega_f;
+                bal.beta[1] += rvf.x;
+                bal.beta[2] += rvf.y;
+                bal.gamma += w.dot(&rvf) + l.c_rot[i] * sigma * omega_f;
+            }
         }
         a[(0, 1)] = a[(1, 0)];
         a[(0, 2)] = a[(2, 0)];
         a[(1, 2)] = a[(2, 1)];
-        a.cholesky().map(|ch| ch.solve(&b)).ok_or_else(|| {
+        let y = bal.a.cholesky().map(|ch| ch.solve(&bal.b)).ok_or_else(|| {
             Error::Numerical("body resistance matrix is not positive definite".into())
-        })
+        })?;
+        Ok((y, if power { bal.power(&y) } else { (0.0, 0.0) }))
     }
 
-    /// The power budget of the low-Re prescribed motion just solved by
-    /// [`Swimmer::low_re_body_rates`] (its frames, positions, shape
-    /// velocities and fluid samples still in the workspace), body rates `y`,
-    /// shape rates `s`, joint angles and rates `alpha`, `alphadot`: (power
-    /// dissipated in the fluid, joint power sum_k u_k alphadot_k) in W, O(N).
-    ///
-    /// With w_i = v_i - v_f,i and the link's rotation relative to the fluid
-    /// thetadot_i - Omega_f,i, the dissipation is `sum w^T R w + c_rot
-    /// (thetadot - Omega_f)^2`; the zero-net-force balance gives the joint power
-    /// `tau . alphadot = dissipation + sum (w^T R v_f + c_rot (thetadot -
-    /// Omega_f) Omega_f)` (the second sum, the work done against the moving
-    /// fluid, vanishes at rest), and the actuators add the springs' and dampers'
-    /// share `K alpha alphadot + B alphadot^2` (u = tau + K alpha + B alphadot).
-    #[allow(clippy::needless_range_loop)]
-    fn low_re_prescribed_power(
-        &self,
-        y: &Vector3<f64>,
-        s: &[f64],
-        q: Vector2<f64>,
-        alpha: &[f64],
-        alphadot: &[f64],
-    ) -> (f64, f64) {
-        let l = &self.links;
-        let ws = &self.ws;
-        let (mut diss, mut exchange) = (0.0, 0.0);
-        for i in 0..self.n_links() {
-            let (t, nr) = (ws.tangent[i], ws.normal[i]);
-            let r = ws.pos[i] - q;
-            let fl = &ws.flow[i];
-            let v = Vector2::new(y[1] - y[0] * r.y, y[2] + y[0] * r.x) + ws.vel[i];
-            let w = v - fl.velocity;
-            let (wt, wn) = (t.dot(&w), nr.dot(&w));
-            let omega_f = nr.dot(&(fl.gradient * t));
-            let rel = y[0] + s[i] - omega_f;
-            diss += l.c_par[i] * wt * wt + l.c_perp[i] * wn * wn + l.c_rot[i] * rel * rel;
-            exchange += l.c_par[i] * wt * t.dot(&fl.velocity)
-                + l.c_perp[i] * wn * nr.dot(&fl.velocity)
-                + l.c_rot[i] * rel * omega_f;
-        }
+    /// Joint power of the springs and dampers, sum_k (K_k alpha_k + B_k
+    /// alphadot_k) alphadot_k (W): the actuators' share beyond the fluid's
+    /// (u = tau + K alpha + B alphadot).
+    fn elastic_power(&self, alpha: &[f64], alphadot: &[f64]) -> f64 {
         let j = &self.joints;
-        let elastic: f64 = (0..alpha.len())
+        (0..alpha.len())
             .map(|k| (j.stiffness[k] * alpha[k] + j.damping[k] * alphadot[k]) * alphadot[k])
-            .sum();
-        (diss, diss + exchange + elastic)
+            .sum()
     }
 
     /// Prescribed-shape body dynamics ("ideal discretized motion"): the joint
@@ -494,14 +510,16 @@ impl Swimmer {
             Model::LowRe => {
                 Self::shape_vector(alphadot, &mut shape);
                 let q = Vector2::new(body[1], body[2]);
-                let y = self.low_re_body_rates(&shape, q);
-                let out = match &y {
-                    Ok(y) if power => self.low_re_prescribed_power(y, &shape, q, alpha, alphadot),
-                    _ => (0.0, 0.0),
-                };
+                let res = self.low_re_body_rates(&shape, q, power);
                 self.ws.shape = shape;
-                dbody.copy_from_slice(y?.as_slice());
-                Ok(out)
+                let (y, (diss, exchange)) = res?;
+                dbody.copy_from_slice(y.as_slice());
+                if !power {
+                    return Ok((0.0, 0.0));
+                }
+                // The joints' power: the fluid's share plus the springs' and dampers'.
+                let joint = diss + exchange + self.elastic_power(alpha, alphadot);
+                Ok((diss, joint))
             }
             Model::MediumRe => {
                 Self::shape_vector(alphadot, &mut shape);
@@ -762,6 +780,53 @@ fn subtract_product(k: &nalgebra::DMatrix<f64>, x: &[f64], g: &mut [f64]) {
 
 #[cfg(test)]
 impl Swimmer {
+    /// The per-link power budget (the engine's former path, the oracle of
+    /// `BodyBalance::power`) of the low-Re prescribed motion just solved by
+    /// [`Swimmer::low_re_body_rates`] (its frames, positions, shape
+    /// velocities and fluid samples still in the workspace), body rates `y`,
+    /// shape rates `s`, joint angles and rates `alpha`, `alphadot`: (power
+    /// dissipated in the fluid, joint power sum_k u_k alphadot_k) in W, O(N).
+    ///
+    /// With w_i = v_i - v_f,i and the link's rotation relative to the fluid
+    /// thetadot_i - Omega_f,i, the dissipation is `sum w^T R w + c_rot
+    /// (thetadot - Omega_f)^2`; the zero-net-force balance gives the joint power
+    /// `tau . alphadot = dissipation + sum (w^T R v_f + c_rot (thetadot -
+    /// Omega_f) Omega_f)` (the second sum, the work done against the moving
+    /// fluid, vanishes at rest), and the actuators add the springs' and dampers'
+    /// share `K alpha alphadot + B alphadot^2` (u = tau + K alpha + B alphadot).
+    #[allow(clippy::needless_range_loop)]
+    fn low_re_prescribed_power(
+        &self,
+        y: &Vector3<f64>,
+        s: &[f64],
+        q: Vector2<f64>,
+        alpha: &[f64],
+        alphadot: &[f64],
+    ) -> (f64, f64) {
+        let l = &self.links;
+        let ws = &self.ws;
+        let (mut diss, mut exchange) = (0.0, 0.0);
+        for i in 0..self.n_links() {
+            let (t, nr) = (ws.tangent[i], ws.normal[i]);
+            let r = ws.pos[i] - q;
+            let fl = &ws.flow[i];
+            let v = Vector2::new(y[1] - y[0] * r.y, y[2] + y[0] * r.x) + ws.vel[i];
+            let w = v - fl.velocity;
+            let (wt, wn) = (t.dot(&w), nr.dot(&w));
+            let omega_f = nr.dot(&(fl.gradient * t));
+            let rel = y[0] + s[i] - omega_f;
+            diss += l.c_par[i] * wt * wt + l.c_perp[i] * wn * wn + l.c_rot[i] * rel * rel;
+            exchange += l.c_par[i] * wt * t.dot(&fl.velocity)
+                + l.c_perp[i] * wn * nr.dot(&fl.velocity)
+                + l.c_rot[i] * rel * omega_f;
+        }
+        let j = &self.joints;
+        let elastic: f64 = (0..alpha.len())
+            .map(|k| (j.stiffness[k] * alpha[k] + j.damping[k] * alphadot[k]) * alphadot[k])
+            .sum();
+        (diss, diss + exchange + elastic)
+    }
+
     /// The dense low-Re prescribed-shape projection `E^T K E y = E^T (g - K s)`
     /// (the engine's former path, O(N^2)): the oracle of `low_re_body_rates`.
     fn prescribed_low_re_dense(
@@ -868,6 +933,36 @@ mod tests {
                     dense[k]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn power_from_the_balance_equals_the_per_link_sums() {
+        let cfg = builtin("six_link").expect("built-in config");
+        let alpha = [0.3, -0.2, 0.1, 0.4, -0.1, 0.2];
+        let alphadot = [0.5, 0.1, -0.7, 0.2, 0.3, -0.4];
+        for flow in [
+            Flow::Rest,
+            Flow::Shear(2.0),
+            Flow::Uniform(Vector2::new(0.01, -0.02)),
+        ] {
+            let mut sw = Swimmer::from_config(&cfg).expect("swimmer");
+            sw.set_flow(flow);
+            let body = [0.7, 0.05, -0.3];
+            let mut y = [0.0; 3];
+            let (diss, joint) = sw
+                .prescribed_rhs_power(0.3, &body, &alpha, &alphadot, &[0.0; 6], &mut y, true)
+                .unwrap();
+            let shape = sw.ws.shape.clone();
+            let q = Vector2::new(body[1], body[2]);
+            let (d0, j0) =
+                sw.low_re_prescribed_power(&Vector3::from(y), &shape, q, &alpha, &alphadot);
+            assert!(diss > 0.0);
+            assert!((diss - d0).abs() < 1e-12 * d0, "dissipation {diss} vs {d0}");
+            assert!(
+                (joint - j0).abs() < 1e-12 * d0,
+                "joint power {joint} vs {j0}"
+            );
         }
     }
 }

@@ -319,11 +319,15 @@ impl WaveformReference {
             let x1 = self.x_proj[j];
             let (y1, yt1, ytt1) = at(&self.knots[j]);
             let i = nm1 - j;
-            (rel[i], rel_d[i], rel_dd[i]) = chord_angle(x1 - x0, y1 - y0, yt1 - yt0, ytt1 - ytt0);
+            (rel[i], rel_d[i], rel_dd[i]) = chord_slope(x1 - x0, y1 - y0, yt1 - yt0, ytt1 - ytt0);
             x0 = x1;
             y0 = y1;
             yt0 = yt1;
             ytt0 = ytt1;
+        }
+        // The angles from the slopes in a loop of their own (no spills around the calls).
+        for r in rel.iter_mut() {
+            *r = libm::atan(*r);
         }
     }
 
@@ -465,15 +469,16 @@ impl WaveformReference {
     }
 }
 
-/// Angle phi = atan2(e, d) of a chord with constant run d > 0 and rise e
-/// (rates e', e''), and its first two time derivatives: phi' = d e' / r^2,
-/// phi'' = d e'' / r^2 - 2 d e e'^2 / r^4 with r^2 = d^2 + e^2. With d > 0,
-/// atan2(e, d) = atan(e / d), which is about half the cost.
+/// The angle phi = atan2(e, d) of a chord with constant run d > 0 and rise e
+/// (rates e', e''), as its slope tan phi = e / d (the caller takes the
+/// atan: with d > 0, atan2(e, d) = atan(e / d), about half the cost), and its
+/// first two time derivatives: phi' = d e' / r^2, phi'' = d e'' / r^2 -
+/// 2 d e e'^2 / r^4 with r^2 = d^2 + e^2.
 #[inline]
-fn chord_angle(d: f64, e: f64, ed: f64, edd: f64) -> (f64, f64, f64) {
+fn chord_slope(d: f64, e: f64, ed: f64, edd: f64) -> (f64, f64, f64) {
     let inv_r2 = 1.0 / (d * d + e * e);
     (
-        libm::atan(e / d),
+        e / d,
         d * ed * inv_r2,
         d * inv_r2 * (edd - 2.0 * e * ed * ed * inv_r2),
     )
