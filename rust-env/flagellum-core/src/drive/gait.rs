@@ -95,6 +95,10 @@ pub struct PrescribedLoop {
     ramp: Ramp,
     shape: ShapeBuffers,
     scratch: ShapeBuffers,
+    /// The body ODE's derivative now is the one the last run ended on (no
+    /// restart, flow change or discontinuous command since), so an adaptive
+    /// step may reuse it.
+    continuous: bool,
 }
 
 impl PrescribedLoop {
@@ -138,6 +142,7 @@ impl PrescribedLoop {
             },
             shape: ShapeBuffers::new(nj),
             scratch: ShapeBuffers::new(nj),
+            continuous: false,
         })
     }
 
@@ -181,12 +186,14 @@ impl PrescribedLoop {
         self.reference.set_alpha_w(self.initial.alpha_w);
         self.previous.set_alpha_w(self.initial.alpha_w);
         self.stepper.reset();
+        self.continuous = false;
         Ok(())
     }
 
     /// Replaces the robot's fluid field.
     pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
         self.swimmer.set_flow(flow);
+        self.continuous = false;
     }
 
     /// The robot (geometry, fluid, flow).
@@ -213,6 +220,12 @@ impl PrescribedLoop {
         self.reference.set_alpha_w(cmd.alpha_w);
         let blend = self.reference.wave().shape() == WaveShape::Fractional
             && self.reference.alpha_w() != alpha0;
+        // A ramp begun where the last one has ended starts on its shape and
+        // rates (the smoothstep's rate is zero at both ends); its second
+        // derivative jumps, which only the medium-Re dynamics sees.
+        let r = self.ramp;
+        let settled = self.t - r.t0 >= r.h * (1.0 - 1e-9);
+        self.continuous &= settled && self.swimmer.model() == crate::config::Model::LowRe;
         self.ramp = Ramp {
             t0: self.t,
             h,
@@ -240,7 +253,14 @@ impl PrescribedLoop {
             shape: &mut self.shape,
             energy: true,
         };
-        self.stepper.advance(&mut sys, t0, &mut self.state, dt)?;
+        let res = if self.continuous {
+            self.stepper
+                .advance_continued(&mut sys, t0, &mut self.state, dt)
+        } else {
+            self.stepper.advance(&mut sys, t0, &mut self.state, dt)
+        };
+        self.continuous = res.is_ok();
+        res?;
         self.t = t0 + dt;
         if self.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(

@@ -66,6 +66,9 @@ pub struct DormandPrince {
     ynew: Vec<f64>,
     /// Step size proposed at the end of the previous call (0 = choose automatically).
     h_next: f64,
+    /// The previous call succeeded: `k[0]` holds f(t1, y) at its end (FSAL)
+    /// and `ynew` that y, for [`DormandPrince::integrate_continued`].
+    carried: bool,
 }
 
 /// Counters of one [`DormandPrince::integrate`] call.
@@ -100,6 +103,7 @@ impl DormandPrince {
             ystage: vec![0.0; dim],
             ynew: vec![0.0; dim],
             h_next: 0.0,
+            carried: false,
         }
     }
 
@@ -112,6 +116,7 @@ impl DormandPrince {
     /// call selects its initial step with Hairer's starting-step algorithm.
     pub fn reset(&mut self) {
         self.h_next = 0.0;
+        self.carried = false;
     }
 
     fn validate<S: OdeSystem + ?Sized>(&self, sys: &S, t0: f64, y: &[f64], t1: f64) -> Result<()> {
@@ -242,6 +247,38 @@ impl DormandPrince {
         y: &mut [f64],
         t1: f64,
     ) -> Result<AdaptiveStats> {
+        self.carried = false;
+        self.integrate_from(sys, t0, y, t1, false)
+    }
+
+    /// [`DormandPrince::integrate`] continuing the previous call: the caller
+    /// vouches that `sys` at (`t0`, `y`) has the derivative it had at the end
+    /// of that call (the same system, or one whose change at `t0` is
+    /// continuous, e.g. a command ramp starting where the last one ended),
+    /// so the first stage reuses it (first same as last across calls: one
+    /// right-hand side fewer). Falls back to evaluating it if the previous
+    /// call failed, was reset, or ended on another `y` (compared exactly).
+    pub fn integrate_continued<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        t1: f64,
+    ) -> Result<AdaptiveStats> {
+        let reuse = self.carried && y == self.ynew.as_slice();
+        self.carried = false;
+        self.integrate_from(sys, t0, y, t1, reuse)
+    }
+
+    /// The integration loop; `reuse`: `k[0]` already holds f(t0, y).
+    fn integrate_from<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        t1: f64,
+        reuse: bool,
+    ) -> Result<AdaptiveStats> {
         self.validate(sys, t0, y, t1)?;
         let mut stats = AdaptiveStats::default();
         if t1 == t0 {
@@ -254,9 +291,11 @@ impl DormandPrince {
             ));
         }
 
-        sys.rhs(t0, y, &mut self.k[0])?;
-        stats.rhs_evals += 1;
-        check_finite(&self.k[0], "derivative dy/dt", t0)?;
+        if !reuse {
+            sys.rhs(t0, y, &mut self.k[0])?;
+            stats.rhs_evals += 1;
+            check_finite(&self.k[0], "derivative dy/dt", t0)?;
+        }
 
         let mut h = if self.h_next > 0.0 && self.h_next.is_finite() {
             self.h_next.min(self.h_max)
@@ -324,6 +363,7 @@ impl DormandPrince {
                 if last {
                     // Carry over the un-shortened step if the last step was cut short.
                     self.h_next = h_prop.max(h).min(self.h_max);
+                    self.carried = true;
                     return Ok(stats);
                 }
                 h = h_prop;
@@ -570,5 +610,39 @@ mod tests {
             Err(Error::Numerical(msg)) => assert!(msg.contains("max_steps"), "{msg}"),
             other => panic!("expected Numerical, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn continued_calls_reuse_the_last_derivative_only_on_the_same_state() {
+        let (mut a, mut b) = (
+            DormandPrince::with_tolerances(2, 1e-9, 1e-9),
+            DormandPrince::with_tolerances(2, 1e-9, 1e-9),
+        );
+        let mut sys = Oscillator { t_max: 0.0 };
+        let (mut ya, mut yb) = ([1.0, 0.0], [1.0, 0.0]);
+        // The first call has nothing to continue: the same work either way.
+        let sa = a.integrate(&mut sys, 0.0, &mut ya, 1.0).unwrap();
+        let sb = b.integrate_continued(&mut sys, 0.0, &mut yb, 1.0).unwrap();
+        assert_eq!((sa, ya), (sb, yb));
+        for k in 1..5 {
+            let (t0, t1) = (k as f64, k as f64 + 1.0);
+            let sa = a.integrate(&mut sys, t0, &mut ya, t1).unwrap();
+            let sb = b.integrate_continued(&mut sys, t0, &mut yb, t1).unwrap();
+            // The reused f(t0, y) is the one a fresh call evaluates: same steps.
+            assert_eq!(sb.rhs_evals + 1, sa.rhs_evals);
+            assert_eq!(ya, yb);
+        }
+        // A state changed between the calls is evaluated afresh.
+        yb[0] += 1e-3;
+        ya[0] += 1e-3;
+        let sa = a.integrate(&mut sys, 5.0, &mut ya, 6.0).unwrap();
+        let sb = b.integrate_continued(&mut sys, 5.0, &mut yb, 6.0).unwrap();
+        assert_eq!((sa, ya), (sb, yb));
+        // So is the first call after a reset.
+        b.reset();
+        let sb = b.integrate_continued(&mut sys, 6.0, &mut yb, 7.0).unwrap();
+        a.reset();
+        let sa = a.integrate(&mut sys, 6.0, &mut ya, 7.0).unwrap();
+        assert_eq!((sa, ya), (sb, yb));
     }
 }

@@ -58,6 +58,23 @@ impl Stepper {
         }
     }
 
+    /// [`Stepper::advance`] when the system's derivative at (`t0`, `y`) is
+    /// the one the previous advance ended on (the caller vouches for it):
+    /// adaptive steps reuse it ([`DormandPrince::integrate_continued`]);
+    /// fixed steps are unchanged.
+    pub fn advance_continued<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y: &mut [f64],
+        dt: f64,
+    ) -> Result<()> {
+        match self {
+            Stepper::Adaptive(dp) => dp.integrate_continued(sys, t0, y, t0 + dt).map(|_| ()),
+            Stepper::Fixed { .. } => self.advance(sys, t0, y, dt),
+        }
+    }
+
     /// Forgets the adaptive step size carried over (a new episode).
     pub fn reset(&mut self) {
         if let Stepper::Adaptive(dp) = self {
