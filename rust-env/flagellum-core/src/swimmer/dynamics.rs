@@ -403,7 +403,10 @@ impl Swimmer {
         let n = self.n_links();
         let l = &self.links;
         let ws = &mut self.ws;
-        self.geometry.positions(q, &ws.tangent, &mut ws.pos);
+        if self.flow.is_rest() {
+            // (Where the fluid moves, `prepare` placed the links to sample it.)
+            self.geometry.positions(q, &ws.tangent, &mut ws.pos);
+        }
         self.geometry
             .velocities(&s[..n], Vector2::zeros(), &ws.normal, &mut ws.vel);
         let mut bal = BodyBalance::default();
