@@ -99,6 +99,10 @@ pub struct PrescribedLoop {
     /// restart, flow change or discontinuous command since), so an adaptive
     /// step may reuse it.
     continuous: bool,
+    /// `shape` holds the shape at the current time (to round-off): the last
+    /// physics stage of a run ends there (RK4's fourth, Dormand-Prince's
+    /// seventh), so the poses and the observation need no evaluation of their own.
+    shape_now: bool,
 }
 
 impl PrescribedLoop {
@@ -143,6 +147,7 @@ impl PrescribedLoop {
             shape: ShapeBuffers::new(nj),
             scratch: ShapeBuffers::new(nj),
             continuous: false,
+            shape_now: false,
         })
     }
 
@@ -187,6 +192,7 @@ impl PrescribedLoop {
         self.previous.set_alpha_w(self.initial.alpha_w);
         self.stepper.reset();
         self.continuous = false;
+        self.shape_now = false;
         Ok(())
     }
 
@@ -226,6 +232,7 @@ impl PrescribedLoop {
         let r = self.ramp;
         let settled = self.t - r.t0 >= r.h * (1.0 - 1e-9);
         self.continuous &= settled && self.swimmer.model() == crate::config::Model::LowRe;
+        self.shape_now = false;
         self.ramp = Ramp {
             t0: self.t,
             h,
@@ -260,6 +267,7 @@ impl PrescribedLoop {
             self.stepper.advance(&mut sys, t0, &mut self.state, dt)
         };
         self.continuous = res.is_ok();
+        self.shape_now = res.is_ok();
         res?;
         self.t = t0 + dt;
         if self.state.iter().any(|v| !v.is_finite()) {
@@ -284,22 +292,29 @@ impl PrescribedLoop {
         )
     }
 
+    /// Evaluates the shape now into `shape` unless it holds it already.
+    fn update_shape(&mut self) {
+        if !self.shape_now {
+            let t = self.t;
+            let (mut src, shape, _) = self.source();
+            src.shape(t, shape);
+            self.shape_now = true;
+        }
+    }
+
     /// Joint angles and rates (rad, rad/s) now, tail joint first.
     pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
-        let t = self.t;
-        let (mut src, shape, _) = self.source();
-        src.shape(t, shape);
+        self.update_shape();
         (&self.shape.alpha, &self.shape.alphadot)
     }
 
     /// Writes every link's (theta_i, x_i, y_i) now (3 N values) into `out`,
     /// using `z` (N+2) as scratch for the generalized coordinates.
     pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
-        let t = self.t;
+        self.update_shape();
         let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
-        let (mut src, shape, sw) = self.source();
-        src.shape(t, shape);
-        sw.write_z(theta, q, &shape.alpha, z);
+        let sw = &mut self.swimmer;
+        sw.write_z(theta, q, &self.shape.alpha, z);
         sw.write_link_poses(z, out)
     }
 
@@ -382,6 +397,7 @@ impl InnerLoop for PrescribedLoop {
             energy: true,
         }
         .rhs(t, &state, &mut deriv);
+        self.shape_now = true;
         let m = self.swimmer.body_state_dim();
         let out = (deriv[m + 1], deriv[m]);
         self.state = state;

@@ -228,7 +228,8 @@ impl Vessel {
         let mut c = f64::INFINITY;
         for ((p, &l), &r) in pose.chunks_exact(3).zip(lengths).zip(radii) {
             let centre = Vector2::new(p[1], p[2]);
-            let half = Vector2::new(p[0].cos(), p[0].sin()) * (0.5 * l);
+            let (sin, cos) = libm::sincos(p[0]);
+            let half = Vector2::new(cos, sin) * (0.5 * l);
             c = c
                 .min(self.clearance(&(centre + half), r))
                 .min(self.clearance(&(centre - half), r));
