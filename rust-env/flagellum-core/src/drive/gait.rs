@@ -25,15 +25,25 @@ struct Ramp {
 /// and acceleration on the joint next to the head, and for a change of
 /// alpha_w alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1), whose rate
 /// includes s' (A1 - A0) and whose acceleration 2 s' (A1' - A0') + s'' (A1 - A0).
+///
+/// `out` is always the loop's `shape` buffer, which holds the shape at
+/// `shape_t` (NaN if none): a stage at that time (RK4's two middle stages,
+/// the step's end and the next step's start, Dormand-Prince's last two)
+/// reuses it.
 struct Ramped<'a> {
     reference: &'a WaveformReference,
     previous: &'a WaveformReference,
     scratch: &'a mut ShapeBuffers,
     ramp: Ramp,
+    shape_t: &'a mut f64,
 }
 
 impl ShapeSource for Ramped<'_> {
     fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
+        if t == *self.shape_t {
+            return;
+        }
+        *self.shape_t = t;
         let r = self.ramp;
         let (s, ds, dds) = smoothstep(t - r.t0, r.h);
         if r.blend && s < 1.0 {
@@ -99,10 +109,10 @@ pub struct PrescribedLoop {
     /// restart, flow change or discontinuous command since), so an adaptive
     /// step may reuse it.
     continuous: bool,
-    /// `shape` holds the shape at the current time (to round-off): the last
-    /// physics stage of a run ends there (RK4's fourth, Dormand-Prince's
-    /// seventh), so the poses and the observation need no evaluation of their own.
-    shape_now: bool,
+    /// The time (s) of the shape in `shape` under the current ramp (NaN if
+    /// none; see [`Ramped`]). A run's last stage is at its end, so the poses
+    /// and the observation after it need no evaluation of their own.
+    shape_t: f64,
 }
 
 impl PrescribedLoop {
@@ -147,7 +157,7 @@ impl PrescribedLoop {
             shape: ShapeBuffers::new(nj),
             scratch: ShapeBuffers::new(nj),
             continuous: false,
-            shape_now: false,
+            shape_t: f64::NAN,
         })
     }
 
@@ -162,6 +172,7 @@ impl PrescribedLoop {
     pub fn tabulate(&mut self) {
         self.reference = self.reference.clone().tabulated();
         self.previous = self.reference.clone();
+        self.shape_t = f64::NAN;
     }
 
     /// Starts over at time `t0` (s) with the head in pose (theta_head, q), the
@@ -192,7 +203,7 @@ impl PrescribedLoop {
         self.previous.set_alpha_w(self.initial.alpha_w);
         self.stepper.reset();
         self.continuous = false;
-        self.shape_now = false;
+        self.shape_t = f64::NAN;
         Ok(())
     }
 
@@ -232,7 +243,7 @@ impl PrescribedLoop {
         let r = self.ramp;
         let settled = self.t - r.t0 >= r.h * (1.0 - 1e-9);
         self.continuous &= settled && self.swimmer.model() == crate::config::Model::LowRe;
-        self.shape_now = false;
+        self.shape_t = f64::NAN;
         self.ramp = Ramp {
             t0: self.t,
             h,
@@ -256,6 +267,7 @@ impl PrescribedLoop {
                 previous: &self.previous,
                 scratch: &mut self.scratch,
                 ramp: self.ramp,
+                shape_t: &mut self.shape_t,
             },
             shape: &mut self.shape,
             energy: true,
@@ -267,7 +279,6 @@ impl PrescribedLoop {
             self.stepper.advance(&mut sys, t0, &mut self.state, dt)
         };
         self.continuous = res.is_ok();
-        self.shape_now = res.is_ok();
         res?;
         self.t = t0 + dt;
         if self.state.iter().any(|v| !v.is_finite()) {
@@ -286,20 +297,18 @@ impl PrescribedLoop {
                 previous: &self.previous,
                 scratch: &mut self.scratch,
                 ramp: self.ramp,
+                shape_t: &mut self.shape_t,
             },
             &mut self.shape,
             &mut self.swimmer,
         )
     }
 
-    /// Evaluates the shape now into `shape` unless it holds it already.
+    /// Evaluates the shape now into `shape` (unless it holds it already).
     fn update_shape(&mut self) {
-        if !self.shape_now {
-            let t = self.t;
-            let (mut src, shape, _) = self.source();
-            src.shape(t, shape);
-            self.shape_now = true;
-        }
+        let t = self.t;
+        let (mut src, shape, _) = self.source();
+        src.shape(t, shape);
     }
 
     /// Joint angles and rates (rad, rad/s) now, tail joint first.
@@ -348,6 +357,10 @@ impl PrescribedLoop {
     /// Sets the clock to `t` (s), within round-off of the current time (see
     /// [`crate::drive::Drive::snap_time`]).
     pub fn snap_time(&mut self, t: f64) {
+        if self.shape_t == self.t {
+            // The shape held is the one now, to the same round-off.
+            self.shape_t = t;
+        }
         self.t = t;
     }
 
@@ -397,7 +410,6 @@ impl InnerLoop for PrescribedLoop {
             energy: true,
         }
         .rhs(t, &state, &mut deriv);
-        self.shape_now = true;
         let m = self.swimmer.body_state_dim();
         let out = (deriv[m + 1], deriv[m]);
         self.state = state;
