@@ -357,8 +357,8 @@ impl PrescribedLoop {
     /// Sets the clock to `t` (s), within round-off of the current time (see
     /// [`crate::drive::Drive::snap_time`]).
     pub fn snap_time(&mut self, t: f64) {
-        if self.shape_t == self.t {
-            // The shape held is the one now, to the same round-off.
+        if self.shape_t == self.t && (t - self.t).abs() <= 1e-12 * t.abs().max(1.0) {
+            // A snap by round-off: the shape held is the one now, to the same round-off.
             self.shape_t = t;
         }
         self.t = t;
@@ -477,5 +477,55 @@ mod tests {
         };
         assert!(matches!(lp.advance(bad, 0.05), Err(Error::Numerical(_))));
         assert!(PrescribedLoop::new(&robot(), f64::INFINITY, [0.0, 0.0]).is_err());
+    }
+
+    /// The shape the loop holds (reused from its last stage) is the one a
+    /// fresh evaluation gives, through ramps that change alpha_w and phi_t,
+    /// clock snaps and a restart.
+    #[test]
+    fn the_shape_held_is_the_one_now() {
+        let mut cfg = robot();
+        cfg.waveform.shape = WaveShape::Fractional;
+        let mut lp = PrescribedLoop::new(&cfg, 0.0, [0.0, 0.0]).unwrap();
+        let mut fresh = ShapeBuffers::new(lp.n_joints());
+        let mut check = |lp: &mut PrescribedLoop| {
+            let t = lp.time();
+            let mut none = f64::NAN;
+            let mut scratch = ShapeBuffers::new(lp.n_joints());
+            Ramped {
+                reference: &lp.reference,
+                previous: &lp.previous,
+                scratch: &mut scratch,
+                ramp: lp.ramp,
+                shape_t: &mut none,
+            }
+            .shape(t, &mut fresh);
+            let (a, ad) = lp.joint_state();
+            assert_eq!((a, ad), (&fresh.alpha[..], &fresh.alphadot[..]), "t = {t}");
+        };
+        for k in 0..6 {
+            let cmd = GaitCommand {
+                phi_t: 0.1 * k as f64 - 0.2,
+                alpha_w: 0.2 + 0.1 * k as f64,
+            };
+            lp.begin(cmd, 0.1).unwrap();
+            check(&mut lp);
+            lp.run(0.05).unwrap();
+            check(&mut lp);
+            lp.snap_time(lp.time() + 1e-3);
+            check(&mut lp);
+            lp.run(0.01).unwrap();
+            let t = lp.time();
+            lp.snap_time(t * (1.0 + f64::EPSILON));
+            let (a, _) = lp.joint_state();
+            let a0 = a.to_vec();
+            lp.snap_time(t);
+            let (a, _) = lp.joint_state();
+            assert!(a0.iter().zip(a).all(|(x, y)| (x - y).abs() < 1e-12));
+            lp.run(0.05).unwrap();
+            check(&mut lp);
+        }
+        lp.restart(0.0, [0.0, 0.0], 0.3).unwrap();
+        check(&mut lp);
     }
 }
