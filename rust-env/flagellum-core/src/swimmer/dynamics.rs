@@ -414,33 +414,38 @@ impl Swimmer {
         for i in 0..n {
             let (t, nr) = (ws.tangent[i], ws.normal[i]);
             let r = ws.pos[i] - q;
-            let rp = Vector2::new(-r.y, r.x);
-            let (cp, cn) = (l.c_par[i], l.c_perp[i]);
-            // R r^perp and R w, with R = c_par t t^T + c_perp n n^T.
-            let rr = t * (cp * t.dot(&rp)) + nr * (cn * nr.dot(&rp));
+            let (cp, cn, cr) = (l.c_par[i], l.c_perp[i], l.c_rot[i]);
+            // In the link's frame (t, n), R = c_par t t^T + c_perp n n^T is
+            // diagonal: with r^perp = (-r_y, r_x) = rt t + rn n and w = wt t + wn n,
+            // R r^perp = c_par rt t + c_perp rn n, r^perp . R r^perp = c_par rt^2
+            // + c_perp rn^2 and r^perp . R w = c_par rt wt + c_perp rn wn.
+            let (rt, rn) = (t.y * r.x - t.x * r.y, t.dot(&r));
+            let rr = t * (cp * rt) + nr * (cn * rn);
             let fl = &ws.flow[i];
             let w = fl.velocity - ws.vel[i];
             let (wt, wn) = (t.dot(&w), nr.dot(&w));
             let rw = t * (cp * wt) + nr * (cn * wn);
             let omega_f = nr.dot(&(fl.gradient * t));
             let sigma = omega_f - s[i];
-            a[(0, 0)] += rp.dot(&rr) + l.c_rot[i];
+            let d = cp - cn;
+            a[(0, 0)] += cp * rt * rt + cn * rn * rn + cr;
             a[(1, 0)] += rr.x;
             a[(2, 0)] += rr.y;
-            a[(1, 1)] += cp * t.x * t.x + cn * nr.x * nr.x;
-            a[(2, 1)] += cp * t.x * t.y + cn * nr.x * nr.y;
-            a[(2, 2)] += cp * t.y * t.y + cn * nr.y * nr.y;
-            b[0] += rp.dot(&rw) + l.c_rot[i] * sigma;
+            a[(1, 1)] += cn + d * t.x * t.x;
+            a[(2, 1)] += d * t.x * t.y;
+            a[(2, 2)] += cn + d * t.y * t.y;
+            b[0] += cp * rt * wt + cn * rn * wn + cr * sigma;
             b[1] += rw.x;
             b[2] += rw.y;
             if power {
                 let vf = fl.velocity;
-                let rvf = t * (cp * t.dot(&vf)) + nr * (cn * nr.dot(&vf));
-                bal.c += cp * wt * wt + cn * wn * wn + l.c_rot[i] * sigma * sigma;
-                bal.beta[0] += rp.dot(&rvf) + l.c_rot[i] * omega_f;
+                let (vt, vn) = (cp * t.dot(&vf), cn * nr.dot(&vf));
+                let rvf = t * vt + nr * vn;
+                bal.c += cp * wt * wt + cn * wn * wn + cr * sigma * sigma;
+                bal.beta[0] += rt * vt + rn * vn + cr * omega_f;
                 bal.beta[1] += rvf.x;
                 bal.beta[2] += rvf.y;
-                bal.gamma += w.dot(&rvf) + l.c_rot[i] * sigma * omega_f;
+                bal.gamma += wt * vt + wn * vn + cr * sigma * omega_f;
             }
         }
         a[(0, 1)] = a[(1, 0)];
