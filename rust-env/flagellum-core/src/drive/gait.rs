@@ -25,21 +25,36 @@ struct Ramp {
 /// and acceleration on the joint next to the head, and for a change of
 /// alpha_w alpha = (1 - s) A(t; alpha_w0) + s A(t; alpha_w1), whose rate
 /// includes s' (A1 - A0) and whose acceleration 2 s' (A1' - A0') + s'' (A1 - A0).
+///
+/// `out` is always the loop's `shape` buffer, which holds the shape at
+/// `shape_t` (NaN if none): a stage at that time (RK4's two middle stages,
+/// the step's end and the next step's start, Dormand-Prince's last two)
+/// reuses it.
 struct Ramped<'a> {
     reference: &'a WaveformReference,
     previous: &'a WaveformReference,
     scratch: &'a mut ShapeBuffers,
     ramp: Ramp,
+    shape_t: &'a mut f64,
 }
 
 impl ShapeSource for Ramped<'_> {
     fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
-        out.eval(self.reference, t);
+        if t == *self.shape_t {
+            return;
+        }
+        *self.shape_t = t;
         let r = self.ramp;
         let (s, ds, dds) = smoothstep(t - r.t0, r.h);
         if r.blend && s < 1.0 {
+            // Both waves at once (they share the phase's trig).
             let b = &mut *self.scratch;
-            b.eval(self.previous, t);
+            self.reference.eval_pair(
+                self.previous,
+                t,
+                [&mut out.alpha, &mut out.alphadot, &mut out.alphaddot],
+                [&mut b.alpha, &mut b.alphadot, &mut b.alphaddot],
+            );
             for k in 0..out.alpha.len() {
                 let (a1, ad1, add1) = (out.alpha[k], out.alphadot[k], out.alphaddot[k]);
                 let (a0, ad0, add0) = (b.alpha[k], b.alphadot[k], b.alphaddot[k]);
@@ -48,6 +63,8 @@ impl ShapeSource for Ramped<'_> {
                 out.alphaddot[k] =
                     (1.0 - s) * add0 + s * add1 + 2.0 * ds * (ad1 - ad0) + dds * (a1 - a0);
             }
+        } else {
+            out.eval(self.reference, t);
         }
         let last = out.alpha.len() - 1;
         let dphi = r.phi1 - r.phi0;
@@ -88,6 +105,14 @@ pub struct PrescribedLoop {
     ramp: Ramp,
     shape: ShapeBuffers,
     scratch: ShapeBuffers,
+    /// The body ODE's derivative now is the one the last run ended on (no
+    /// restart, flow change or discontinuous command since), so an adaptive
+    /// step may reuse it.
+    continuous: bool,
+    /// The time (s) of the shape in `shape` under the current ramp (NaN if
+    /// none; see [`Ramped`]). A run's last stage is at its end, so the poses
+    /// and the observation after it need no evaluation of their own.
+    shape_t: f64,
 }
 
 impl PrescribedLoop {
@@ -131,6 +156,8 @@ impl PrescribedLoop {
             },
             shape: ShapeBuffers::new(nj),
             scratch: ShapeBuffers::new(nj),
+            continuous: false,
+            shape_t: f64::NAN,
         })
     }
 
@@ -145,6 +172,7 @@ impl PrescribedLoop {
     pub fn tabulate(&mut self) {
         self.reference = self.reference.clone().tabulated();
         self.previous = self.reference.clone();
+        self.shape_t = f64::NAN;
     }
 
     /// Starts over at time `t0` (s) with the head in pose (theta_head, q), the
@@ -174,12 +202,15 @@ impl PrescribedLoop {
         self.reference.set_alpha_w(self.initial.alpha_w);
         self.previous.set_alpha_w(self.initial.alpha_w);
         self.stepper.reset();
+        self.continuous = false;
+        self.shape_t = f64::NAN;
         Ok(())
     }
 
     /// Replaces the robot's fluid field.
     pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
         self.swimmer.set_flow(flow);
+        self.continuous = false;
     }
 
     /// The robot (geometry, fluid, flow).
@@ -206,6 +237,13 @@ impl PrescribedLoop {
         self.reference.set_alpha_w(cmd.alpha_w);
         let blend = self.reference.wave().shape() == WaveShape::Fractional
             && self.reference.alpha_w() != alpha0;
+        // A ramp begun where the last one has ended starts on its shape and
+        // rates (the smoothstep's rate is zero at both ends); its second
+        // derivative jumps, which only the medium-Re dynamics sees.
+        let r = self.ramp;
+        let settled = self.t - r.t0 >= r.h * (1.0 - 1e-9);
+        self.continuous &= settled && self.swimmer.model() == crate::config::Model::LowRe;
+        self.shape_t = f64::NAN;
         self.ramp = Ramp {
             t0: self.t,
             h,
@@ -229,11 +267,19 @@ impl PrescribedLoop {
                 previous: &self.previous,
                 scratch: &mut self.scratch,
                 ramp: self.ramp,
+                shape_t: &mut self.shape_t,
             },
             shape: &mut self.shape,
             energy: true,
         };
-        self.stepper.advance(&mut sys, t0, &mut self.state, dt)?;
+        let res = if self.continuous {
+            self.stepper
+                .advance_continued(&mut sys, t0, &mut self.state, dt)
+        } else {
+            self.stepper.advance(&mut sys, t0, &mut self.state, dt)
+        };
+        self.continuous = res.is_ok();
+        res?;
         self.t = t0 + dt;
         if self.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
@@ -251,28 +297,33 @@ impl PrescribedLoop {
                 previous: &self.previous,
                 scratch: &mut self.scratch,
                 ramp: self.ramp,
+                shape_t: &mut self.shape_t,
             },
             &mut self.shape,
             &mut self.swimmer,
         )
     }
 
-    /// Joint angles and rates (rad, rad/s) now, tail joint first.
-    pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+    /// Evaluates the shape now into `shape` (unless it holds it already).
+    fn update_shape(&mut self) {
         let t = self.t;
         let (mut src, shape, _) = self.source();
         src.shape(t, shape);
+    }
+
+    /// Joint angles and rates (rad, rad/s) now, tail joint first.
+    pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        self.update_shape();
         (&self.shape.alpha, &self.shape.alphadot)
     }
 
     /// Writes every link's (theta_i, x_i, y_i) now (3 N values) into `out`,
     /// using `z` (N+2) as scratch for the generalized coordinates.
     pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
-        let t = self.t;
+        self.update_shape();
         let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
-        let (mut src, shape, sw) = self.source();
-        src.shape(t, shape);
-        sw.write_z(theta, q, &shape.alpha, z);
+        let sw = &mut self.swimmer;
+        sw.write_z(theta, q, &self.shape.alpha, z);
         sw.write_link_poses(z, out)
     }
 
@@ -306,6 +357,10 @@ impl PrescribedLoop {
     /// Sets the clock to `t` (s), within round-off of the current time (see
     /// [`crate::drive::Drive::snap_time`]).
     pub fn snap_time(&mut self, t: f64) {
+        if self.shape_t == self.t && (t - self.t).abs() <= 1e-12 * t.abs().max(1.0) {
+            // A snap by round-off: the shape held is the one now, to the same round-off.
+            self.shape_t = t;
+        }
         self.t = t;
     }
 
@@ -422,5 +477,55 @@ mod tests {
         };
         assert!(matches!(lp.advance(bad, 0.05), Err(Error::Numerical(_))));
         assert!(PrescribedLoop::new(&robot(), f64::INFINITY, [0.0, 0.0]).is_err());
+    }
+
+    /// The shape the loop holds (reused from its last stage) is the one a
+    /// fresh evaluation gives, through ramps that change alpha_w and phi_t,
+    /// clock snaps and a restart.
+    #[test]
+    fn the_shape_held_is_the_one_now() {
+        let mut cfg = robot();
+        cfg.waveform.shape = WaveShape::Fractional;
+        let mut lp = PrescribedLoop::new(&cfg, 0.0, [0.0, 0.0]).unwrap();
+        let mut fresh = ShapeBuffers::new(lp.n_joints());
+        let mut check = |lp: &mut PrescribedLoop| {
+            let t = lp.time();
+            let mut none = f64::NAN;
+            let mut scratch = ShapeBuffers::new(lp.n_joints());
+            Ramped {
+                reference: &lp.reference,
+                previous: &lp.previous,
+                scratch: &mut scratch,
+                ramp: lp.ramp,
+                shape_t: &mut none,
+            }
+            .shape(t, &mut fresh);
+            let (a, ad) = lp.joint_state();
+            assert_eq!((a, ad), (&fresh.alpha[..], &fresh.alphadot[..]), "t = {t}");
+        };
+        for k in 0..6 {
+            let cmd = GaitCommand {
+                phi_t: 0.1 * k as f64 - 0.2,
+                alpha_w: 0.2 + 0.1 * k as f64,
+            };
+            lp.begin(cmd, 0.1).unwrap();
+            check(&mut lp);
+            lp.run(0.05).unwrap();
+            check(&mut lp);
+            lp.snap_time(lp.time() + 1e-3);
+            check(&mut lp);
+            lp.run(0.01).unwrap();
+            let t = lp.time();
+            lp.snap_time(t * (1.0 + f64::EPSILON));
+            let (a, _) = lp.joint_state();
+            let a0 = a.to_vec();
+            lp.snap_time(t);
+            let (a, _) = lp.joint_state();
+            assert!(a0.iter().zip(a).all(|(x, y)| (x - y).abs() < 1e-12));
+            lp.run(0.05).unwrap();
+            check(&mut lp);
+        }
+        lp.restart(0.0, [0.0, 0.0], 0.3).unwrap();
+        check(&mut lp);
     }
 }
