@@ -7,6 +7,12 @@ use crate::error::{Error, Result};
 
 /// Smallest time between two knots of a gait table (s).
 pub const MIN_INTERVAL: f64 = 1e-6;
+/// Longest period of a gait table (s): 11.6 days. Beyond it the spline's cubic
+/// terms overflow (a 1e300 s period), and no beat is that slow.
+pub const MAX_PERIOD: f64 = 1e6;
+/// Largest joint angle of a gait table (rad), 159 turns: a plausibility bound
+/// (1e19 rad overflows the spline's derivatives); no joint turns that far.
+pub const MAX_ANGLE: f64 = 1e3;
 
 /// An arbitrary periodic gait: joint angles (rad) sampled over one period,
 /// interpolated by a periodic cubic spline (C2 across the period boundary), so
@@ -36,8 +42,9 @@ impl GaitTable {
     /// Errors ([`Error::InvalidInput`], fields `gait.times`, `gait.angles`,
     /// `gait.period`): fewer than 3 rows, non-finite or non-increasing times,
     /// zero joints, wrong number of values, non-finite angles, a non-positive
-    /// or non-finite period, a period not longer than the time span, or knots
-    /// closer than [`MIN_INTERVAL`].
+    /// or non-finite period, a period not longer than the time span, knots
+    /// closer than [`MIN_INTERVAL`], a period over [`MAX_PERIOD`] or an angle
+    /// beyond [`MAX_ANGLE`].
     pub fn new(
         times: &[f64],
         angles_row_major: &[f64],
@@ -85,11 +92,14 @@ impl GaitTable {
                 ),
             ));
         }
-        if let Some(i) = angles_row_major.iter().position(|a| !a.is_finite()) {
+        if let Some(i) = angles_row_major
+            .iter()
+            .position(|a| !(a.is_finite() && a.abs() <= MAX_ANGLE))
+        {
             return Err(Error::input(
                 "gait.angles",
                 format!(
-                    "angles must be finite, got {} at row {}, column {}",
+                    "angles must be finite and within +-{MAX_ANGLE} rad, got {} at row {}, column {}",
                     angles_row_major[i],
                     i / n_joints,
                     i % n_joints
@@ -118,6 +128,15 @@ impl GaitTable {
             }
             None => span + (times[n - 1] - times[n - 2]),
         };
+        if period > MAX_PERIOD {
+            return Err(Error::input(
+                "gait.period",
+                format!(
+                    "must be at most {MAX_PERIOD} s (the samples' span sets it when not given), \
+                     got {period}"
+                ),
+            ));
+        }
 
         let mut knots = Vec::with_capacity(n + 1);
         knots.extend_from_slice(times);
@@ -355,6 +374,21 @@ mod tests {
             "gait.period"
         );
         assert!(GaitTable::new(&t3, &a3, 1, Some(1.2)).is_ok());
+        // Past the plausibility bounds the spline overflows (found by proptest:
+        // angles of 1e19 rad over a 1e300 s period): refused, named.
+        assert_eq!(
+            field_of(GaitTable::new(&t3, &a3, 1, Some(1e300))),
+            "gait.period"
+        );
+        assert_eq!(
+            field_of(GaitTable::new(&[0.0, 1e300, 2e300], &a3, 1, None)),
+            "gait.period"
+        );
+        assert_eq!(
+            field_of(GaitTable::new(&t3, &[0.0, 1e19, 0.2], 1, None)),
+            "gait.angles"
+        );
+        assert!(GaitTable::new(&t3, &[0.0, MAX_ANGLE, 0.2], 1, Some(MAX_PERIOD)).is_ok());
         // The width message says expected vs got columns.
         match GaitTable::new(&t3, &[0.0; 6], 1, None) {
             Err(Error::InvalidInput { reason, .. }) => {
