@@ -236,11 +236,12 @@ def test_cvs_refuses_negative_pressure_states_and_endless_steps() -> None:
 
 
 def test_gait_period_of_two_million_seconds_is_refused() -> None:
+    # Refused where the table is built (a gait period is at most 1e6 s; it used to be built
+    # and refused by the swim's step-size floor).
     r = Robot("purcell")
     t = np.linspace(0, 2e6, 8, endpoint=False)
-    g = r.gait(t, 0.3 * np.sin(2 * np.pi * np.outer(t / 2e6, [1, 1]) + [0, 1]))
-    with raises_named("dt", "floor"):
-        r.swim(g)
+    with raises_named("gait.period", "at most 1000000 s"):
+        r.gait(t, 0.3 * np.sin(2 * np.pi * np.outer(t / 2e6, [1, 1]) + [0, 1]))
 
 
 # -- 7. misleading messages --------------------------------------------------------------

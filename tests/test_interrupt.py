@@ -54,7 +54,10 @@ def test_sigint_stops_a_long_call_within_a_second(case: str) -> None:
     setup, long_call, short_call = CASES[case]
     script = textwrap.dedent(
         f"""
-        import sys, time
+        import signal, sys, time
+        # A child of a background job inherits SIGINT ignored, and Python then installs no
+        # KeyboardInterrupt handler: install it, so the test does not depend on its launcher.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         {setup.replace(chr(10), chr(10) + "        ")}
         print("ready", flush=True)
         t0 = time.monotonic()
