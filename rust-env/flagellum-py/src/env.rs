@@ -102,32 +102,71 @@ fn reduce<'py, S: Saved>(obj: &Bound<'py, PyAny>, inner: &S) -> PyResult<Bound<'
     PyTuple::new(py, [rebuild.into_any(), args.into_any()])
 }
 
-/// A single-environment pyclass `$py` (Python name `$name`) over `$env`: the
-/// dimensions, `link_poses`, `step` (the GIL released, fresh arrays back),
-/// the snapshot methods, copying, and the task's `$extra` methods (its
-/// constructor and `reset` among them).
-macro_rules! env_class {
-    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, { $($extra:tt)* }) => {
+/// A pyclass `$py` (Python name `$name`) wrapping `$inner` (an environment
+/// or a batch): the dimensions, the snapshot methods (`get_state`,
+/// `set_state`, `from_state`, pickling through `__reduce__`) and the
+/// `$methods` of [`env_class!`] or [`batch_class!`]. One macro so every class
+/// saves, restores and pickles the same way (`#[pymethods]` takes no macro
+/// call inside, so the methods come in as tokens).
+macro_rules! native_class {
+    ($(#[$doc:meta])* $py:ident, $name:literal, $inner:ty, { $($methods:tt)* }) => {
         $(#[$doc])*
         #[pyclass(name = $name, module = "flagellum._core")]
         pub struct $py {
-            inner: $env,
+            inner: $inner,
         }
 
         #[pymethods]
         impl $py {
-            /// Observation values.
+            /// Observation values (per environment).
             #[getter]
             fn obs_dim(&self) -> usize {
                 self.inner.obs_dim()
             }
 
-            /// Action values.
+            /// Action values (per environment).
             #[getter]
             fn action_dim(&self) -> usize {
                 self.inner.action_dim()
             }
 
+            /// The whole state as bytes (config, robot, integrator, episode and the
+            /// random generator of every environment; a batch's pending autoresets and
+            /// thread count): `set_state` or `from_state` continue from it bit for bit.
+            fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+                get_state(py, &self.inner)
+            }
+
+            /// Restores `get_state`'s bytes, which must come from an object of the same
+            /// config (and, for a batch, size); ValueError naming `state` otherwise, and
+            /// nothing changes then.
+            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+                self.inner.restore(state).py()
+            }
+
+            /// A new object from `get_state`'s bytes (a batch's thread pool started anew).
+            #[classmethod]
+            fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
+                Ok(Self { inner: <$inner>::load(state).py()? })
+            }
+
+            /// Pickling: rebuilt by `from_state` from the saved state.
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                reduce(slf.as_any(), &slf.borrow().inner)
+            }
+
+            $($methods)*
+        }
+    };
+}
+
+/// A single-environment pyclass `$py` (Python name `$name`) over `$env`
+/// ([`native_class!`] plus `link_poses`, `step` with the GIL released and
+/// fresh arrays back, copying, and the task's `$extra` methods: its
+/// constructor and `reset` among them).
+macro_rules! env_class {
+    ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, { $($extra:tt)* }) => {
+        native_class!($(#[$doc])* $py, $name, $env, {
             /// Every link's (theta, x, y) (rad, m), shape (N, 3), index 0 the tail tip.
             fn link_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 poses_array(py, &self.inner.link_poses().py()?)
@@ -156,29 +195,6 @@ macro_rules! env_class {
                 ))
             }
 
-            /// The whole state as bytes (config, robot, integrator, episode and the
-            /// random generator): `set_state` or `from_state` continue from it bit for bit.
-            fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-                get_state(py, &self.inner)
-            }
-
-            /// Restores `get_state`'s bytes, which must come from an environment of the
-            /// same config (ValueError naming `state` otherwise; nothing changes then).
-            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
-                self.inner.restore(state).py()
-            }
-
-            /// A new environment from `get_state`'s bytes.
-            #[classmethod]
-            fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
-                Ok(Self { inner: <$env>::load(state).py()? })
-            }
-
-            /// Pickling: rebuilt by `from_state` from the saved state.
-            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-                reduce(slf.as_any(), &slf.borrow().inner)
-            }
-
             /// An independent copy, state and random generator included.
             fn __copy__(&self) -> Self {
                 Self {
@@ -192,7 +208,7 @@ macro_rules! env_class {
             }
 
             $($extra)*
-        }
+        });
     };
 }
 
@@ -322,20 +338,14 @@ fn batch_env<E: BatchTask>(batch: &BatchEnv<E>, i: usize) -> PyResult<&E> {
         .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))
 }
 
-/// A native batch pyclass `$py` (Python name `$name`) over `BatchEnv<$env>`:
-/// a constructor from the JSON text of the task's config (`$build` turns it
-/// into one environment), the dimensions, `reset` and `step` writing into
-/// the caller's buffers with the GIL released, and the task's `$extra` methods.
+/// A native batch pyclass `$py` (Python name `$name`) over `BatchEnv<$env>`
+/// ([`native_class!`] plus a constructor from the JSON text of the task's
+/// config, `$build` turning it into one environment, `reset` and `step`
+/// writing into the caller's buffers with the GIL released, and the task's
+/// `$extra` methods).
 macro_rules! batch_class {
     ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, $task:literal, $build:expr, { $($extra:tt)* }) => {
-        $(#[$doc])*
-        #[pyclass(name = $name, module = "flagellum._core")]
-        pub struct $py {
-            inner: BatchEnv<$env>,
-        }
-
-        #[pymethods]
-        impl $py {
+        native_class!($(#[$doc])* $py, $name, BatchEnv<$env>, {
             /// `num_envs` environments of one config (JSON text; `task` picks the
             /// defaults where a class serves two) on `threads` threads; `autoreset`
             /// is "next_step" or "same_step".
@@ -358,18 +368,6 @@ macro_rules! batch_class {
             #[getter]
             fn num_envs(&self) -> usize {
                 self.inner.num_envs()
-            }
-
-            /// Observation values per environment.
-            #[getter]
-            fn obs_dim(&self) -> usize {
-                self.inner.obs_dim()
-            }
-
-            /// Action values per environment.
-            #[getter]
-            fn action_dim(&self) -> usize {
-                self.inner.action_dim()
             }
 
             /// Info values per environment (columns of the info buffers).
@@ -420,31 +418,8 @@ macro_rules! batch_class {
                 self.inner.min_chunk()
             }
 
-            /// Every environment's whole state, the pending autoresets and the thread
-            /// count as bytes: `set_state` or `from_state` continue from it bit for bit.
-            fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-                get_state(py, &self.inner)
-            }
-
-            /// Restores `get_state`'s bytes, which must come from a batch of as many
-            /// environments of the same config (ValueError naming `state` otherwise).
-            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
-                self.inner.restore(state).py()
-            }
-
-            /// A new batch from `get_state`'s bytes (its thread pool started anew).
-            #[classmethod]
-            fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
-                Ok(Self { inner: BatchEnv::<$env>::load(state).py()? })
-            }
-
-            /// Pickling: rebuilt by `from_state` from the saved state.
-            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-                reduce(slf.as_any(), &slf.borrow().inner)
-            }
-
             $($extra)*
-        }
+        });
     };
 }
 
