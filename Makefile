@@ -3,8 +3,8 @@
 #                 following on the thesis path, a settled heart beat, a short RL-vs-LOS
 #                 benchmark table, env throughput
 #   make test   - lint, Rust tests (unit + physics invariants) and Python tests
-#   make test-thesis - the torque-driven thesis path (docs/guidance.md section 4, ~6 min of
-#                 CPU; bounded by a 30 min timeout), outside `make test`; .ci/run runs both
+#   make test-thesis - the torque-driven thesis path (docs/guidance.md section 4, 43 s to
+#                 6 min by the machine's speed and load; bounded by a 30 min timeout), outside `make test`; .ci/run runs both
 #   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
 #   make bench  - criterion benchmarks of the physics step and the env step
 #   make soak   - reliability soak (SOAK_MINUTES, default 1): random and extreme actions on
