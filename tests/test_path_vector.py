@@ -229,6 +229,43 @@ def test_sb3_adapter_terminal_observation_and_time_limit_flag():
 
 
 @pytest.mark.torch
+def test_sb3_adapter_final_infos_equal_the_full_ones_where_episodes_end():
+    # infos="final" (what training uses) builds only finished envs' dicts: on the same
+    # seeds and actions they equal "all" mode's, and every other env gets an empty dict.
+    pytest.importorskip("stable_baselines3")
+    from flagellum.envs.sb3 import PathFollowingSB3VecEnv
+
+    acts = np.random.default_rng(3).uniform(-1, 1, (7, 3, A)).astype(np.float32)
+    runs = {}
+    for mode in ("all", "final"):
+        venv = PathFollowingSB3VecEnv(num_envs=3, max_episode_steps=3, threads=2, infos=mode)
+        venv.seed(11)
+        venv.reset()
+        runs[mode] = [venv.step(a) for a in acts]
+        runs[mode + "_reset_infos"] = [dict(i) for i in venv.reset_infos]
+    ended = 0
+    for (o1, r1, d1, i1), (o2, r2, d2, i2) in zip(runs["all"], runs["final"], strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for k in range(3):
+            if d1[k]:
+                ended += 1
+                assert i2[k].keys() == i1[k].keys()
+                np.testing.assert_array_equal(
+                    i2[k]["terminal_observation"], i1[k]["terminal_observation"]
+                )
+                assert {x: v for x, v in i2[k].items() if x != "terminal_observation"} == {
+                    x: v for x, v in i1[k].items() if x != "terminal_observation"
+                }
+            else:
+                assert i2[k] == {} and "x_position" in i1[k]
+    assert ended == 6  # every env ended twice (3-decision limit, 7 steps)
+    assert runs["all_reset_infos"] == runs["final_reset_infos"]
+    with pytest.raises(ValueError, match="`infos`"):
+        PathFollowingSB3VecEnv(num_envs=1, infos="some")
+
+
 def test_two_ppo_iterations_through_the_sb3_adapter():
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO

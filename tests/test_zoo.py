@@ -58,3 +58,35 @@ def test_rl_zoo3_trains_ppo_on_vessel_navigation_with_our_conf_file(tmp_path):
     assert used["policy_kwargs"] == {"net_arch": [64, 64]}
     monitor = list(run.rglob("*.monitor.csv"))
     assert monitor and VESSEL_ID in monitor[0].read_text().splitlines()[0]
+
+
+@pytest.mark.torch
+def test_zoo_on_the_native_batch_trains_and_logs_one_monitor(tmp_path):
+    # flagellum.agents.zoo: the zoo's n_envs envs are one native batch, so the run holds a
+    # single VecMonitor file (not one Monitor file per env, as with DummyVecEnv) whose
+    # columns carry the path task's success.
+    pytest.importorskip("rl_zoo3")
+    cmd = [
+        sys.executable, "-m", "flagellum.agents.zoo",
+        "--algo", "ppo",
+        "--env", VESSEL_ID,
+        "--conf-file", str(CONF),
+        "--log-folder", str(tmp_path),
+        "--seed", "3",
+        "-n", "96",
+        "--eval-freq", "-1",
+        "--env-kwargs", "max_episode_steps:8",
+        "-params", "n_envs:4", "n_steps:16", "batch_size:32", "n_epochs:1",
+    ]  # fmt: skip
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    (run,) = list((tmp_path / "ppo").glob("*_1"))
+    assert list(run.glob("*.zip"))
+    monitors = sorted(p.name for p in run.rglob("*monitor.csv"))
+    assert monitors == ["monitor.csv"], monitors
+    lines = (run / "monitor.csv").read_text().splitlines()
+    assert VESSEL_ID in lines[0] and lines[1].split(",")[:4] == ["r", "l", "t", "is_success"]
+    # 96 decisions round up to two whole rollouts of 4 envs x 16 = 128 decisions: 32 per env,
+    # four 8-decision episodes each.
+    rows = [r.split(",") for r in lines[2:]]
+    assert len(rows) == 16 and all(int(r[1]) == 8 for r in rows)

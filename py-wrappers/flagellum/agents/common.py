@@ -7,7 +7,9 @@ whose env it trains on, with ``[env_kwargs]`` laid over it), the algorithm
 evaluation seeds), ``checkpoint_every``, ``eval_every`` / ``eval_episodes`` /
 ``eval_seed`` (the ``EvalCallback`` that keeps the best model, on training seeds),
 ``vec_normalize`` (false, true or a table of ``VecNormalize`` options),
-``tensorboard`` (default true) and ``[[curriculum]]`` stages (each ``timesteps`` and an
+``tensorboard`` (default true), ``[threads]`` (``env`` and ``torch``: the thread policy of
+:mod:`flagellum.threads`, default ``env`` = the usable cores, ``torch`` = 1) and
+``[[curriculum]]`` stages (each ``timesteps`` and an
 ``[curriculum.env_kwargs]`` table laid over ``env_kwargs``: trained in order before the rest
 of ``total_timesteps`` runs on the config's own env, e.g. a rising ``vessel.flow_scale``).
 Every field is checked on load; a bad one raises
@@ -59,6 +61,7 @@ _FIELDS = {
     "eval_seed",
     "vec_normalize",
     "tensorboard",
+    "threads",
     "curriculum",
 }
 # Keyword arguments the trainer sets itself, not allowed in [hyperparams].
@@ -90,6 +93,7 @@ class AgentConfig:
     eval_seed: int = 9_000
     vec_normalize: dict[str, Any] | None = None
     tensorboard: bool = True
+    threads: dict[str, int] = field(default_factory=dict)
     curriculum: list[dict[str, Any]] = field(default_factory=list)
 
     def stages(self) -> list[tuple[int, AgentConfig]]:
@@ -237,6 +241,14 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
     tb = raw.get("tensorboard", True)
     if not isinstance(tb, bool):
         raise _err("tensorboard", f"must be true or false, got {tb!r}")
+    threads = _table(raw, "threads")
+    if "threads" in env_kwargs:
+        raise _err("env_kwargs.threads", "the batch's threads are set in [threads] (env = N)")
+    for key, v in threads.items():
+        if key not in ("env", "torch"):
+            raise _err(f"threads.{key}", "unknown (allowed: env, torch)")
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise _err(f"threads.{key}", f"must be an integer >= 1, got {v!r}")
     cur = raw.get("curriculum", [])
     if not isinstance(cur, list) or not all(isinstance(c, dict) for c in cur):
         raise _err("curriculum", "must be an array of tables ([[curriculum]])")
@@ -266,6 +278,7 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
         eval_seed=_int(raw, "eval_seed", 0, default=9_000),
         vec_normalize=vec_norm,
         tensorboard=tb,
+        threads=threads,
         curriculum=stages,
     )
     if stages and sum(c["timesteps"] for c in stages) >= cfg.total_timesteps:
@@ -329,10 +342,24 @@ def make_single_env(cfg: AgentConfig, **extra: Any) -> Any:
         raise _named(e) from None
 
 
-def make_native_vec(cfg: AgentConfig, num_envs: int | None = None) -> Any:
+def thread_policy(cfg: AgentConfig, cores: int | None = None) -> Any:
+    """The :class:`flagellum.threads.ThreadPolicy` of a config on this machine (its
+    ``[threads]`` table, the default rule for what it leaves unset)."""
+    from ..threads import resolve
+
+    return resolve(
+        env=cfg.threads.get("env"), torch=cfg.threads.get("torch"), cores=cores, num_envs=cfg.n_envs
+    )
+
+
+def make_native_vec(
+    cfg: AgentConfig, num_envs: int | None = None, threads: int | None = None, infos: str = "final"
+) -> Any:
     """The task's native batch through its SB3 adapter (``SwimSB3VecEnv``,
-    ``PathFollowingSB3VecEnv``, ``VesselNavigationSB3VecEnv``), with ``spec`` set to the
-    registered env's so monitors and loggers name the real env id."""
+    ``PathFollowingSB3VecEnv``, ``VesselNavigationSB3VecEnv``) on ``threads`` workers
+    (default: the config's thread policy), with ``spec`` set to the registered env's so
+    monitors and loggers name the real env id. ``infos="final"``: info dicts only for the
+    envs whose episode ended (all that training and model selection read)."""
     import gymnasium as gym
 
     import flagellum.envs  # noqa: F401
@@ -343,8 +370,12 @@ def make_native_vec(cfg: AgentConfig, num_envs: int | None = None) -> Any:
         PATH_ID: sb3.PathFollowingSB3VecEnv,
         VESSEL_ID: sb3.VesselNavigationSB3VecEnv,
     }[cfg.env_id]
+    if threads is None:
+        threads = thread_policy(cfg).env
     try:
-        venv = adapter(num_envs=num_envs or cfg.n_envs, **cfg.env_kwargs)
+        venv = adapter(
+            num_envs=num_envs or cfg.n_envs, threads=threads, infos=infos, **cfg.env_kwargs
+        )
     except (TypeError, ValueError) as e:
         raise _named(e) from None
     venv.spec = gym.spec(cfg.env_id)
@@ -372,13 +403,15 @@ def success_wrapper(venv: Any) -> Any:
     return VecSuccessInfo(venv)
 
 
-def make_vec_env(cfg: AgentConfig, monitor_file: str | Path | None = None) -> Any:
+def make_vec_env(
+    cfg: AgentConfig, monitor_file: str | Path | None = None, threads: int | None = None
+) -> Any:
     """The training VecEnv: the native batch (:func:`make_native_vec`), seeded with ``seed``
     (env i gets seed + i), ``is_success`` in its infos (path tasks), wrapped in
     ``VecMonitor`` (CSV at ``monitor_file``, header naming the env id)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    venv = make_native_vec(cfg)
+    venv = make_native_vec(cfg, threads=threads)
     venv.seed(cfg.seed)
     info_keywords: tuple[str, ...] = ()
     if cfg.env_id in PATH_TASKS:

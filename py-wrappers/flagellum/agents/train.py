@@ -5,7 +5,8 @@ Writes under ``--out`` (default ``runs/<config name>``, git-ignored):
 
 * ``config.toml``: the resolved config of what ran (after ``--timesteps``, ``--seed``,
   a suite's env keywords), loadable by ``flagellum evaluate``; ``run.json``: the command,
-  the source config, versions, steps done and wall time;
+  the source config, versions, steps done, wall time and decisions per second, and the
+  thread policy (:mod:`flagellum.threads`) with the thread counts in force during training;
 * ``monitor.csv`` (one row per finished episode: return, length, wall time, success),
   whose header names the env id;
 * ``tb/`` (TensorBoard, on by default: ``rollout/ep_rew_mean``, ``rollout/success_rate``,
@@ -36,19 +37,20 @@ from .common import (
     make_native_vec,
     make_vec_env,
     success_wrapper,
+    thread_policy,
     to_toml,
 )
 
 
-def _eval_callback(cfg: AgentConfig, out: Path, train_env: Any) -> Any:
-    """An ``EvalCallback`` on the native batch, reseeded to the same training seeds
-    (``eval_seed + i``) before every evaluation, so the best model is picked on the same
-    episodes each time."""
+def _eval_callback(cfg: AgentConfig, out: Path, train_env: Any, threads: int) -> Any:
+    """An ``EvalCallback`` on the native batch of ``eval_episodes`` envs, reseeded to the
+    same training seeds before every evaluation, so the best model is picked on the same
+    episodes each time: env i runs exactly one episode, on seed ``eval_seed + i``."""
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    n = min(cfg.eval_episodes, 8)
-    eval_env = make_native_vec(cfg, num_envs=n)
+    n = cfg.eval_episodes
+    eval_env = make_native_vec(cfg, num_envs=n, threads=threads)
     if cfg.env_id in PATH_TASKS:
         eval_env = success_wrapper(eval_env)
     eval_env = VecMonitor(eval_env)  # wrapped like the training env (VecNormalize syncs by layer)
@@ -112,6 +114,8 @@ def train(
         + to_toml(cfg.to_dict())
         + "\n"
     )
+    policy = thread_policy(cfg).apply()
+    threads_seen = threads_callback(policy.env)
     t0 = time.time()
     cls = algorithm_class(cfg.algorithm)
     tb = None
@@ -129,7 +133,7 @@ def train(
     for i, (n, stage) in enumerate(stages):
         last = i == len(stages) - 1
         monitor = out / ("monitor.csv" if last else f"stage{i}.monitor.csv")
-        new = make_vec_env(stage, monitor)
+        new = make_vec_env(stage, monitor, threads=policy.env)
         if cfg.vec_normalize is not None:
             opts = dict(cfg.vec_normalize)
             opts.setdefault("gamma", cfg.hyperparams.get("gamma", 0.99))
@@ -157,7 +161,7 @@ def train(
                 raise
         else:
             model.set_env(venv)
-        callbacks: list[Any] = []
+        callbacks: list[Any] = [threads_seen]
         if cfg.checkpoint_every > 0:
             callbacks.append(
                 CheckpointCallback(
@@ -171,11 +175,11 @@ def train(
             # Model selection on the config's own env (the last stage), training seeds; one
             # callback over every stage so the best model is the best of the whole run.
             if evaluator is None:
-                evaluator = _eval_callback(stages[-1][1], out, venv)
+                evaluator = _eval_callback(stages[-1][1], out, venv, policy.env)
             callbacks.append(evaluator)
         model.learn(
             n,
-            callback=callbacks or None,
+            callback=callbacks,
             progress_bar=progress_bar,
             tb_log_name="run",
             reset_num_timesteps=i == 0,
@@ -186,11 +190,51 @@ def train(
     if isinstance(venv, VecNormalize):
         venv.save(str(out / "vecnormalize.pkl"))
     venv.close()
-    _write_run_json(out, cfg, model.num_timesteps, time.time() - t0)
+    threads = {"policy": policy.as_dict(), "in_force": threads_seen.seen}
+    _write_run_json(out, cfg, model.num_timesteps, time.time() - t0, threads)
     return path
 
 
-def _write_run_json(out: Path, cfg: AgentConfig, done: int, wall: float) -> None:
+def threads_callback(env_threads: int) -> Any:
+    """An SB3 callback that records the thread counts in force
+    (:func:`flagellum.threads.in_force`) at the start of training and at the end of every
+    rollout, i.e. after the batch stepped and right before the updates; its ``seen`` keeps
+    the largest count of each entry (what ``run.json`` reports and the tests check)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from ..threads import in_force
+
+    class ThreadsInForce(BaseCallback):
+        """Records the thread counts in force during ``learn()``."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.seen: dict[str, Any] = {}
+
+        def _record(self) -> None:
+            for k, v in in_force(env_threads).items():
+                if isinstance(v, dict):
+                    d = self.seen.setdefault(k, {})
+                    for kk, vv in v.items():
+                        d[kk] = max(d.get(kk, vv), vv) if isinstance(vv, int) else vv
+                else:
+                    self.seen[k] = max(self.seen.get(k, v), v)
+
+        def _on_training_start(self) -> None:
+            self._record()
+
+        def _on_rollout_end(self) -> None:
+            self._record()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return ThreadsInForce()
+
+
+def _write_run_json(
+    out: Path, cfg: AgentConfig, done: int, wall: float, threads: dict[str, Any]
+) -> None:
     import gymnasium
     import stable_baselines3
     import torch
@@ -203,6 +247,8 @@ def _write_run_json(out: Path, cfg: AgentConfig, done: int, wall: float) -> None
         "timesteps_requested": cfg.total_timesteps,
         "timesteps_done": int(done),
         "wall_time_s": round(wall, 1),
+        "decisions_per_s": round(done / wall, 1) if wall > 0 else None,
+        "threads": threads,
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "versions": {
             "python": platform.python_version(),

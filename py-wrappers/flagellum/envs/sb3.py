@@ -11,6 +11,11 @@ it; rewards are float32, ``dones`` bool.
 :class:`EnvView` (its own link poses, and for the path tasks its waypoints; attributes set
 with ``set_attr`` are kept per env), which falls back to the attributes every env of the
 batch shares (spaces, ``config``, ``render_mode``).
+
+Threads: ``threads`` (the batch's workers) defaults to the usable cores; building an adapter lowers torch's intra-op threads, if torch is loaded, to what
+leaves the batch's workers their cores (:func:`flagellum.threads.fit_torch_to`: one
+thread on a 2-core machine), because torch's spinning OpenMP workers and the batch's
+rayon workers on the same cores slow training by up to ten times (docs/agents.md).
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from .. import _core
 from ..config import ConfigLike
+from ..threads import fit_torch_to
 from ._config import path_config, swim_config
 from ._state import BatchSnapshot
 from .path import info_dict as path_info
@@ -73,10 +79,21 @@ class PathEnvView(EnvView):
         return float(self._owner._batch.native.body_length)
 
 
+#: What ``step_wait`` puts in the infos: every env's info dict, or only finished envs'.
+INFO_MODES = ("all", "final")
+
+
 class NativeSB3VecEnv(BatchSnapshot, VecEnv):
     """A native batch (same-step autoreset) seen by SB3 as a ``VecEnv``; the layer the
     tasks' adapters share. ``info_dict(values)`` turns one env's native info row into
     the single env's ``info`` dict.
+
+    ``infos="all"`` (default) builds every env's info dict every step; ``infos="final"``
+    builds only those of the envs whose episode ended in the step (with
+    ``terminal_observation`` and ``TimeLimit.truncated``) and leaves an empty dict for the
+    others: all that SB3's algorithms, ``VecMonitor``, ``EvalCallback`` and
+    ``evaluate_policy`` read, at a fraction of the cost (``flagellum train`` uses it;
+    building a path task's dict costs about a third of a decision).
     """
 
     _view_class: ClassVar[type[EnvView]] = EnvView
@@ -89,17 +106,17 @@ class NativeSB3VecEnv(BatchSnapshot, VecEnv):
         threads: int | None,
         observation_space: spaces.Box,
         info_dict: Callable[[np.ndarray], dict[str, Any]],
+        infos: str = "all",
     ) -> None:
+        if infos not in INFO_MODES:
+            raise ValueError(f"invalid input `infos`: must be one of {INFO_MODES}, got {infos!r}")
+        self.infos = infos
         self.render_mode = None
         self._views: list[EnvView] = []
         self._info_dict = info_dict
-        self._batch = NativeBatch(
-            native,
-            config_json,
-            num_envs,
-            default_threads() if threads is None else threads,
-            "same_step",
-        )
+        threads = default_threads() if threads is None else threads
+        self._batch = NativeBatch(native, config_json, num_envs, threads, "same_step")
+        fit_torch_to(self._batch.threads)
         act_space = spaces.Box(-1.0, 1.0, shape=(self._batch.action_dim,), dtype=np.float32)
         super().__init__(self._batch.num_envs, observation_space, act_space)
         self._views = [self._view_class(self, i) for i in range(self.num_envs)]
@@ -134,16 +151,16 @@ class NativeSB3VecEnv(BatchSnapshot, VecEnv):
         b.step(self._actions)
         self._actions = None
         dones = b.terminated | b.truncated
-        infos: list[dict[str, Any]] = []
-        for i in range(self.num_envs):
-            if b.final_mask[i]:
-                info = self._info_dict(b.final_info[i])
-                info["terminal_observation"] = b.final_obs[i].copy()
-                info["TimeLimit.truncated"] = bool(b.truncated[i] and not b.terminated[i])
-                self.reset_infos[i] = self._info_dict(b.info[i])
-            else:
-                info = self._info_dict(b.info[i])
-            infos.append(info)
+        if self.infos == "all":
+            infos = [self._info_dict(row) for row in b.info]
+        else:
+            infos = [{} for _ in range(self.num_envs)]
+        for i in np.flatnonzero(b.final_mask):
+            info = self._info_dict(b.final_info[i])
+            info["terminal_observation"] = b.final_obs[i].copy()
+            info["TimeLimit.truncated"] = bool(b.truncated[i] and not b.terminated[i])
+            self.reset_infos[i] = infos[i] if self.infos == "all" else self._info_dict(b.info[i])
+            infos[i] = info
         return b.obs.copy(), b.reward.astype(np.float32), dones, infos
 
     def _python_state(self) -> dict[str, Any]:
@@ -194,7 +211,7 @@ class SwimSB3VecEnv(NativeSB3VecEnv):
     """M ``Swim`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
 
     Takes the keyword arguments of :class:`flagellum.envs.SwimEnv` plus ``num_envs``,
-    ``max_episode_steps`` (default 1000, enforced in Rust) and ``threads``.
+    ``max_episode_steps`` (default 1000, enforced in Rust), ``threads`` and ``infos``.
     """
 
     def __init__(
@@ -205,20 +222,24 @@ class SwimSB3VecEnv(NativeSB3VecEnv):
         model: str | None = None,
         max_episode_steps: int | None = 1000,
         threads: int | None = None,
+        infos: str = "all",
         **task: Any,
     ) -> None:
         task["max_episode_steps"] = int(max_episode_steps or 0)
         config_json, robot_cfg = swim_config(robot, robot_overrides, model, **task)
         self.config = robot_cfg
         obs_space = observation_space(robot_cfg["body"]["n_links"])
-        super().__init__(_core.SwimBatch, config_json, num_envs, threads, obs_space, info_dict)
+        super().__init__(
+            _core.SwimBatch, config_json, num_envs, threads, obs_space, info_dict, infos
+        )
 
 
 class PathFollowingSB3VecEnv(NativeSB3VecEnv):
     """M ``PathFollowing`` robots stepped together in Rust, seen by SB3 as a ``VecEnv``.
 
     Takes the keyword arguments of :class:`flagellum.envs.PathFollowingEnv` plus
-    ``num_envs``, ``max_episode_steps`` (default 600, enforced in Rust) and ``threads``.
+    ``num_envs``, ``max_episode_steps`` (default 600, enforced in Rust), ``threads`` and
+    ``infos`` (:class:`NativeSB3VecEnv`).
     Infos are the single env's (without ``failure_message``).
     """
 
@@ -233,6 +254,7 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
         model: str | None = None,
         max_episode_steps: int | None = 600,
         threads: int | None = None,
+        infos: str = "all",
         **fields: Any,
     ) -> None:
         config_json, robot_cfg = path_config(
@@ -248,6 +270,7 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
             threads,
             obs_space,
             _path_info_dict,
+            infos,
         )
 
 
