@@ -107,7 +107,9 @@ def _torch() -> Any:
 
 def _count(name: str, value: Any, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
-        raise ValueError(f"invalid config field `{name}`: must be an integer in [1, {hi}], got {value!r}")
+        raise ValueError(
+            f"invalid config field `{name}`: must be an integer in [1, {hi}], got {value!r}"
+        )
     return value
 
 

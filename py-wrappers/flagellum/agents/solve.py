@@ -87,7 +87,9 @@ def time_to_solve(
     from stable_baselines3.common.callbacks import BaseCallback
 
     if cfg.env_id not in PATH_TASKS:
-        raise ValueError(f"invalid input `config`: time-to-solve needs a path task, got {cfg.env_id}")
+        raise ValueError(
+            f"invalid input `config`: time-to-solve needs a path task, got {cfg.env_id}"
+        )
     if not 0.0 < target <= 1.0:
         raise ValueError(f"invalid input `target`: must be in (0, 1], got {target}")
     cfg = dataclasses.replace(cfg, seed=seed, tensorboard=False, curriculum=[])

@@ -118,7 +118,9 @@ def _run_train(args: argparse.Namespace) -> int:
     try:
         seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
     except ValueError:
-        raise ValueError(f"invalid input `--seeds`: expected integers, got {args.seeds!r}") from None
+        raise ValueError(
+            f"invalid input `--seeds`: expected integers, got {args.seeds!r}"
+        ) from None
     if not seeds:
         raise ValueError("invalid input `--seeds`: expected at least one seed")
 
