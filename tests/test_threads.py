@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from flagellum import threads
@@ -125,9 +126,9 @@ def test_time_to_solve_stops_after_the_first_evaluation_at_the_target(monkeypatc
     script = iter([0.0, 0.5, 0.95, 1.0, 1.0])
     calls: list[int] = []
 
-    def scripted(model, cfg, episodes, seed, threads):
+    def scripted(model, cfg, episodes, seed, threads, target):
         calls.append(model.num_timesteps)
-        return next(script)
+        return next(script), episodes
 
     monkeypatch.setattr(solve, "success_rate", scripted)
     cfg = common.validate(PATH_CFG)
@@ -139,6 +140,10 @@ def test_time_to_solve_stops_after_the_first_evaluation_at_the_target(monkeypatc
     assert run.wall_s >= run.eval_s >= 0
     unsolved = solve.time_to_solve(cfg, seed=5, target=1.0, eval_every=1_000, max_timesteps=64)
     assert not unsolved.solved and unsolved.decisions == 64 and unsolved.curve == []
+    # The gate: 10-decision episodes never succeed in training, so no evaluation runs.
+    calls.clear()
+    gated = solve.time_to_solve(cfg, 5, 0.9, eval_every=32, max_timesteps=128, gate=0.01)
+    assert calls == [] and not gated.solved and gated.decisions == 128
     with pytest.raises(ValueError, match="`target`"):
         solve.time_to_solve(cfg, seed=5, target=1.5)
 
@@ -147,7 +152,6 @@ def test_time_to_solve_stops_after_the_first_evaluation_at_the_target(monkeypatc
 def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
     pytest.importorskip("torch")
     import gymnasium as gym
-    import numpy as np
 
     import flagellum.envs  # noqa: F401
     from flagellum.agents import common, solve
@@ -155,7 +159,8 @@ def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
 
     cfg = common.validate({**PATH_CFG, "env_kwargs": {"max_episode_steps": 400}})
     seeds = range(9000, 9004)
-    got = solve.success_rate(LOSPolicy(), cfg, len(seeds), seeds.start, threads=1)
+    got, n = solve.success_rate(LOSPolicy(), cfg, len(seeds), seeds.start, threads=1)
+    assert n == len(seeds)
     wins = 0
     for s in seeds:
         env = gym.make("flagellum/PathFollowing-v1", max_episode_steps=400)
@@ -170,3 +175,20 @@ def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
         env.close()
     assert got == wins / len(seeds)
     assert 0 < wins  # LOS finishes most still-water paths (docs/envs.md): not a vacuous match
+    # Staged: target 0.5 of 4 allows 2 failures, so 3 episodes run first; LOS wins some of
+    # them, so all 4 run and the rate is the full one.
+    assert solve.success_rate(LOSPolicy(), cfg, 4, 9000, 1, target=0.5) == (got, 4)
+
+
+@pytest.mark.torch
+def test_success_rate_rejects_early_and_exactly_when_the_first_episodes_all_fail():
+    pytest.importorskip("torch")
+    from flagellum.agents import common, solve
+    from flagellum.agents.policies import RandomPolicy
+
+    # 10-decision episodes cannot reach a waypoint: every episode fails. Target 0.9 of 16
+    # allows 1 failure, so 2 episodes are run, both fail, and the other 14 are skipped.
+    cfg = common.validate(PATH_CFG)
+    pol = RandomPolicy(2)  # the waveform mode: (alpha_w, phi_t)
+    assert solve.success_rate(pol, cfg, 16, 9000, 1, target=0.9) == (0.0, 2)
+    assert solve.success_rate(pol, cfg, 16, 9000, 1) == (0.0, 16)

@@ -6,8 +6,9 @@ policy's success on the config's model-selection episodes (training seeds
 ``eval_seed .. eval_seed + eval_episodes - 1``, never evaluation seeds) first reaches the
 target (default 90 %). Each evaluation runs after a whole rollout and its update, every
 ``eval_every`` decisions; its wall time counts in the time to solve (it is part of what a
-user waits for) and is also reported apart. The machine's cores, load and the thread
-policy in force are printed with the figures.
+user waits for) and is also reported apart; an evaluation stops early, exactly, once its
+first episodes have failed more than the target allows (:func:`success_rate`). The
+machine's cores, load and the thread policy in force are printed with the figures.
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ from .train import threads_callback
 class SolveRun:
     """One training seed's run: ``solved`` at ``decisions`` after ``wall_s`` seconds (of
     which ``eval_s`` evaluating), or not solved within the budget; ``curve`` holds
-    (decisions, wall s, success) at every evaluation."""
+    (decisions, wall s, success) at every evaluation, ``train_curve`` (decisions, wall s,
+    success of the last 100 training episodes) at the end of every rollout."""
 
     seed: int
     solved: bool
@@ -45,6 +47,7 @@ class SolveRun:
     wall_s: float
     eval_s: float
     curve: list[tuple[int, float, float]] = field(default_factory=list)
+    train_curve: list[tuple[int, float, float]] = field(default_factory=list)
 
     @property
     def train_decisions_per_s(self) -> float:
@@ -53,14 +56,41 @@ class SolveRun:
         return self.decisions / busy if busy > 0 else float("nan")
 
 
-def success_rate(model: Any, cfg: AgentConfig, episodes: int, seed: int, threads: int) -> float:
-    """Deterministic success of ``model`` over ``episodes`` episodes, env i on seed
-    ``seed + i`` of the config's own env (one episode each, all stepped in one batch)."""
-    venv = make_native_vec(cfg, num_envs=episodes, threads=threads)
-    venv.seed(seed)
+def success_rate(
+    model: Any,
+    cfg: AgentConfig,
+    episodes: int,
+    seed: int,
+    threads: int,
+    target: float | None = None,
+) -> tuple[float, int]:
+    """Deterministic success of ``model`` over ``episodes`` episodes, episode i on seed
+    ``seed + i`` of the config's own env (one episode each, stepped in one batch); returns
+    (success rate, episodes run).
+
+    With a ``target``, the episodes run in two batches: the first ``f + 1``, where ``f`` is
+    the most failures the target allows (``floor(episodes (1 - target))``), then the rest.
+    When the first batch fails entirely, the target is out of reach whatever the others do,
+    so they are not run (an exact early rejection: a policy that fails its episodes at the
+    time limit costs ``f + 1`` episodes, not ``episodes``)."""
+    first = episodes
+    if target is not None:
+        first = min(episodes, int(np.floor(episodes * (1.0 - target) + 1e-9)) + 1)
+    wins = _episodes(model, cfg, range(seed, seed + first), threads)
+    if first < episodes and wins > 0:
+        wins += _episodes(model, cfg, range(seed + first, seed + episodes), threads)
+        first = episodes
+    return wins / first, first
+
+
+def _episodes(model: Any, cfg: AgentConfig, seeds: range, threads: int) -> int:
+    """Successes of one deterministic episode per seed, stepped in one batch."""
+    n = len(seeds)
+    venv = make_native_vec(cfg, num_envs=n, threads=min(threads, n))
+    venv.seed(seeds.start)
     obs = venv.reset()
-    done = np.zeros(episodes, dtype=bool)
-    success = np.zeros(episodes, dtype=bool)
+    done = np.zeros(n, dtype=bool)
+    success = np.zeros(n, dtype=bool)
     while not done.all():
         action, _ = model.predict(obs, deterministic=True)
         obs, _, dones, infos = venv.step(action)
@@ -68,7 +98,7 @@ def success_rate(model: Any, cfg: AgentConfig, episodes: int, seed: int, threads
             done[i] = True
             success[i] = bool(infos[i].get("success", False))
     venv.close()
-    return float(success.mean())
+    return int(success.sum())
 
 
 def time_to_solve(
@@ -78,12 +108,18 @@ def time_to_solve(
     eval_every: int | None = None,
     max_timesteps: int | None = None,
     progress: Callable[[SolveRun], None] | None = None,
+    gate: float = 0.0,
 ) -> SolveRun:
     """Trains ``cfg`` with training seed ``seed`` until the success on its model-selection
     episodes reaches ``target``, evaluating every ``eval_every`` decisions (default the
     config's ``eval_every``, else one rollout) and at most ``max_timesteps`` decisions
     (default the config's ``total_timesteps``). ``progress`` is called after each
-    evaluation."""
+    evaluation.
+
+    ``gate`` skips an evaluation while the success of the last 100 training episodes
+    (stochastic actions; SB3's ``ep_success_buffer``) is below it: a policy that fails its
+    training episodes is not worth 16 deterministic episodes run to the time limit. The
+    skipped evaluation is tried again at the next rollout. 0 evaluates every time."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     if cfg.env_id not in PATH_TASKS:
@@ -110,14 +146,25 @@ def time_to_solve(
         def _on_step(self) -> bool:
             return not run.solved  # False ends learn() at once
 
+        def _on_rollout_end(self) -> None:
+            buf = self.model.ep_success_buffer
+            rate = sum(buf) / len(buf) if buf else 0.0
+            wall = time.perf_counter() - self.t0
+            run.train_curve.append((self.model.num_timesteps, round(wall, 3), round(rate, 4)))
+
         def _on_rollout_start(self) -> None:
             # Runs after the previous rollout's update: the policy the user would get.
             n = self.model.num_timesteps
             if n < self.next_eval:
                 return
+            buf = self.model.ep_success_buffer
+            if gate > 0 and (not buf or sum(buf) / len(buf) < gate):
+                return
             self.next_eval = n + every
             t = time.perf_counter()
-            rate = success_rate(self.model, cfg, cfg.eval_episodes, cfg.eval_seed, policy.env)
+            rate, _ = success_rate(
+                self.model, cfg, cfg.eval_episodes, cfg.eval_seed, policy.env, target
+            )
             run.eval_s += time.perf_counter() - t
             run.wall_s = time.perf_counter() - self.t0
             run.decisions = n
@@ -152,6 +199,7 @@ class SolveReport:
 
     config: str
     target: float
+    gate: float
     runs: list[SolveRun]
     cores: int
     load_before: tuple[float, float, float]
@@ -186,16 +234,18 @@ def solve_report(
     eval_every: int | None = None,
     max_timesteps: int | None = None,
     progress: Callable[[SolveRun], None] | None = None,
+    gate: float = 0.0,
 ) -> SolveReport:
     """:func:`time_to_solve` for each training seed, with the machine's cores and load."""
     from ..threads import in_force
 
     before = os.getloadavg()
-    runs = [time_to_solve(cfg, s, target, eval_every, max_timesteps, progress) for s in seeds]
+    runs = [time_to_solve(cfg, s, target, eval_every, max_timesteps, progress, gate) for s in seeds]
     pol = thread_policy(cfg)
     return SolveReport(
         config=name,
         target=target,
+        gate=gate,
         runs=runs,
         cores=pol.cores,
         load_before=before,
@@ -207,7 +257,12 @@ def solve_report(
 def table(report: SolveReport) -> str:
     """The report as a markdown table, one row per seed and a median row."""
     lines = [
-        f"time to {report.target:.0%} success on the model-selection episodes: {report.config}",
+        f"time to {report.target:.0%} success on the model-selection episodes: {report.config}"
+        + (
+            f" (evaluated once {report.gate:.0%} of training episodes succeed)"
+            if report.gate
+            else ""
+        ),
         f"cores {report.cores}, load {report.load_before[0]:.1f} before / "
         f"{report.load_after[0]:.1f} after, threads {report.threads['policy']}",
         "",

@@ -269,7 +269,7 @@ def _write_run_json(
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The command line of ``flagellum train``."""
-    p.add_argument("config", help="agent config, e.g. configs/agents/ppo_sharp.toml")
+    p.add_argument("config", help="agent config, e.g. configs/agents/ppo_sharp_joint.toml")
     p.add_argument("--out", help="output directory (default runs/<config stem>)")
     p.add_argument("--timesteps", type=int, help="override total_timesteps")
     p.add_argument("--seed", type=int, help="override the training seed (< 10000)")

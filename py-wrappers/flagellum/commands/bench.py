@@ -49,6 +49,13 @@ def register(sub: Any) -> None:
     t.add_argument("--seeds", default="0,1,2", help="training seeds (%(default)s)")
     t.add_argument("--target", type=float, default=0.9, help="success to reach (%(default)s)")
     t.add_argument("--eval-every", type=int, help="decisions between evaluations")
+    t.add_argument(
+        "--eval-gate",
+        type=float,
+        default=0.0,
+        help="evaluate only once this share of the last 100 training episodes succeeded "
+        "(%(default)s; 0: every time)",
+    )
     t.add_argument("--max-timesteps", type=int, help="budget per seed (default the config's)")
     t.add_argument(
         "--train-throughput",
@@ -136,6 +143,7 @@ def _run_train(args: argparse.Namespace) -> int:
         args.eval_every,
         args.max_timesteps,
         progress=None if args.json else show,
+        gate=args.eval_gate,
     )
     print(json.dumps(report.to_json()) if args.json else table(report))
     return 0
