@@ -42,6 +42,10 @@ export HOME="$tmp/home"
 mkdir -p "$HOME"
 export RAY_ADDRESS=127.0.0.1:6379
 export RAY_USAGE_STATS_ENABLED=0
+# Ray starts its workers (the env runners, which do the sampling) at nice 15 by default, so
+# any other work on the machine starves them (measured: sampling 4x slower beside two niced
+# builds); a training cluster's workers compete as equals: nice 0, unless set already.
+export RAY_worker_niceness="${RAY_worker_niceness:-0}"
 pids=()
 cleanup() {
 	for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done

@@ -74,7 +74,17 @@ def _metrics_callback() -> type:
     from ray.rllib.callbacks.callbacks import RLlibCallback
 
     class PathTaskMetrics(RLlibCallback):
-        """Logs :func:`episode_metrics` of every finished episode (means per iteration)."""
+        """Logs :func:`episode_metrics` of every finished episode (means per iteration), and
+        puts the thread policy in force in each env runner when it builds its env."""
+
+        def on_environment_created(self, *, env: Any, **_: Any) -> None:
+            # A runner's torch defaults to one thread per core of the machine, beside the
+            # other runners and the batch on the same cores: its spinning OpenMP barrier
+            # made sampling 10x slower on 2 cores (docs/agents.md). One thread, and the
+            # batch's own count, fit the runner's CPUs.
+            from .threads import ThreadPolicy, usable_cores
+
+            ThreadPolicy(cores=usable_cores(), env=1, torch=1).apply()
 
         def on_episode_end(self, *, episode: Any, metrics_logger: Any = None, **_: Any) -> None:
             if metrics_logger is None:
@@ -93,7 +103,7 @@ def ppo_config(
     *,
     env_config: Mapping[str, Any] | None = None,
     env_runners: int = 2,
-    envs_per_runner: int = 8,
+    envs_per_runner: int = 32,
     cpus_per_runner: float = 1.0,
     seed: int = 0,
     lr: float = 3e-4,
@@ -101,7 +111,7 @@ def ppo_config(
     lambda_: float = 0.95,
     entropy_coeff: float = 0.0,
     train_batch: int | None = None,
-    minibatch: int = 128,
+    minibatch: int = 1024,
     epochs: int = 10,
     hidden: Sequence[int] = (64, 64),
     rollout_fragment_length: int | None = None,
@@ -113,7 +123,10 @@ def ppo_config(
     (``env_config``: its keyword arguments, e.g. ``{"threads": 1, "max_episode_steps":
     200}``; ``threads`` defaults to 1, one core per runner). ``train_batch`` defaults to
     ``rollout_fragment_length`` (default 64 decisions) x envs x runners, so one iteration
-    is one fragment of every robot.
+    is one fragment of every robot. The defaults (32 robots a runner, minibatches of 1024)
+    are the SB3 pipeline's tuning (docs/agents.md, "Training throughput"): RLlib's
+    per-step work is paid once per vector step, so more robots per runner amortize it,
+    and a minibatch costs about the same whatever its size.
 
     ``seed`` seeds the networks and the envs, every robot of the run differently: RLlib
     resets runner w's vector env with the config's seed + w, so the config's seed is
@@ -175,6 +188,16 @@ def summarize(result: Mapping[str, Any]) -> dict[str, Any]:
     }
     for key in EPISODE_METRICS:
         out[key] = _num(runners.get(key))
+    # Where an iteration's time went (s): sampling on the runners, the learner's update,
+    # the weights' broadcast.
+    timers = result.get("timers", {})
+    for key, name in (
+        ("env_runner_sampling_timer", "sample_seconds"),
+        ("learner_update_timer", "learn_seconds"),
+        ("synch_weights", "sync_seconds"),
+    ):
+        if key in timers:
+            out[name] = _num(timers[key])
     return out
 
 
@@ -206,6 +229,17 @@ def cluster_info() -> dict[str, Any]:
 def _init(address: str | None) -> None:
     import ray
 
+    from .threads import ThreadPolicy, usable_cores
+
+    # The learner runs in the driver, alternating with the runners' sampling on the same
+    # cores: one torch thread (flagellum.threads). Ray gives each 1-CPU runner actor
+    # OMP_NUM_THREADS=1, so the runners' torch is single-threaded too.
+    ThreadPolicy(cores=usable_cores(), env=1, torch=1).apply()
+    # A local Ray (no address) would start its workers, the env runners that sample, at
+    # nice 15, starved by any other work on the machine: nice 0 unless set otherwise
+    # (scripts/ray_local_cluster.sh does the same for `ray start`).
+    if address is None:
+        os.environ.setdefault("RAY_worker_niceness", "0")
     # The runners import flagellum from the driver's environment (same machine or image).
     ray.init(address=address, log_to_driver=False, include_dashboard=False)
 
@@ -221,6 +255,7 @@ def _args_config(args: argparse.Namespace, **extra: Any) -> Any:
         cpus_per_runner=args.cpus_per_runner,
         gamma=args.gamma,
         rollout_fragment_length=args.fragment,
+        minibatch=args.minibatch,
         **extra,
     )
 
@@ -258,6 +293,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "env_runners": args.env_runners,
         "envs_per_runner": args.envs_per_runner,
         "fragment": args.fragment,
+        "minibatch": args.minibatch,
         "cluster": cluster,
         "runner_nodes": runner_nodes,
         "wall_seconds": wall,
@@ -376,7 +412,8 @@ def parser() -> argparse.ArgumentParser:
             help="Ray cluster to join (HOST:PORT or auto; default $RAY_ADDRESS, else a local Ray)",
         )
         s.add_argument("--env-runners", type=int, default=2)
-        s.add_argument("--envs-per-runner", type=int, default=8)
+        s.add_argument("--envs-per-runner", type=int, default=32)
+        s.add_argument("--minibatch", type=int, default=1024, help="SGD minibatch (decisions)")
         s.add_argument(
             "--cpus-per-runner",
             type=float,
