@@ -17,6 +17,25 @@ ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "configs" / "zoo" / "ppo.yml"
 
 
+def _zoo(module: str, tmp_path: Path, steps: int, params: list[str], *extra: str):
+    """Runs the zoo's train (``module``) on VesselNavigation with our conf file, in tmp_path."""
+    cmd = [
+        sys.executable, "-m", module,
+        "--algo", "ppo",
+        "--env", VESSEL_ID,
+        "--conf-file", str(CONF),
+        "--log-folder", str(tmp_path),
+        "--seed", "3",
+        "-n", str(steps),
+        "--eval-freq", "-1",
+        "--env-kwargs", "max_episode_steps:8",
+        *extra,
+        "-params", *params,
+    ]  # fmt: skip
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+
+
 def test_zoo_file_is_keyed_by_our_env_ids_and_evaluates_nothing():
     conf = yaml.safe_load(CONF.read_text())
     assert set(conf) == {PATH_ID, VESSEL_ID, SWIM_ID}
@@ -29,22 +48,9 @@ def test_zoo_file_is_keyed_by_our_env_ids_and_evaluates_nothing():
 @pytest.mark.torch
 def test_rl_zoo3_trains_ppo_on_vessel_navigation_with_our_conf_file(tmp_path):
     pytest.importorskip("rl_zoo3")
-    cmd = [
-        sys.executable, "-m", "rl_zoo3.train",
-        "--algo", "ppo",
-        "--env", VESSEL_ID,
-        "--gym-packages", "flagellum.envs",
-        "--conf-file", str(CONF),
-        "--log-folder", str(tmp_path),
-        "--seed", "3",
-        "-n", "64",
-        "--eval-freq", "-1",
-        "--env-kwargs", "max_episode_steps:8",
-        # Small enough for a test: 2 envs x 32 decisions per update, one epoch.
-        "-params", "n_envs:2", "n_steps:32", "batch_size:32", "n_epochs:1",
-    ]  # fmt: skip
-    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    # Small enough for a test: 2 envs x 32 decisions per update, one epoch.
+    params = ["n_envs:2", "n_steps:32", "batch_size:32", "n_epochs:1"]
+    _zoo("rl_zoo3.train", tmp_path, 64, params, "--gym-packages", "flagellum.envs")
     runs = list((tmp_path / "ppo").glob("*_1"))
     assert len(runs) == 1, list((tmp_path / "ppo").iterdir())
     run = runs[0]
@@ -66,20 +72,12 @@ def test_zoo_on_the_native_batch_trains_and_logs_one_monitor(tmp_path):
     # single VecMonitor file (not one Monitor file per env, as with DummyVecEnv) whose
     # columns carry the path task's success.
     pytest.importorskip("rl_zoo3")
-    cmd = [
-        sys.executable, "-m", "flagellum.agents.zoo",
-        "--algo", "ppo",
-        "--env", VESSEL_ID,
-        "--conf-file", str(CONF),
-        "--log-folder", str(tmp_path),
-        "--seed", "3",
-        "-n", "96",
-        "--eval-freq", "-1",
-        "--env-kwargs", "max_episode_steps:8",
-        "-params", "n_envs:4", "n_steps:16", "batch_size:32", "n_epochs:1",
-    ]  # fmt: skip
-    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    _zoo(
+        "flagellum.agents.zoo",
+        tmp_path,
+        96,
+        ["n_envs:4", "n_steps:16", "batch_size:32", "n_epochs:1"],
+    )
     (run,) = list((tmp_path / "ppo").glob("*_1"))
     assert list(run.glob("*.zip"))
     monitors = sorted(p.name for p in run.rglob("*monitor.csv"))

@@ -354,7 +354,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Runs ``flagellum evaluate`` from parsed arguments."""
+    """Runs ``flagellum evaluate`` from parsed arguments (under the thread policy,
+    :mod:`flagellum.threads`: the policies' inference beside the batch's workers)."""
+    from ..threads import resolve
+
+    resolve().apply()
     rows, _ = evaluate(args.run_dir, args.episodes, args.seed, args.model, args.plot)
     cfg = load_config(Path(args.run_dir) / "config.toml", check_env=False)
     print(table(rows, cfg.env_id))
