@@ -26,6 +26,16 @@ use super::task::BatchTask;
 use crate::error::{Error, Result};
 use crate::interrupt;
 
+/// Most environments in one batch (2^20).
+pub const MAX_ENVS: usize = 1 << 20;
+
+/// Most worker threads a batch restored from a snapshot starts: 4 per
+/// usable core (the Python vector envs' bound), so a snapshot from a larger
+/// machine (or a tampered one) cannot start 1024 threads here.
+pub fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// When a finished environment of a batch is reset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum AutoresetMode {
@@ -159,7 +169,7 @@ impl<E: BatchTask> BatchEnv<E> {
         threads: usize,
         mode: AutoresetMode,
     ) -> Result<BatchEnv<E>> {
-        if num_envs == 0 || num_envs > 1 << 20 {
+        if num_envs == 0 || num_envs > MAX_ENVS {
             return Err(Error::config(
                 "num_envs",
                 format!("must be in [1, 1048576], got {num_envs}"),
@@ -439,20 +449,69 @@ impl<E: BatchTask + Snapshot> BatchEnv<E> {
     }
 
     /// A batch from [`BatchEnv::save_state`]'s bytes (its worker pool started
-    /// anew with the saved thread count).
+    /// anew with the saved thread count, at most [`max_threads`]: the count
+    /// changes the speed, never the results). Checked as untrusted input
+    /// ([`Snapshot::load_state`]): every slot must hold an environment of the
+    /// first slot's config with its shape, and a slot's bookkeeping must fit.
     pub fn load_state(bytes: &[u8]) -> Result<BatchEnv<E>> {
-        let st: BatchState<E> = snapshot::decode(&Self::kind(), bytes)?;
-        if st.slots.is_empty() || st.threads == 0 || st.threads > 1024 {
+        let (st, threads) = Self::checked(bytes)?;
+        BatchEnv::assemble(st.slots, threads.min(max_threads()), st.mode)
+    }
+
+    /// The batch state of `bytes`, checked, and its thread count.
+    fn checked(bytes: &[u8]) -> Result<(BatchState<E>, usize)> {
+        let body = snapshot::decode_value(&Self::kind(), bytes)?;
+        let st: BatchState<E> = snapshot::from_value(&body)?;
+        if st.slots.is_empty() || st.slots.len() > MAX_ENVS || st.threads == 0 || st.threads > 1024
+        {
             return Err(Error::input(
                 "state",
                 format!(
-                    "holds {} environments on {} threads; needs at least 1 environment and 1-1024 threads",
+                    "holds {} environments on {} threads; needs 1-{MAX_ENVS} environments and 1-1024 threads",
                     st.slots.len(),
                     st.threads
                 ),
             ));
         }
-        BatchEnv::assemble(st.slots, st.threads, st.mode)
+        let first = &st.slots[0].env;
+        let key = first.config_key()?;
+        let fresh = first
+            .reference()
+            .map_err(snapshot::invalid_config_in_state)?;
+        let n_info = fresh.n_info();
+        let want = snapshot::to_value(&Slot {
+            env: fresh,
+            pending_reset: false,
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            final_set: false,
+            final_info: vec![0.0; n_info],
+            error: None,
+        })?;
+        let slots = match &body {
+            ciborium::Value::Map(m) => m
+                .iter()
+                .find(|(k, _)| k.as_text() == Some("slots"))
+                .and_then(|(_, v)| v.as_array()),
+            _ => None,
+        };
+        let Some(slots) = slots else {
+            return Err(Error::input("state", "holds no slots"));
+        };
+        for (i, (slot, value)) in st.slots.iter().zip(slots).enumerate() {
+            if i > 0 && slot.env.config_key()? != key {
+                return Err(Error::input(
+                    "state",
+                    format!(
+                        "holds environments of different configs (slot {i} differs from slot 0)"
+                    ),
+                ));
+            }
+            snapshot::check_shape(&format!("slots[{i}]"), "", value, &want)?;
+        }
+        let threads = st.threads;
+        Ok((st, threads))
     }
 
     /// Replaces every environment's state by the snapshot's, which must come
@@ -460,7 +519,7 @@ impl<E: BatchTask + Snapshot> BatchEnv<E> {
     /// `InvalidInput` on `state`, and the batch is unchanged); the thread
     /// count stays this batch's.
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
-        let st: BatchState<E> = snapshot::decode(&Self::kind(), bytes)?;
+        let (st, _) = Self::checked(bytes)?;
         if st.slots.len() != self.slots.len() {
             return Err(Error::input(
                 "state",

@@ -26,12 +26,13 @@ mod task;
 mod task_id;
 
 pub use crate::drive::{Drive, JointServo, TorqueDrive};
-pub use batch::{AutoresetMode, BatchBuffers, BatchEnv};
+pub use batch::{AutoresetMode, BatchBuffers, BatchEnv, MAX_ENVS, max_threads};
 pub use info::{
     InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
 };
 pub use nav_config::{
-    ActionMode, CurrentConfig, PathConfig, PathFollowingConfig, TravelDirection, VesselTask,
+    ActionMode, CurrentConfig, MAX_PATH_CONTROL_DT, MAX_PATH_TORQUE, PathConfig,
+    PathFollowingConfig, TravelDirection, VesselTask,
 };
 pub use obs_table::{ObsField, ObsGroup};
 pub use path::{PATH_BASE_OBS, PATH_OBS, PathEnv, PathOutcome, path_obs_bounds, path_obs_names};

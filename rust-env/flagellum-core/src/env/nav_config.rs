@@ -5,13 +5,39 @@ use serde::{Deserialize, Serialize};
 
 use crate::cardio::{CvsParams, FlowSite};
 use crate::config::RobotConfig;
-use crate::error::{Error, Result, require_in_range, require_non_negative, require_positive};
+use crate::error::{Error, Result, require_in_range, require_positive};
 use crate::fluid::FlowConfig;
 use crate::fluid::{FlowRateConfig, PhysiologicalVessel, Profile};
 use crate::guidance::{Path, PathSpec, RandomPathConfig, SpeedConfig};
 use crate::waveform::{Discretization, WaveShape};
 
 use super::Task;
+
+/// Largest `max_torque` of the path tasks' torque mode (N m): 1 N m, 460
+/// times the largest joint torque of the 6-link robot's harmonic beat
+/// (2.17e-3 N m) and three decades above the default. The torque mode
+/// integrates adaptively and its cost grows with the torque (its stops'
+/// default stiffness is 10 max_torque per rad): at this bound a 0.5 s
+/// decision takes tens of milliseconds, at 100 N m it took 10 s.
+pub const MAX_PATH_TORQUE: f64 = 1.0;
+
+/// Largest `control_dt` of the path tasks (s): 60 s, a fifth of a default
+/// episode (and Swim's bound); it was 600 s, a decision of hours in the
+/// torque mode.
+pub const MAX_PATH_CONTROL_DT: f64 = 60.0;
+
+/// Largest vessel radius (m): 10 m, forty times the default lumen.
+pub const MAX_VESSEL_RADIUS: f64 = 10.0;
+
+/// Largest centre-line speed a given vessel flow rate may drive (m/s): 10 m/s,
+/// ten times the aorta's systolic peak.
+pub const MAX_FLOW_SPEED: f64 = 10.0;
+
+/// Largest acceptance radius, lookahead and corridor half-width (m): 1 km.
+pub const MAX_GUIDANCE_LENGTH: f64 = 1e3;
+
+/// Largest reward weight, bonus or penalty: 1e6.
+pub const MAX_REWARD_WEIGHT: f64 = 1e6;
 
 /// What the agent sets (ENVS.md, "Actions"); every action value is in [-1, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -95,9 +121,43 @@ impl Default for VesselTask {
 impl VesselTask {
     /// Checks every field (not the flow rate, checked when built), naming it as `vessel.{field}`.
     pub fn validate(&self) -> Result<()> {
-        require_positive("vessel.radius", self.radius)?;
+        // Plausibility (issue 24): a lumen of at most 10 m (1e300 failed later naming a
+        // flow field); the robot's own clearance is checked with the robot.
+        require_in_range("vessel.radius", self.radius, 1e-6, MAX_VESSEL_RADIUS)?;
         require_in_range("vessel.flow_scale", self.flow_scale, 0.0, 1.0)?;
-        require_in_range("vessel.lateral", self.lateral, 0.0, 0.9)
+        require_in_range("vessel.lateral", self.lateral, 0.0, 0.9)?;
+        // A given flow rate may not drive the centre line (Poiseuille: 2 Q / (pi R^2))
+        // faster than MAX_FLOW_SPEED.
+        let q_max = MAX_FLOW_SPEED * std::f64::consts::PI * self.radius * self.radius / 2.0;
+        match &self.flow_rate {
+            FlowRateConfig::Constant { value } => {
+                require_in_range("vessel.flow_rate.value", *value, -q_max, q_max)?
+            }
+            FlowRateConfig::Table { samples, .. } => {
+                for (i, q) in samples.iter().enumerate() {
+                    require_in_range(&format!("vessel.flow_rate.samples[{i}]"), *q, -q_max, q_max)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Checks that the robot fits in the lumen: R above its largest link radius.
+    pub fn check_robot(&self, robot: &RobotConfig) -> Result<()> {
+        let (links, _) = robot.resolve()?;
+        let r = links.radius.iter().copied().fold(0.0, f64::max);
+        if self.radius <= 2.0 * r {
+            return Err(Error::config(
+                "vessel.radius",
+                format!(
+                    "must exceed the robot's diameter 2 r = {} m (its thickest link), got {}",
+                    crate::error::fmt_num(2.0 * r),
+                    crate::error::fmt_num(self.radius)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The flow field config (axis through the origin along +x, phase 0).
@@ -262,7 +322,7 @@ pub struct PathFollowingConfig {
     pub robot: RobotConfig,
     /// What the agent sets. Default waveform.
     pub action_mode: ActionMode,
-    /// Duration of one decision (s), > 0. Default 0.5 (a quarter beat).
+    /// Duration of one decision (s), in [1e-3, 60]. Default 0.5 (a quarter beat).
     pub control_dt: f64,
     /// Sub-step of a decision (s), in (0, control_dt]: the heading mode's
     /// control sample time and the spacing of waypoint and wall checks; the
@@ -296,13 +356,14 @@ pub struct PathFollowingConfig {
     pub speed: SpeedConfig,
     /// Joint mode: joint reference at action +-1 (rad), in (0, 3]. Default 1.
     pub joint_max: f64,
-    /// Torque mode: joint torque at action +-1 (N m), > 0. Default 3e-3
+    /// Torque mode: joint torque at action +-1 (N m), in [1e-12, 1]
+    /// ([`MAX_PATH_TORQUE`]). Default 3e-3
     /// (1.4 times the largest joint torque of the 6-link robot's harmonic
     /// beat, 2.17e-3 N m at its third joint, projection discretization).
     pub max_torque: f64,
     /// Torque mode: joint limit (rad) of the spring stops, in [1e-6, 3]. Default 100 deg.
     pub joint_limit: f64,
-    /// Torque mode: stop stiffness (N m/rad), >= 0; default 10 max_torque per rad.
+    /// Torque mode: stop stiffness (N m/rad), in [0, 10]; default 10 max_torque per rad.
     pub joint_limit_stiffness: Option<f64>,
     /// Half-width of the corridor around the current segment (m), > 0.
     /// Default 0.5 (PathFollowing), 1.0 (VesselNavigation, where the wall bounds first).
@@ -471,7 +532,7 @@ impl PathFollowingConfig {
                 }
             }
         }
-        require_in_range("control_dt", self.control_dt, 1e-3, 600.0)?;
+        require_in_range("control_dt", self.control_dt, 1e-3, MAX_PATH_CONTROL_DT)?;
         if self.inner_dt.is_finite() && self.inner_dt > self.control_dt {
             return Err(Error::config(
                 "inner_dt",
@@ -503,6 +564,7 @@ impl PathFollowingConfig {
             None => {}
             Some(v) => {
                 v.validate()?;
+                v.check_robot(&self.robot)?;
                 if self.current.is_active() {
                     return Err(Error::config(
                         "current",
@@ -520,8 +582,14 @@ impl PathFollowingConfig {
                 }
             }
         }
-        require_positive("acceptance_radius", self.acceptance_radius)?;
-        require_positive("lookahead", self.lookahead)?;
+        // Lengths of the guidance at most MAX_GUIDANCE_LENGTH (1e300 was accepted).
+        require_in_range(
+            "acceptance_radius",
+            self.acceptance_radius,
+            1e-6,
+            MAX_GUIDANCE_LENGTH,
+        )?;
+        require_in_range("lookahead", self.lookahead, 1e-6, MAX_GUIDANCE_LENGTH)?;
         require_in_range("phi_max", self.phi_max, 1e-6, std::f64::consts::FRAC_PI_2)?;
         require_in_range("heading_max", self.heading_max, 1e-6, std::f64::consts::PI)?;
         if let Some(k) = self.k_ph {
@@ -529,18 +597,26 @@ impl PathFollowingConfig {
         }
         self.speed.validate("speed")?;
         require_in_range("joint_max", self.joint_max, 1e-6, 3.0)?;
-        require_positive("max_torque", self.max_torque)?;
+        // The torque mode's adaptive steps cost in proportion to the stiffness
+        // the torques and stops give the joints (issue 24: max_torque = 100
+        // took 10 s a decision, 1000 took 97 s).
+        require_in_range("max_torque", self.max_torque, 1e-12, MAX_PATH_TORQUE)?;
         require_in_range("joint_limit", self.joint_limit, 1e-6, 3.0)?;
         if let Some(k) = self.joint_limit_stiffness {
-            require_non_negative("joint_limit_stiffness", k)?;
+            require_in_range("joint_limit_stiffness", k, 0.0, 10.0 * MAX_PATH_TORQUE)?;
         }
-        require_positive("corridor", self.corridor)?;
-        require_non_negative("progress_weight", self.progress_weight)?;
-        require_non_negative("cross_track_weight", self.cross_track_weight)?;
-        require_non_negative("energy_weight", self.energy_weight)?;
-        require_non_negative("waypoint_bonus", self.waypoint_bonus)?;
-        require_non_negative("corridor_penalty", self.corridor_penalty)?;
-        require_non_negative("wall_penalty", self.wall_penalty)?;
+        require_in_range("corridor", self.corridor, 1e-6, MAX_GUIDANCE_LENGTH)?;
+        // Reward weights in [0, 1e6]: 1e308 overflowed a reward to infinity.
+        for (name, w) in [
+            ("progress_weight", self.progress_weight),
+            ("cross_track_weight", self.cross_track_weight),
+            ("energy_weight", self.energy_weight),
+            ("waypoint_bonus", self.waypoint_bonus),
+            ("corridor_penalty", self.corridor_penalty),
+            ("wall_penalty", self.wall_penalty),
+        ] {
+            require_in_range(name, w, 0.0, MAX_REWARD_WEIGHT)?;
+        }
         require_in_range("reset_noise_scale", self.reset_noise_scale, 0.0, 1.0)
     }
 

@@ -9,89 +9,316 @@
 //! numbers the original would have produced. Nothing is re-created from a
 //! seed.
 //!
-//! The format is CBOR (RFC 8949, [`ciborium`]) behind a small header (magic,
-//! format version, kind): binary, so every `f64` (NaN and infinities
-//! included) keeps its bits, and self-describing, which the configs' tagged
-//! and untagged enums need. A snapshot is meant to be read by the build that
-//! wrote it; another build refuses it with a decoding error naming the field
-//! that changed, never with wrong numbers. A robot in a custom Rust flow field
-//! ([`crate::fluid::Flow::Custom`]) has no serialized form and is refused.
+//! The format is CBOR (RFC 8949, [`ciborium`]): a header map (magic, format
+//! version, kind, a 64-bit FNV-1a checksum of the body) and the body, the
+//! environment's own CBOR, as a byte string. Binary, so every `f64` (NaN and
+//! infinities included) keeps its bits, and self-describing, which the
+//! configs' tagged and untagged enums need. A snapshot is meant to be read by
+//! the build that wrote it; another build refuses it with a decoding error
+//! naming the field that changed, never with wrong numbers. A robot in a
+//! custom Rust flow field ([`crate::fluid::Flow::Custom`]) has no serialized
+//! form and is refused.
+//!
+//! **Snapshots are untrusted input** (issue 24): a pickle or a file may come
+//! from anywhere, and bytes that decode must still never make an environment
+//! panic or carry a NaN on. Loading therefore checks, before anything is
+//! replaced: the header, the checksum (accidental corruption: a flipped bit
+//! is refused), that no byte trails the snapshot, and then the body as
+//! data: its config goes through the normal config checks (by building a
+//! fresh environment of that config, reset), and the body must have that
+//! environment's shape ([`check_shape`]): the same fields and enum variants,
+//! the same array lengths (but the episode's waypoints), the same integers
+//! (lengths, indices, dimensions, sub-step counts, integrator limits) except
+//! the counters of the state, each checked against its range (ring indices
+//! within their ring, the target waypoint within the path, random generator
+//! words free), finite floats wherever the fresh environment's are, and a
+//! waypoint list that is a valid path. The checksum is not a signature: it
+//! catches corruption, the checks catch the rest.
 
-use serde::de::{DeserializeOwned, IgnoredAny};
-use serde::{Deserialize, Serialize};
+use ciborium::Value;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
 
 /// First field of every snapshot.
 const MAGIC: &str = "flagellum-state";
-/// Layout of the header; raised when it changes.
-const FORMAT_VERSION: u32 = 1;
+/// Layout of the header; raised when it changes (2: checksum, body as bytes).
+const FORMAT_VERSION: u32 = 2;
 
-/// The header and body as written.
-#[derive(Serialize)]
-struct Written<'a, T> {
-    magic: &'a str,
-    version: u32,
-    kind: &'a str,
-    body: &'a T,
+/// 64-bit FNV-1a of `bytes`: any one flipped bit changes it.
+pub fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
-/// The header as read, the body skipped.
-#[derive(Deserialize)]
-struct Header {
-    magic: String,
-    version: u32,
-    kind: String,
-    #[allow(dead_code)]
-    body: IgnoredAny,
+fn bad(what: impl Into<String>) -> Error {
+    Error::input("state", what)
 }
 
-/// The header and body as read.
-#[derive(Deserialize)]
-struct Read<T> {
-    body: T,
+/// CBOR bytes of `value`.
+fn to_cbor<T: Serialize + ?Sized>(value: &T) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    ciborium::into_writer(value, &mut out).map_err(|e| bad(format!("cannot be saved: {e}")))?;
+    Ok(out)
+}
+
+/// One CBOR item filling `bytes` exactly (`what` names it in errors).
+fn read_exact_value(bytes: &[u8], what: &str) -> Result<Value> {
+    let mut rest = bytes;
+    let v: Value = ciborium::from_reader(&mut rest).map_err(|e| {
+        bad(format!(
+            "is not a flagellum environment snapshot ({what}: {e})"
+        ))
+    })?;
+    if !rest.is_empty() {
+        return Err(bad(format!(
+            "has {} trailing bytes after its {what}",
+            rest.len()
+        )));
+    }
+    Ok(v)
 }
 
 /// `value` as a snapshot of kind `kind`.
 pub(crate) fn encode<T: Serialize>(kind: &str, value: &T) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
-    let written = Written {
-        magic: MAGIC,
-        version: FORMAT_VERSION,
-        kind,
-        body: value,
-    };
-    ciborium::into_writer(&written, &mut out)
-        .map_err(|e| Error::input("state", format!("cannot be saved: {e}")))?;
-    Ok(out)
+    let body = to_cbor(value)?;
+    let header = Value::Map(vec![
+        (Value::from("magic"), Value::from(MAGIC)),
+        (Value::from("version"), Value::from(FORMAT_VERSION)),
+        (Value::from("kind"), Value::from(kind)),
+        (Value::from("checksum"), Value::from(checksum(&body))),
+        (Value::from("body"), Value::Bytes(body)),
+    ]);
+    to_cbor(&header)
 }
 
-/// The value of a snapshot of kind `kind`; names what is wrong otherwise.
-pub(crate) fn decode<T: DeserializeOwned>(kind: &str, bytes: &[u8]) -> Result<T> {
-    let bad = |what: String| Error::input("state", what);
-    let header: Header = ciborium::from_reader(bytes)
-        .map_err(|e| bad(format!("is not a flagellum environment snapshot ({e})")))?;
-    if header.magic != MAGIC {
+/// The body of a snapshot of kind `kind` as a CBOR tree, header and
+/// checksum checked; names what is wrong otherwise.
+pub(crate) fn decode_value(kind: &str, bytes: &[u8]) -> Result<Value> {
+    let header = read_exact_value(bytes, "header")?;
+    let Value::Map(fields) = header else {
+        return Err(bad("is not a flagellum environment snapshot (no header)"));
+    };
+    let field = |name: &str| {
+        fields
+            .iter()
+            .find(|(k, _)| k.as_text() == Some(name))
+            .map(|(_, v)| v)
+    };
+    if field("magic").and_then(Value::as_text) != Some(MAGIC) {
+        return Err(bad(
+            "is not a flagellum environment snapshot (no `flagellum-state` header)",
+        ));
+    }
+    let version = field("version").and_then(Value::as_integer);
+    if version != Some(FORMAT_VERSION.into()) {
+        let shown = version.map_or("none".to_string(), |v| i128::from(v).to_string());
         return Err(bad(format!(
-            "is not a flagellum environment snapshot (starts with {:?})",
-            header.magic
+            "has snapshot format {shown}, this build reads format {FORMAT_VERSION}"
         )));
     }
-    if header.version != FORMAT_VERSION {
-        return Err(bad(format!(
-            "has snapshot format {}, this build reads format {FORMAT_VERSION}",
-            header.version
-        )));
+    let got_kind = field("kind").and_then(Value::as_text).unwrap_or("?");
+    if got_kind != kind {
+        let shown: String = got_kind.chars().take(60).collect();
+        return Err(bad(format!("is a snapshot of a {shown}, not of a {kind}")));
     }
-    if header.kind != kind {
-        return Err(bad(format!(
-            "is a snapshot of a {}, not of a {kind}",
-            header.kind
-        )));
+    let (Some(sum), Some(body)) = (
+        field("checksum").and_then(Value::as_integer),
+        field("body").and_then(Value::as_bytes),
+    ) else {
+        return Err(bad("has no checksum or no body"));
+    };
+    if u64::try_from(sum).ok() != Some(checksum(body)) || fields.len() != 5 {
+        return Err(bad("is corrupt: its checksum does not match its contents"));
     }
-    let read: Read<T> = ciborium::from_reader(bytes)
-        .map_err(|e| bad(format!("cannot be read by this build ({e})")))?;
-    Ok(read.body)
+    read_exact_value(body, "body")
+}
+
+/// The body tree as `T`; names the failing field.
+pub(crate) fn from_value<T: DeserializeOwned>(body: &Value) -> Result<T> {
+    body.deserialized()
+        .map_err(|e| bad(format!("cannot be read by this build ({e})")))
+}
+
+/// `value` as a CBOR tree.
+pub(crate) fn to_value<T: Serialize + ?Sized>(value: &T) -> Result<Value> {
+    Value::serialized(value).map_err(|e| bad(format!("cannot be saved: {e}")))
+}
+
+/// Integer fields whose value is state, not structure: `(field, sibling)`:
+/// a ring index must be below the sibling array's length, a fill count at
+/// most it; the target waypoint is checked with its path ([`check_target`]).
+const RING_INDICES: &[(&str, &str)] = &[("next", "angles"), ("next", "buf")];
+const RING_COUNTS: &[(&str, &str)] = &[("filled", "angles"), ("len", "buf")];
+/// Integers of the state with no structural bound (counters of decisions
+/// and sub-steps; `s`: the random generator's words).
+const FREE_COUNTERS: &[&str] = &["steps", "sub_steps"];
+/// Fields whose subtree is free-form state: the random generator (any words)
+/// and failure messages.
+const FREE_SUBTREES: &[&str] = &["rng", "error"];
+/// Floats for which NaN means "none" (the gait's cached shape time).
+const NAN_MARKERS: &[&str] = &["shape_t"];
+/// Option fields a valid state may hold while the fresh environment does
+/// not, or the other way round: the episode (none before the first reset)
+/// and failure messages.
+const OPTIONAL: &[&str] = &["ep", "error"];
+
+fn len_of(map: &[(Value, Value)], key: &str) -> Option<usize> {
+    map.iter()
+        .find(|(k, _)| k.as_text() == Some(key))
+        .and_then(|(_, v)| v.as_array())
+        .map(Vec::len)
+}
+
+fn int_of(v: &Value) -> Option<i128> {
+    v.as_integer().map(i128::from)
+}
+
+/// Checks that the loaded tree `got` has the shape of the fresh
+/// environment's tree `want` (see the module docs); `path` names the field.
+pub(crate) fn check_shape(path: &str, key: &str, got: &Value, want: &Value) -> Result<()> {
+    let refuse = |what: &str| Err(bad(format!("field `{path}` {what}")));
+    if FREE_SUBTREES.contains(&key) {
+        return Ok(());
+    }
+    match (got, want) {
+        (Value::Null, Value::Null) => Ok(()),
+        (Value::Null, _) | (_, Value::Null) => {
+            if OPTIONAL.contains(&key) {
+                Ok(())
+            } else {
+                refuse("is present or absent where this config has it the other way")
+            }
+        }
+        (Value::Map(g), Value::Map(w)) => {
+            if g.len() != w.len() {
+                return refuse(&format!(
+                    "has {} entries, this config has {}",
+                    g.len(),
+                    w.len()
+                ));
+            }
+            for ((gk, gv), (wk, wv)) in g.iter().zip(w) {
+                let name = match (gk.as_text(), wk.as_text()) {
+                    (Some(a), Some(b)) if a == b => a,
+                    _ if gk == wk => "?",
+                    _ => {
+                        return refuse("holds another field or variant than this config's");
+                    }
+                };
+                let sub = if path.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{path}.{name}")
+                };
+                if let Some(v) = int_of(gv).filter(|_| gv.is_integer()) {
+                    let ring = |rules: &[(&str, &str)]| {
+                        rules
+                            .iter()
+                            .filter(|(f, _)| *f == name)
+                            .find_map(|(_, arr)| len_of(g, arr))
+                    };
+                    {
+                        if let Some(n) = ring(RING_INDICES) {
+                            if v < 0 || v >= n as i128 {
+                                return Err(bad(format!(
+                                    "field `{sub}` must be in [0, {}], got {v}",
+                                    n.saturating_sub(1)
+                                )));
+                            }
+                            continue;
+                        }
+                    }
+                    {
+                        if let Some(n) = ring(RING_COUNTS) {
+                            if v < 0 || v > n as i128 {
+                                return Err(bad(format!(
+                                    "field `{sub}` must be in [0, {n}], got {v}"
+                                )));
+                            }
+                            continue;
+                        }
+                    }
+                    if FREE_COUNTERS.contains(&name) && wv.is_integer() {
+                        continue;
+                    }
+                    if name == "target" && check_target(&sub, g, v)? {
+                        continue;
+                    }
+                }
+                check_shape(&sub, name, gv, wv)?;
+            }
+            Ok(())
+        }
+        (Value::Array(g), Value::Array(w)) => {
+            if key == "points" {
+                // The episode's waypoints: any valid path (reset options set them).
+                let pts: Vec<[f64; 2]> = from_value(got)?;
+                return crate::guidance::Path::new(pts, &format!("state.{path}"))
+                    .map(|_| ())
+                    .map_err(|e| bad(e.to_string()));
+            }
+            if g.len() != w.len() {
+                return refuse(&format!(
+                    "has {} elements, this config has {}",
+                    g.len(),
+                    w.len()
+                ));
+            }
+            for (i, (gv, wv)) in g.iter().zip(w).enumerate() {
+                check_shape(&format!("{path}[{i}]"), key, gv, wv)?;
+            }
+            Ok(())
+        }
+        (Value::Integer(g), Value::Integer(w)) => {
+            if g == w {
+                Ok(())
+            } else {
+                refuse(&format!(
+                    "is {}, this config's is {}",
+                    i128::from(*g),
+                    i128::from(*w)
+                ))
+            }
+        }
+        (Value::Float(g), Value::Float(w)) => {
+            if g.is_finite()
+                || g.to_bits() == w.to_bits()
+                || (g.is_nan() && NAN_MARKERS.contains(&key))
+            {
+                Ok(())
+            } else {
+                refuse(&format!("must be finite, got {g}"))
+            }
+        }
+        (Value::Bool(_), Value::Bool(_)) => Ok(()),
+        (Value::Text(g), Value::Text(w)) => {
+            if g == w {
+                Ok(())
+            } else {
+                refuse("holds another variant than this config's")
+            }
+        }
+        (Value::Bytes(g), Value::Bytes(w)) if g == w => Ok(()),
+        _ => refuse("has another type than this config's"),
+    }
+}
+
+/// A waypoint manager's `target` (the map `map` holding it and its `path`):
+/// in [1, number of waypoints]. False if `map` is not a waypoint manager.
+fn check_target(field: &str, map: &[(Value, Value)], v: i128) -> Result<bool> {
+    let points = map
+        .iter()
+        .find(|(k, _)| k.as_text() == Some("path"))
+        .and_then(|(_, p)| p.as_map())
+        .and_then(|p| len_of(p, "points"));
+    let Some(n) = points else { return Ok(false) };
+    if v < 1 || v > n as i128 {
+        return Err(bad(format!("field `{field}` must be in [1, {n}], got {v}")));
+    }
+    Ok(true)
 }
 
 /// An environment whose whole state saves to bytes and restores bit for bit.
@@ -103,14 +330,25 @@ pub trait Snapshot: Serialize + DeserializeOwned + Sized {
     /// of one config have the same key.
     fn config_key(&self) -> Result<Vec<u8>>;
 
+    /// A fresh environment of this one's config, reset with seed 0: the
+    /// config goes through the normal checks, and the result is what a
+    /// loaded state's shape is checked against.
+    fn reference(&self) -> Result<Self>;
+
     /// The whole state as bytes.
     fn save_state(&self) -> Result<Vec<u8>> {
         encode(Self::KIND, self)
     }
 
-    /// An environment from [`Snapshot::save_state`]'s bytes.
+    /// An environment from [`Snapshot::save_state`]'s bytes, checked as
+    /// untrusted input (module docs); `InvalidInput` on `state` (or the
+    /// config's field) naming what is wrong.
     fn load_state(bytes: &[u8]) -> Result<Self> {
-        decode(Self::KIND, bytes)
+        let body = decode_value(Self::KIND, bytes)?;
+        let env: Self = from_value(&body)?;
+        let fresh = env.reference().map_err(invalid_config_in_state)?;
+        check_shape("", "", &body, &to_value(&fresh)?)?;
+        Ok(env)
     }
 
     /// Replaces this environment's state by the snapshot's, which must come
@@ -133,6 +371,17 @@ pub trait Snapshot: Serialize + DeserializeOwned + Sized {
     }
 }
 
+/// A config error inside a snapshot, as an error on `state` that keeps the
+/// field and the reason.
+pub(crate) fn invalid_config_in_state(e: Error) -> Error {
+    match e {
+        Error::InvalidConfig { field, reason } | Error::InvalidInput { field, reason } => bad(
+            format!("holds an invalid config: field `{field}`: {reason}"),
+        ),
+        other => bad(format!("holds a config that cannot be built: {other}")),
+    }
+}
+
 /// The config `cfg` as comparable bytes (see [`Snapshot::config_key`]).
 pub(crate) fn config_bytes<C: Serialize>(cfg: &C) -> Result<Vec<u8>> {
     let mut out = Vec::new();
@@ -147,6 +396,13 @@ impl Snapshot for super::SwimEnv {
     fn config_key(&self) -> Result<Vec<u8>> {
         config_bytes(self.config())
     }
+
+    fn reference(&self) -> Result<Self> {
+        let mut env = super::SwimEnv::new(self.config().clone())?;
+        let mut obs = vec![0.0f32; env.obs_dim()];
+        env.reset(Some(0), &mut obs)?;
+        Ok(env)
+    }
 }
 
 impl Snapshot for super::PathEnv {
@@ -154,5 +410,12 @@ impl Snapshot for super::PathEnv {
 
     fn config_key(&self) -> Result<Vec<u8>> {
         config_bytes(self.config())
+    }
+
+    fn reference(&self) -> Result<Self> {
+        let mut env = super::PathEnv::new(self.config().clone())?;
+        let mut obs = vec![0.0f32; env.obs_dim()];
+        env.reset(Some(0), &mut obs)?;
+        Ok(env)
     }
 }

@@ -22,6 +22,10 @@ pub const THESIS_PATH: [[f64; 2]; 7] = [
 /// Largest number of waypoints accepted.
 pub const MAX_WAYPOINTS: usize = 10_000;
 
+/// Largest |x| or |y| of a waypoint (m): 1e6 m, where f64 positions still
+/// resolve 1e-10 m (at 1e15 m a 6-link robot's motion is lost in rounding).
+pub const MAX_COORDINATE: f64 = 1e6;
+
 /// A polyline of at least two waypoints (m), consecutive ones distinct.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Path {
@@ -46,6 +50,17 @@ impl Path {
                 return Err(Error::config(
                     format!("{field}[{i}]"),
                     format!("must be finite, got {p:?}"),
+                ));
+            }
+            if p[0].abs() > MAX_COORDINATE || p[1].abs() > MAX_COORDINATE {
+                return Err(Error::config(
+                    format!("{field}[{i}]"),
+                    format!(
+                        "coordinates must be within +-{} m (beyond, the physics loses precision), got [{}, {}]",
+                        crate::error::fmt_num(MAX_COORDINATE),
+                        crate::error::fmt_num(p[0]),
+                        crate::error::fmt_num(p[1])
+                    ),
                 ));
             }
             if i > 0 {

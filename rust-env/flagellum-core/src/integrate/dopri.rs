@@ -1,7 +1,7 @@
 //! Adaptive embedded Dormand-Prince 5(4) with FSAL and step-size control.
 
 use super::OdeSystem;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, fmt_num};
 
 // Butcher tableau of DOPRI5 (Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2).
 const C2: f64 = 1.0 / 5.0;
@@ -37,6 +37,15 @@ const E4: f64 = 71.0 / 1920.0;
 const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
+
+/// Most attempted (accepted + rejected) Dormand-Prince steps one decision of
+/// a path task may take, summed over its sub-steps (1e6: about 2 s of the
+/// 6-link robot's torque dynamics on one core; a default torque-mode decision
+/// takes a few hundred). The work limit of an adaptive run, as
+/// [`crate::interrupt::MAX_STEPS_PER_CALL`] is that of the fixed steps: a
+/// decision stiff enough to need more (huge torques or stop stiffnesses) ends
+/// as a numerical failure naming the limit instead of running for hours.
+pub const MAX_STEPS_PER_DECISION: usize = 1_000_000;
 
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
@@ -309,14 +318,23 @@ impl DormandPrince {
         loop {
             if steps >= self.max_steps {
                 return Err(Error::Numerical(format!(
-                    "Dormand-Prince exceeded max_steps = {} at t = {t} (target t1 = {t1}, h = {h})",
-                    self.max_steps
+                    "Dormand-Prince reached its work limit of {} steps at t = {} s of [{}, {}] \
+                     (step size {} s): the system is too stiff for this interval; \
+                     lower the torques or stiffnesses, or shorten the interval",
+                    self.max_steps,
+                    fmt_num(t),
+                    fmt_num(t0),
+                    fmt_num(t1),
+                    fmt_num(h)
                 )));
             }
             if h < self.h_min {
                 return Err(Error::Numerical(format!(
-                    "Dormand-Prince step size {h} fell below h_min = {} at t = {t} (target t1 = {t1})",
-                    self.h_min
+                    "Dormand-Prince step size {} s fell below h_min = {} s at t = {} s (target t1 = {} s)",
+                    fmt_num(h),
+                    fmt_num(self.h_min),
+                    fmt_num(t),
+                    fmt_num(t1)
                 )));
             }
             steps += 1;
@@ -428,7 +446,8 @@ impl DormandPrince {
 fn check_finite(v: &[f64], what: &str, t: f64) -> Result<()> {
     match v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
         Some((i, x)) => Err(Error::Numerical(format!(
-            "Dormand-Prince: non-finite {what} component [{i}] = {x} at t = {t}"
+            "Dormand-Prince: non-finite {what} component [{i}] = {x} at t = {} s",
+            fmt_num(t)
         ))),
         None => Ok(()),
     }
@@ -607,9 +626,22 @@ mod tests {
         dp.max_steps = 10;
         let mut y = [0.0];
         match dp.integrate(&mut StiffDecay, 0.0, &mut y, 1.0) {
-            Err(Error::Numerical(msg)) => assert!(msg.contains("max_steps"), "{msg}"),
+            Err(Error::Numerical(msg)) => assert!(msg.contains("work limit"), "{msg}"),
             other => panic!("expected Numerical, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn the_work_limit_message_is_short_and_names_the_limit() {
+        let mut dp = DormandPrince::new(1);
+        dp.max_steps = 10;
+        let mut y = [0.0];
+        let Err(Error::Numerical(msg)) = dp.integrate(&mut StiffDecay, 0.1, &mut y, 0.3) else {
+            panic!("expected a Numerical error");
+        };
+        assert!(msg.contains("work limit of 10 steps"), "{msg}");
+        // Times print short (issue 24: a failure printed ~70 zeros).
+        assert!(msg.len() < 300 && !msg.contains("00000"), "{msg}");
     }
 
     #[test]

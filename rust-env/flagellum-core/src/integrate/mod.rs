@@ -8,7 +8,7 @@ mod dopri;
 mod rk4;
 mod stepper;
 
-pub use dopri::{AdaptiveStats, DormandPrince};
+pub use dopri::{AdaptiveStats, DormandPrince, MAX_STEPS_PER_DECISION};
 pub use rk4::Rk4;
 pub use stepper::Stepper;
 

@@ -40,6 +40,23 @@ impl Stepper {
         Stepper::Adaptive(dp)
     }
 
+    /// Adaptive steps as [`Stepper::adaptive`] for a decision of `n_sub`
+    /// advances, each allowed its share of
+    /// [`super::dopri::MAX_STEPS_PER_DECISION`] attempted steps (at least
+    /// 100), so one decision's work is bounded whatever the stiffness.
+    pub fn adaptive_decision(
+        dim: usize,
+        rtol: f64,
+        atol: f64,
+        h_max: f64,
+        n_sub: usize,
+    ) -> Stepper {
+        let mut dp = DormandPrince::with_tolerances(dim, rtol, atol);
+        dp.h_max = h_max;
+        dp.max_steps = (super::dopri::MAX_STEPS_PER_DECISION / n_sub.max(1)).max(100);
+        Stepper::Adaptive(dp)
+    }
+
     /// Integrates `y` in place from `t0` over `dt > 0` s.
     pub fn advance<S: OdeSystem + ?Sized>(
         &mut self,

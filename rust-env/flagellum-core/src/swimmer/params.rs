@@ -100,6 +100,15 @@ impl RobotConfig {
                 format!("must be an integer in [2, {MAX_LINKS}], got {n}"),
             ));
         }
+        // The per-link lists first: an empty `body.lengths` was reported as the
+        // waveform's amplitude exceeding a zero body length (issue 24).
+        for (field, list) in [
+            ("body.lengths", &b.lengths),
+            ("body.radii", &b.radii),
+            ("body.masses", &b.masses),
+        ] {
+            list_or(field, list, n, 0.0, 0.0)?;
+        }
         let mu = self.fluid.viscosity;
         let rho = self.fluid.density;
         require_positive("fluid.viscosity", mu)?;

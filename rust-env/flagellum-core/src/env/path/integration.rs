@@ -51,17 +51,20 @@ pub const TORQUE_ATOL: f64 = 1e-10;
 
 /// The stepper of a drive with a `dim`-component state.
 pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
-    let sub = cfg.control_dt / (cfg.control_dt / cfg.inner_dt).round().max(1.0);
+    let n_sub = (cfg.control_dt / cfg.inner_dt).round().max(1.0);
+    let sub = cfg.control_dt / n_sub;
+    // Every adaptive rule shares the work limit of one decision (issue 24).
+    let adaptive = |rtol, atol| Stepper::adaptive_decision(dim, rtol, atol, sub, n_sub as usize);
     if let Some(h) = cfg.fixed_dt {
         return Stepper::fixed(dim, h);
     }
     if cfg.robot.model == Model::MediumRe {
-        return Ok(Stepper::adaptive(dim, TORQUE_RTOL, TORQUE_ATOL, sub));
+        return Ok(adaptive(TORQUE_RTOL, TORQUE_ATOL));
     }
     match cfg.action_mode {
         ActionMode::Waveform => Stepper::fixed(dim, sub / WAVEFORM_STEPS),
-        ActionMode::Heading => Ok(Stepper::adaptive(dim, HEADING_RTOL, HEADING_ATOL, sub)),
+        ActionMode::Heading => Ok(adaptive(HEADING_RTOL, HEADING_ATOL)),
         ActionMode::Joint => Stepper::fixed(dim, sub / JOINT_STEPS),
-        ActionMode::Torque => Ok(Stepper::adaptive(dim, TORQUE_RTOL, TORQUE_ATOL, sub)),
+        ActionMode::Torque => Ok(adaptive(TORQUE_RTOL, TORQUE_ATOL)),
     }
 }
