@@ -31,7 +31,7 @@ fn torque() -> PathFollowingConfig {
 
 #[test]
 fn torques_stiffnesses_and_decisions_beyond_the_work_bounds_are_refused() {
-    for t in [100.0, 1000.0, 1.0 + 1e-9] {
+    for t in [100.0, 1000.0, 1.0, MAX_PATH_TORQUE * 1.01] {
         let cfg = PathFollowingConfig {
             max_torque: t,
             ..torque()
@@ -62,12 +62,11 @@ fn torques_stiffnesses_and_decisions_beyond_the_work_bounds_are_refused() {
 #[test]
 fn a_decision_past_the_work_limit_ends_as_a_named_failure_in_seconds() {
     // The stiffest decision the bounds allow: the largest torque and stop stiffness
-    // over the longest decision in one sub-step. Without the limit it ran for minutes.
+    // over the longest decision (14 s without the limit; at 100 N m it was hours).
     let cfg = PathFollowingConfig {
         max_torque: MAX_PATH_TORQUE,
         joint_limit_stiffness: Some(10.0 * MAX_PATH_TORQUE),
         control_dt: MAX_PATH_CONTROL_DT,
-        inner_dt: MAX_PATH_CONTROL_DT,
         max_episode_steps: 2,
         ..torque()
     };

@@ -13,13 +13,16 @@ use crate::waveform::{Discretization, WaveShape};
 
 use super::Task;
 
-/// Largest `max_torque` of the path tasks' torque mode (N m): 1 N m, 460
+/// Largest `max_torque` of the path tasks' torque mode (N m): 0.1 N m, 46
 /// times the largest joint torque of the 6-link robot's harmonic beat
-/// (2.17e-3 N m) and three decades above the default. The torque mode
-/// integrates adaptively and its cost grows with the torque (its stops'
-/// default stiffness is 10 max_torque per rad): at this bound a 0.5 s
-/// decision takes tens of milliseconds, at 100 N m it took 10 s.
-pub const MAX_PATH_TORQUE: f64 = 1.0;
+/// (2.17e-3 N m) and 33 times the default. The torque mode integrates
+/// adaptively and its cost grows in proportion to the torque (its stops'
+/// default stiffness is 10 max_torque per rad): measured on 2026-12-21 on the
+/// loaded 2-core machine, a 0.5 s decision of all-ones actions takes 11 ms at
+/// the default, 1.1 s at 1 N m and 0.22 s at this bound; max_torque = 100
+/// took 10 s. A longer decision at this bound is stopped by the work limit
+/// ([`crate::integrate::MAX_STEPS_PER_DECISION`]).
+pub const MAX_PATH_TORQUE: f64 = 0.1;
 
 /// Largest `control_dt` of the path tasks (s): 60 s, a fifth of a default
 /// episode (and Swim's bound); it was 600 s, a decision of hours in the
@@ -356,14 +359,14 @@ pub struct PathFollowingConfig {
     pub speed: SpeedConfig,
     /// Joint mode: joint reference at action +-1 (rad), in (0, 3]. Default 1.
     pub joint_max: f64,
-    /// Torque mode: joint torque at action +-1 (N m), in [1e-12, 1]
+    /// Torque mode: joint torque at action +-1 (N m), in [1e-12, 0.1]
     /// ([`MAX_PATH_TORQUE`]). Default 3e-3
     /// (1.4 times the largest joint torque of the 6-link robot's harmonic
     /// beat, 2.17e-3 N m at its third joint, projection discretization).
     pub max_torque: f64,
     /// Torque mode: joint limit (rad) of the spring stops, in [1e-6, 3]. Default 100 deg.
     pub joint_limit: f64,
-    /// Torque mode: stop stiffness (N m/rad), in [0, 10]; default 10 max_torque per rad.
+    /// Torque mode: stop stiffness (N m/rad), in [0, 1]; default 10 max_torque per rad.
     pub joint_limit_stiffness: Option<f64>,
     /// Half-width of the corridor around the current segment (m), > 0.
     /// Default 0.5 (PathFollowing), 1.0 (VesselNavigation, where the wall bounds first).

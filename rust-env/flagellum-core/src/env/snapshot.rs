@@ -158,6 +158,10 @@ const FREE_COUNTERS: &[&str] = &["steps", "sub_steps"];
 /// Fields whose subtree is free-form state: the random generator (any words)
 /// and failure messages.
 const FREE_SUBTREES: &[&str] = &["rng", "error"];
+/// Floats that are config, not state, in every env: the integrators'
+/// tolerances, step bounds and work budget must be the fresh env's to the bit
+/// (a tampered budget would lift the work limit).
+const EXACT_FLOATS: &[&str] = &["rtol", "atol", "h_min", "h_max", "work_rate", "work_burst"];
 /// Floats for which NaN means "none" (the gait's cached shape time).
 const NAN_MARKERS: &[&str] = &["shape_t"];
 /// Option fields a valid state may hold while the fresh environment does
@@ -284,6 +288,13 @@ pub(crate) fn check_shape(path: &str, key: &str, got: &Value, want: &Value) -> R
             }
         }
         (Value::Float(g), Value::Float(w)) => {
+            if EXACT_FLOATS.contains(&key) {
+                return if g.to_bits() == w.to_bits() {
+                    Ok(())
+                } else {
+                    refuse(&format!("is {g}, this config's is {w}"))
+                };
+            }
             if g.is_finite()
                 || g.to_bits() == w.to_bits()
                 || (g.is_nan() && NAN_MARKERS.contains(&key))

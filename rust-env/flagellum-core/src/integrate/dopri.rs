@@ -38,14 +38,17 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
-/// Most attempted (accepted + rejected) Dormand-Prince steps one decision of
-/// a path task may take, summed over its sub-steps (1e6: about 2 s of the
-/// 6-link robot's torque dynamics on one core; a default torque-mode decision
-/// takes a few hundred). The work limit of an adaptive run, as
-/// [`crate::interrupt::MAX_STEPS_PER_CALL`] is that of the fixed steps: a
-/// decision stiff enough to need more (huge torques or stop stiffnesses) ends
-/// as a numerical failure naming the limit instead of running for hours.
-pub const MAX_STEPS_PER_DECISION: usize = 1_000_000;
+/// About the most attempted (accepted + rejected) Dormand-Prince steps one
+/// decision of a path task may take, summed over its sub-steps (2.5e5: a
+/// few seconds of the 6-link robot's torque dynamics on one core). Measured
+/// on 2026-12-21 (loaded 2-core machine, all-ones torque actions): a default
+/// 0.5 s decision takes 1.5-11 ms, one at `max_torque` = 0.1 N m 0.22 s, and
+/// a 60 s decision at 0.1 N m, which took 14 s, now ends at this limit. The
+/// work limit of an adaptive run, as [`crate::interrupt::MAX_STEPS_PER_CALL`]
+/// is that of the fixed steps: a decision stiff enough to need more ends as a
+/// numerical failure naming the limit instead of running for minutes or hours
+/// ([`DormandPrince::limit_work`]).
+pub const MAX_STEPS_PER_DECISION: usize = 250_000;
 
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
@@ -70,6 +73,13 @@ pub struct DormandPrince {
     pub h_min: f64,
     /// Maximum number of attempted (accepted + rejected) steps per `integrate` call.
     pub max_steps: usize,
+    /// Work budget across calls (0 = none): attempted steps earned per second
+    /// of integrated time ([`DormandPrince::limit_work`]).
+    work_rate: f64,
+    /// Most steps the budget holds.
+    work_burst: f64,
+    /// Steps the budget holds now.
+    work_credit: f64,
     k: [Vec<f64>; 7],
     ystage: Vec<f64>,
     ynew: Vec<f64>,
@@ -108,6 +118,9 @@ impl DormandPrince {
             h_max: f64::INFINITY,
             h_min: 1e-14,
             max_steps: 10_000_000,
+            work_rate: 0.0,
+            work_burst: 0.0,
+            work_credit: 0.0,
             k: std::array::from_fn(|_| vec![0.0; dim]),
             ystage: vec![0.0; dim],
             ynew: vec![0.0; dim],
@@ -122,10 +135,26 @@ impl DormandPrince {
     }
 
     /// Forgets the step size carried over from the previous call, so the next
-    /// call selects its initial step with Hairer's starting-step algorithm.
+    /// call selects its initial step with Hairer's starting-step algorithm
+    /// (and refills the work budget).
     pub fn reset(&mut self) {
         self.h_next = 0.0;
         self.carried = false;
+        self.work_credit = self.work_burst;
+    }
+
+    /// A work budget across calls: every call earns `steps / interval`
+    /// attempted steps per second it integrates, the budget holds at most
+    /// `steps / 2` (refilled by [`DormandPrince::reset`]), and a step with no
+    /// budget left is a numerical failure naming the work limit. So any
+    /// `interval` of integration (a decision of a path task) takes at most
+    /// about `steps` steps, however its work falls among the calls: a stiff
+    /// transient may spend what the easy calls before it saved.
+    pub fn limit_work(&mut self, steps: usize, interval: f64) {
+        let half = steps as f64 / 2.0;
+        self.work_rate = half / interval;
+        self.work_burst = half;
+        self.work_credit = half;
     }
 
     fn validate<S: OdeSystem + ?Sized>(&self, sys: &S, t0: f64, y: &[f64], t1: f64) -> Result<()> {
@@ -315,7 +344,26 @@ impl DormandPrince {
         let mut t = t0;
         let mut reject = false;
         let mut steps = 0usize;
+        let budgeted = self.work_rate > 0.0;
+        if budgeted {
+            let earned = self.work_rate * (t1 - t0);
+            self.work_credit =
+                (self.work_credit.min(self.work_burst) + earned).min(2.0 * self.work_burst);
+        }
         loop {
+            if budgeted {
+                if self.work_credit < 1.0 {
+                    return Err(Error::Numerical(format!(
+                        "Dormand-Prince reached its work limit of {} steps per {} at t = {} s (step size {} s): \
+                         the system is too stiff; lower the torques or stiffnesses",
+                        fmt_num(2.0 * self.work_burst),
+                        fmt_interval(self.work_burst / self.work_rate),
+                        fmt_num(t),
+                        fmt_num(h)
+                    )));
+                }
+                self.work_credit -= 1.0;
+            }
             if steps >= self.max_steps {
                 return Err(Error::Numerical(format!(
                     "Dormand-Prince reached its work limit of {} steps at t = {} s of [{}, {}] \
@@ -441,6 +489,11 @@ impl DormandPrince {
         sys.rhs(t_new, &self.ynew, k7)?;
         Ok(())
     }
+}
+
+/// "1 s", "0.5 s": the budget's interval for a message.
+fn fmt_interval(seconds: f64) -> String {
+    format!("{} s of integration", fmt_num(seconds))
 }
 
 fn check_finite(v: &[f64], what: &str, t: f64) -> Result<()> {
@@ -642,6 +695,37 @@ mod tests {
         assert!(msg.contains("work limit of 10 steps"), "{msg}");
         // Times print short (issue 24: a failure printed ~70 zeros).
         assert!(msg.len() < 300 && !msg.contains("00000"), "{msg}");
+    }
+
+    #[test]
+    fn the_work_budget_spans_calls_and_refills_on_reset() {
+        // 4000 steps per 2 s of integration: the stiff decay needs ~1500 per
+        // 2 s at this tolerance, so 2 s in 0.1 s calls pass...
+        let mut dp = DormandPrince::with_tolerances(1, 1e-8, 1e-10);
+        dp.limit_work(4000, 2.0);
+        let mut y = [0.0];
+        for k in 0..20 {
+            let t0 = 0.1 * k as f64;
+            dp.integrate(&mut StiffDecay, t0, &mut y, t0 + 0.1).unwrap();
+        }
+        // ...and a budget of 100 steps per 2 s fails within the first second,
+        // naming the limit, whichever call the work falls in.
+        dp.limit_work(100, 2.0);
+        dp.reset();
+        let mut y = [0.0];
+        let mut failed = None;
+        for k in 0..20 {
+            let t0 = 0.1 * k as f64;
+            if let Err(e) = dp.integrate(&mut StiffDecay, t0, &mut y, t0 + 0.1) {
+                failed = Some((k, e.to_string()));
+                break;
+            }
+        }
+        let (k, msg) = failed.expect("the budget was exceeded");
+        assert!(
+            k < 10 && msg.contains("work limit of 100 steps per 2 s"),
+            "{k}: {msg}"
+        );
     }
 
     #[test]

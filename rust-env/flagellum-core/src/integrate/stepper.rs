@@ -40,20 +40,21 @@ impl Stepper {
         Stepper::Adaptive(dp)
     }
 
-    /// Adaptive steps as [`Stepper::adaptive`] for a decision of `n_sub`
-    /// advances, each allowed its share of
-    /// [`super::dopri::MAX_STEPS_PER_DECISION`] attempted steps (at least
-    /// 100), so one decision's work is bounded whatever the stiffness.
+    /// Adaptive steps as [`Stepper::adaptive`] for decisions of `interval`
+    /// s, each allowed about [`super::dopri::MAX_STEPS_PER_DECISION`]
+    /// attempted steps however they fall among its sub-steps
+    /// ([`DormandPrince::limit_work`]), so one decision's work is bounded
+    /// whatever the stiffness.
     pub fn adaptive_decision(
         dim: usize,
         rtol: f64,
         atol: f64,
         h_max: f64,
-        n_sub: usize,
+        interval: f64,
     ) -> Stepper {
         let mut dp = DormandPrince::with_tolerances(dim, rtol, atol);
         dp.h_max = h_max;
-        dp.max_steps = (super::dopri::MAX_STEPS_PER_DECISION / n_sub.max(1)).max(100);
+        dp.limit_work(super::dopri::MAX_STEPS_PER_DECISION, interval);
         Stepper::Adaptive(dp)
     }
 

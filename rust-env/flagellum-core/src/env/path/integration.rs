@@ -54,7 +54,7 @@ pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
     let n_sub = (cfg.control_dt / cfg.inner_dt).round().max(1.0);
     let sub = cfg.control_dt / n_sub;
     // Every adaptive rule shares the work limit of one decision (issue 24).
-    let adaptive = |rtol, atol| Stepper::adaptive_decision(dim, rtol, atol, sub, n_sub as usize);
+    let adaptive = |rtol, atol| Stepper::adaptive_decision(dim, rtol, atol, sub, cfg.control_dt);
     if let Some(h) = cfg.fixed_dt {
         return Stepper::fixed(dim, h);
     }
