@@ -231,6 +231,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, RuntimeError) as e:
         print(f"flagellum: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C: one line and the shell's code for SIGINT (128 + 2), not a traceback.
+        print("flagellum: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 

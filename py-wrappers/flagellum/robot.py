@@ -122,6 +122,12 @@ class Robot:
         dt: float | None = None,
     ) -> SwimResult:
         """Prescribed-shape swimming (ideal joint servos) under a waveform or gait."""
+        n = samples_per_period
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+            # -1 raised OverflowError from the binding (issue 24).
+            raise ValueError(
+                f"invalid input `samples_per_period`: must be an integer >= 1, got {n!r:.40}"
+            )
         ref = reference if reference is not None else self.waveform()
         traj, summary = self.swimmer.run_prescribed(
             ref,

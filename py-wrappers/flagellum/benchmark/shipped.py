@@ -77,7 +77,13 @@ class ShippedPolicy:
         """The SB3 model (through its VecNormalize statistics if any), with ``predict``."""
         from ..agents.common import algorithm_class
 
-        model = algorithm_class(self.algorithm).load(self.file, device="cpu")
+        try:
+            model = algorithm_class(self.algorithm).load(self.file, device="cpu")
+        except Exception as e:  # SB3 raises AssertionError, KeyError, ... on a bad file
+            raise ValueError(
+                f"invalid policy `{self.name}`: {self.file} cannot be loaded "
+                f"({type(e).__name__}: {str(e)[:200]})"
+            ) from e
         if self.vecnormalize is None:
             return model
         with open(self.vecnormalize, "rb") as f:
@@ -131,6 +137,24 @@ def _err(where: str, name: str, reason: str) -> ValueError:
     return ValueError(f"invalid policy index field `{name}` in {where}: {reason}")
 
 
+def _check_zip(path: Path, where: str, name: str) -> None:
+    """An SB3 policy file must be a whole zip with its ``data`` entry: a truncated or
+    corrupt one is named here, before any episode (it failed mid-run with SB3's
+    ``AssertionError: No data found``)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+            names = z.namelist()
+    except (zipfile.BadZipFile, OSError, EOFError) as e:
+        raise _err(where, "file", f"policy {name!r}: {path} is not a readable zip ({e})") from None
+    if bad is not None:
+        raise _err(where, "file", f"policy {name!r}: {path} is corrupt (entry {bad!r})")
+    if "data" not in names:
+        raise _err(where, "file", f"policy {name!r}: {path} holds no SB3 `data` entry")
+
+
 def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy:
     """Checks one ``[[policy]]`` entry (files relative to ``base``)."""
     from ..agents.common import ALGORITHMS, PATH_TASKS
@@ -163,6 +187,7 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
         raise _err(where, "file", f"no such file {path}")
     if path.stat().st_size > MAX_BYTES:
         raise _err(where, "file", f"{path} is larger than 2 MB")
+    _check_zip(path, where, raw["name"])
     vn = raw.get("vecnormalize")
     vn_path = None
     if vn is not None:

@@ -2,7 +2,7 @@
 and the seed rule (evaluation seeds 10_000 and up; training and tuning below).
 
 A suite file has ``name``, ``description``, ``env_id``, ``time_limit`` (s), ``n_eval``
-(episodes, >= 50), a ``[path]`` table (the random path generator's parameters, passed to the
+(episodes, 50 to 10_000), a ``[path]`` table (the random path generator's parameters, passed to the
 env as its ``path`` keyword) and an ``[env_kwargs]`` table (any other keyword of the env).
 Its evaluation seeds are ``10_000 .. 10_000 + n_eval - 1``. A file with ``kind =
 "frontier"`` is a sweep: ``sweep`` (a dotted env keyword, e.g. ``vessel.flow_scale``) over
@@ -30,6 +30,8 @@ EVAL_SEED0 = 10_000
 #: Fewest evaluation episodes of a suite (the spec) and of a frontier point.
 MIN_EVAL = 50
 MIN_EVAL_FRONTIER = 20
+#: Most evaluation episodes of a suite (or of each frontier point): 10_000, as ``--episodes``.
+MAX_EVAL = 10_000
 ENV_IDS = ("flagellum/PathFollowing-v1", "flagellum/VesselNavigation-v0")
 _FIELDS = {
     "name",
@@ -201,8 +203,8 @@ def validate(raw: Mapping[str, Any], where: str = "suite", build: bool = True) -
         raise _err(where, "time_limit", f"must be a number of seconds > 0, got {tl!r}")
     lo = MIN_EVAL if kind == "suite" else MIN_EVAL_FRONTIER
     n = raw.get("n_eval")
-    if isinstance(n, bool) or not isinstance(n, int) or n < lo:
-        raise _err(where, "n_eval", f"must be an integer >= {lo}, got {n!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or not lo <= n <= MAX_EVAL:
+        raise _err(where, "n_eval", f"must be an integer in [{lo}, {MAX_EVAL}], got {n!r}")
     path = raw.get("path", {})
     kwargs = raw.get("env_kwargs", {})
     for key, v in (("path", path), ("env_kwargs", kwargs)):

@@ -14,6 +14,7 @@ import json
 import platform
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 MODES = ("waveform", "heading")
@@ -58,15 +59,60 @@ def _progress(total: int, desc: str, off: bool) -> Any:
 
 
 def _suites(arg: str) -> list[str]:
-    from ..benchmark.suites import suite_names
+    from ..benchmark.suites import benchmarks_dir, suite_names
 
     if arg == "all":
-        return [n for n in suite_names() if n != "upstream-frontier"]
-    return [s.strip() for s in arg.split(",") if s.strip()]
+        names = [n for n in suite_names() if n != "upstream-frontier"]
+        if not names:
+            raise ValueError(
+                f"invalid input `--suite`: 'all' found no suite in {benchmarks_dir()} "
+                "(set FLAGELLUM_ROOT to the repository holding configs/benchmarks)"
+            )
+        return names
+    names = [s.strip() for s in arg.split(",") if s.strip()]
+    if not names:
+        raise ValueError(f"invalid input `--suite`: no suite named in {arg!r}")
+    return names
+
+
+def _check_output(flag: str, path: str | None) -> None:
+    """An output file's directory must exist before hours of evaluation, not after."""
+    if path is None:
+        return
+    d = Path(path).expanduser().resolve().parent
+    if not d.is_dir():
+        raise ValueError(f"invalid input `{flag}`: no such directory {d}")
+    if Path(path).is_dir():
+        raise ValueError(f"invalid input `{flag}`: {path} is a directory, expected a file")
+
+
+def _write_json(
+    path: str,
+    args: argparse.Namespace,
+    modes: list[str],
+    results: list,
+    frontier: Any,
+    error: str | None = None,
+) -> None:
+    out = {
+        "command": sys.argv,
+        "episodes": args.episodes,
+        "modes": modes,
+        "python": platform.python_version(),
+        "complete": error is None,
+        "suites": [r.to_json(tracks=args.tracks) for r in results],
+        "frontier": None if frontier is None else frontier.to_json(),
+    }
+    if error is not None:
+        out["error"] = error
+    with open(path, "w") as f:
+        json.dump(out, f, indent=1, allow_nan=True)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Runs the benchmark and prints the table."""
+    """Runs the benchmark and prints the table. Every input and output is checked before
+    the first episode (issue 24); if a suite fails or is interrupted, the suites that
+    finished are still written to ``--json`` (``"complete": false``, with the error)."""
     from ..benchmark import bench, suites
     from ..benchmark.shipped import load_index
 
@@ -74,43 +120,76 @@ def run(args: argparse.Namespace) -> int:
     bad = [m for m in modes if m not in MODES]
     if bad:
         raise ValueError(f"invalid input `--modes`: {bad[0]!r} (baselines act in {MODES})")
+    if args.no_learned and args.no_baselines:
+        raise ValueError("invalid input `--no-learned`: with `--no-baselines` nothing would run")
+    if not modes and not args.no_baselines and not args.tune:
+        raise ValueError(
+            f"invalid input `--modes`: no mode named in {args.modes!r} (baselines act in "
+            f"{', '.join(MODES)}; or pass --no-baselines)"
+        )
+    if args.tune and not modes:
+        raise ValueError(f"invalid input `--modes`: no mode named in {args.modes!r}")
     if args.episodes is not None and not 1 <= args.episodes <= 10_000:
         raise ValueError(f"invalid input `--episodes`: must be in [1, 10000], got {args.episodes}")
+    if args.tracks < 0:
+        raise ValueError(f"invalid input `--tracks`: must be >= 0, got {args.tracks}")
+    _check_output("--json", args.json)
+    _check_output("--plot", args.plot)
+    if args.index is not None and not Path(args.index).is_file():
+        raise ValueError(f"invalid input `--index`: no such file {args.index}")
     names = _suites(args.suite)
     loaded = {n: suites.load_suite(n) for n in names}
     if args.tune:
         return _tune(loaded, modes, args)
     index = [] if args.no_learned else load_index(args.index)
+    if args.no_baselines and not any(set(e.suites) & set(names) for e in index):
+        raise ValueError(
+            "invalid input `--no-baselines`: no learned policy of the index is listed for "
+            f"{', '.join(names)}, so nothing would run"
+        )
     t0 = time.perf_counter()
-    results, frontier = [], None
-    for name, s in loaded.items():
-        if isinstance(s, suites.Frontier):
-            n_pts = len(s.values)
-            per = args.episodes or s.base.n_eval
-            rows = len(
-                bench.suite_specs(
-                    s.points(per)[0], index, modes, not args.no_baselines, floor=False
+    results: list[Any] = []
+    frontier = None
+    try:
+        for name, s in loaded.items():
+            if isinstance(s, suites.Frontier):
+                n_pts = len(s.values)
+                per = args.episodes or s.base.n_eval
+                rows = len(
+                    bench.suite_specs(
+                        s.points(per)[0], index, modes, not args.no_baselines, floor=False
+                    )
                 )
-            )
-            bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
-            frontier = bench.run_frontier(
-                s, index, modes, per, not args.no_baselines, bar.update if bar else None
+                bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
+                frontier = bench.run_frontier(
+                    s, index, modes, per, not args.no_baselines, bar.update if bar else None
+                )
+                if bar:
+                    bar.close()
+                continue
+            n = args.episodes or s.n_eval
+            specs = bench.suite_specs(s, index, modes, not args.no_baselines)
+            total = n * sum(len(sp) for *_, sp in specs)
+            bar = _progress(total, name, args.no_progress)
+            results.append(
+                bench.run_suite(
+                    s, index, modes, n, not args.no_baselines, bar.update if bar else None
+                )
             )
             if bar:
                 bar.close()
-            continue
-        n = args.episodes or s.n_eval
-        specs = bench.suite_specs(s, index, modes, not args.no_baselines)
-        total = n * sum(len(sp) for *_, sp in specs)
-        bar = _progress(total, name, args.no_progress)
-        results.append(
-            bench.run_suite(s, index, modes, n, not args.no_baselines, bar.update if bar else None)
-        )
-        if bar:
-            bar.close()
-        if len(names) > 1:  # each suite's rows as soon as they exist
-            print(bench.table(results[-1:]), flush=True)
-            print(flush=True)
+            if len(names) > 1:  # each suite's rows as soon as they exist
+                print(bench.table(results[-1:]), flush=True)
+                print(flush=True)
+    except BaseException as e:
+        if args.json and (results or frontier is not None):
+            what = "interrupted" if isinstance(e, KeyboardInterrupt) else str(e)
+            _write_json(args.json, args, modes, results, frontier, error=what)
+            print(
+                f"flagellum: wrote the {len(results)} finished suite(s) to {args.json}",
+                file=sys.stderr,
+            )
+        raise
     if len(results) > 1:
         print("All suites:")
     if results:
@@ -120,16 +199,7 @@ def run(args: argparse.Namespace) -> int:
         print(frontier.table())
     print(f"\n({time.perf_counter() - t0:.0f} s; evaluation seeds from {suites.EVAL_SEED0})")
     if args.json:
-        out = {
-            "command": sys.argv,
-            "episodes": args.episodes,
-            "modes": modes,
-            "python": platform.python_version(),
-            "suites": [r.to_json(tracks=args.tracks) for r in results],
-            "frontier": None if frontier is None else frontier.to_json(),
-        }
-        with open(args.json, "w") as f:
-            json.dump(out, f, indent=1, allow_nan=True)
+        _write_json(args.json, args, modes, results, frontier)
     if args.plot:
         bench.plot(results, frontier, args.plot, tracks=args.tracks)
     return 0

@@ -151,3 +151,27 @@ def _count(name: str, value: Any) -> int:
     if value < 0:
         raise ValueError(f"invalid config field `{name}`: must be an integer >= 0, got {value}")
     return int(value)
+
+
+def native_seed(seed: Any, field: str = "seed") -> int:
+    """A seed as the core takes it, an int in [0, 2**64): larger ones are refused, not
+    wrapped (seed 2**64 gave the episode of seed 0)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"invalid input `{field}`: expected an int, got {seed!r:.60}")
+    if not 0 <= int(seed) < 2**64:
+        raise ValueError(f"invalid input `{field}`: must be in [0, 2**64 - 1], got {seed}")
+    return int(seed)
+
+
+def check_action(action: Any, action_dim: int) -> np.ndarray:
+    """One env's action as a contiguous float32 (d,) array: shape (d,) (or a scalar when
+    d = 1) of a real numeric dtype; complex, boolean, string and object values and other
+    shapes (such as (d, 1)) are a ``ValueError``, not silently coerced (issue 24)."""
+    a = np.asarray(action)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(
+            f"invalid input `action`: expected real numbers (integer or float), got dtype {a.dtype}"
+        )
+    if not (a.shape == (action_dim,) or (action_dim == 1 and a.shape == ())):
+        raise ValueError(f"invalid input `action`: expected shape ({action_dim},), got {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float32).reshape(-1)

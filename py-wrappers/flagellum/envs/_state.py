@@ -31,13 +31,78 @@ def rng_state(rng: np.random.Generator | None) -> dict[str, Any] | None:
     return None if rng is None else dict(rng.bit_generator.state)
 
 
-def rng_from_state(state: dict[str, Any] | None) -> np.random.Generator | None:
-    """The generator :func:`rng_state` saved, or None."""
+#: The bit generators a saved ``np_random`` may name (numpy's own).
+_BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+
+
+def rng_from_state(state: Any, field: str = "state.np_random") -> np.random.Generator | None:
+    """The generator :func:`rng_state` saved, or None; ``ValueError`` naming ``field``
+    for anything else (only numpy's bit generators are built, never another name)."""
     if state is None:
         return None
-    bit_generator = getattr(np.random, str(state["bit_generator"]))()
-    bit_generator.state = state
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    if name not in _BIT_GENERATORS:
+        raise ValueError(
+            f"invalid input `{field}`: expected a numpy bit-generator state "
+            f"({', '.join(_BIT_GENERATORS)}) or None, got {str(state)[:80]}"
+        )
+    bit_generator = getattr(np.random, name)()
+    try:
+        bit_generator.state = state
+    except (TypeError, ValueError, KeyError, OverflowError) as e:
+        raise ValueError(f"invalid input `{field}`: not a valid {name} state ({e})") from e
     return np.random.Generator(bit_generator)
+
+
+def _optional_int(state: dict[str, Any], key: str) -> int | None:
+    v = state.get(key)
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise ValueError(f"invalid input `state.{key}`: expected an int or None, got {v!r:.80}")
+    return int(v)
+
+
+def _checked_bool(state: dict[str, Any], key: str) -> bool:
+    v = state.get(key)
+    if not isinstance(v, (bool, np.bool_)):
+        raise ValueError(f"invalid input `state.{key}`: expected a bool, got {v!r:.80}")
+    return bool(v)
+
+
+def _native_bytes(state: dict[str, Any]) -> bytes:
+    v = state["native"]
+    if not isinstance(v, (bytes, bytearray, memoryview)):
+        raise ValueError(f"invalid input `state.native`: expected bytes, got {type(v).__name__}")
+    return bytes(v)
+
+
+def check_python_state(
+    state: dict[str, Any], current: dict[str, Any], base: tuple[str, ...]
+) -> dict[str, Any]:
+    """The Python layer's entries of ``state``, checked against the live object's own
+    (``current``, from ``_python_state()``): the same keys, each of the same type; a
+    missing or extra key (other than ``base``) is a ``ValueError`` naming it."""
+    extra = sorted(set(state) - set(current) - set(base))
+    if extra:
+        raise ValueError(f"invalid input `state.{str(extra[0])[:40]}`: unknown entry")
+    out = {}
+    for key, value in current.items():
+        if key not in state:
+            raise ValueError(f"invalid input `state.{key}`: missing")
+        got = state[key]
+        if key.startswith("np_random"):  # checked by rng_from_state / _optional_int
+            out[key] = got
+            continue
+        if value is not None and not isinstance(got, type(value)):
+            raise ValueError(
+                f"invalid input `state.{key}`: expected {type(value).__name__}, got "
+                f"{type(got).__name__}"
+            )
+        if isinstance(got, list) and not all(isinstance(x, dict) for x in got):
+            raise ValueError(f"invalid input `state.{key}`: expected a list of dicts")
+        out[key] = got
+    return out
 
 
 def check_state(state: Any, kind: str) -> dict[str, Any]:
@@ -49,10 +114,15 @@ def check_state(state: Any, kind: str) -> dict[str, Any]:
         )
     if state.get("kind") != kind or state.get("version") != STATE_VERSION:
         raise ValueError(
-            f"invalid input `state`: a snapshot of {state.get('kind')!r} (version "
-            f"{state.get('version')!r}), expected {kind!r} (version {STATE_VERSION})"
+            f"invalid input `state`: a snapshot of {str(state.get('kind'))[:60]!r} (version "
+            f"{str(state.get('version'))[:20]!r}), expected {kind!r} (version {STATE_VERSION})"
         )
     return state
+
+
+#: The entries of every env's and every batch's snapshot dict.
+_ENV_KEYS = ("kind", "version", "native", "seeded", "np_random", "np_random_seed")
+_BATCH_KEYS = ("kind", "version", "native", "started")
 
 
 class EnvSnapshot:
@@ -88,12 +158,20 @@ class EnvSnapshot:
     def set_state(self, state: dict[str, Any]) -> None:
         """Restores :meth:`get_state`'s snapshot, which must come from an environment of
         the same class and config (``ValueError`` naming ``state`` otherwise)."""
+        # Everything is checked before anything is restored (issue 24): a bad entry
+        # leaves the env as it was. The native env checks its bytes itself and either
+        # restores them whole or raises.
         state = check_state(state, type(self).__name__)
-        self._env.set_state(state["native"])
-        self._seeded = bool(state["seeded"])
-        self._np_random = rng_from_state(state["np_random"])
-        self._np_random_seed = state["np_random_seed"]
-        self._restore_python_state(state)
+        native = _native_bytes(state)
+        seeded = _checked_bool(state, "seeded")
+        rng = rng_from_state(state.get("np_random"))
+        seed = _optional_int(state, "np_random_seed")
+        own = check_python_state(state, self._python_state(), _ENV_KEYS)
+        self._env.set_state(native)
+        self._seeded = seeded
+        self._np_random = rng
+        self._np_random_seed = seed
+        self._restore_python_state(own)
 
     def __getstate__(self) -> dict[str, Any]:
         # The native env pickles itself (its whole state); a window does not travel.
@@ -130,9 +208,16 @@ class BatchSnapshot:
         """Restores :meth:`get_state`'s snapshot, which must come from a batch of the same
         class, size and config (``ValueError`` naming ``state`` otherwise)."""
         state = check_state(state, type(self).__name__)
-        self._batch.native.set_state(state["native"])
-        self._started = bool(state["started"])
-        self._restore_python_state(state)
+        native = _native_bytes(state)
+        started = _checked_bool(state, "started")
+        own = check_python_state(state, self._python_state(), _BATCH_KEYS)
+        if "np_random" in own:
+            rng_from_state(own["np_random"])
+        if "np_random_seed" in own:
+            _optional_int(own, "np_random_seed")
+        self._batch.native.set_state(native)
+        self._started = started
+        self._restore_python_state(own)
 
 
 #: The state ``gymnasium.make``'s wrappers keep of an episode, by wrapper class (the
@@ -191,6 +276,35 @@ def set_state(env: gym.Env, state: dict[str, Any]) -> None:
         raise ValueError(
             f"invalid input `state`: saved through the wrappers {saved}, this env has {names}"
         )
+    # Checked before anything is restored: only the attributes `_WRAPPER_STATE` names
+    # (never `_max_episode_steps`, never a method such as `step`), of the right type.
+    for w, (name, attrs) in zip(chain, state["wrappers"], strict=True):
+        allowed = next((v for k, v in _WRAPPER_STATE.items() if isinstance(w, k)), ())
+        if not isinstance(attrs, dict):
+            raise ValueError(f"invalid input `state.wrappers.{name}`: expected a dict")
+        for attr, value in attrs.items():
+            if attr not in allowed:
+                raise ValueError(
+                    f"invalid input `state.wrappers.{name}.{str(attr)[:40]}`: not part of "
+                    f"a {name}'s saved state (known: {', '.join(allowed) or 'none'})"
+                )
+            ok_count = (
+                isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0
+            )
+            if attr == "_elapsed_steps" and not (value is None or ok_count):
+                raise ValueError(
+                    f"invalid input `state.wrappers.{name}._elapsed_steps`: expected an "
+                    f"int >= 0, got {value!r:.40}"
+                )
+            if (
+                attr != "_elapsed_steps"
+                and attr != "_previous_data"
+                and not isinstance(value, (bool, np.bool_))
+            ):
+                raise ValueError(
+                    f"invalid input `state.wrappers.{name}.{attr}`: expected a bool, got "
+                    f"{value!r:.40}"
+                )
     env.unwrapped.set_state(state["env"])
     for w, (_, attrs) in zip(chain, state["wrappers"], strict=True):
         for name, value in attrs.items():

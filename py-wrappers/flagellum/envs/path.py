@@ -14,7 +14,14 @@ from gymnasium import spaces
 from .. import _core
 from ..config import ConfigLike
 from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
-from ._config import check_render_mode, link_radii, path_config, path_defaults
+from ._config import (
+    check_action,
+    check_render_mode,
+    link_radii,
+    native_seed,
+    path_config,
+    path_defaults,
+)
 from ._docs import info_doc_table, obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
@@ -139,9 +146,11 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         points, no zero-length segment (in VesselNavigation inside the lumen with the
         robot's clearance); anything else, or an unknown option key, is a ``ValueError``.
         """
+        if seed is not None:
+            native_seed(seed)  # [0, 2**64): 2**64 no longer wraps to seed 0
         super().reset(seed=seed)
         if seed is not None:
-            native: int | None = int(seed) % 2**64
+            native: int | None = int(seed)
         elif not self._seeded:
             native = int(self.np_random.integers(0, 2**63))
         else:
@@ -164,7 +173,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One decision (the GIL is released while the robot swims)."""
-        a = np.ascontiguousarray(action, dtype=np.float32).reshape(-1)
+        a = check_action(action, self.action_space.shape[0])
         obs, reward, terminated, truncated, values, msg = self._env.step(a)
         self._info = info_dict(values, msg)
         if self._renderer is not None:
@@ -212,7 +221,7 @@ def _waypoints(value: Any, field: str) -> list[list[float]] | None:
         pts = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as e:
         raise ValueError(
-            f"invalid input `{field}`: expected a sequence of [x, y] points (m), got {value!r}"
+            f"invalid input `{field}`: expected a sequence of [x, y] points (m), got {value!r:.80}"
         ) from e
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
         raise ValueError(

@@ -43,6 +43,8 @@ class PathFollowingVectorEnv(NativeVectorEnv):
     fresh arrays from every call, ``copy=False`` the native buffers, overwritten by the next.
     Infos are dicts of arrays with Gymnasium's ``_key`` masks; the single env's
     ``failure_message`` text is not carried (``info["failure"]`` still says "numerical").
+    ``reset`` takes no ``options``: ``options={"waypoints": ...}`` (a single env's) and
+    unknown keys are a ``ValueError``; give ``path={"waypoints": [...]}`` for a fixed path.
 
     ``render_mode="rgb_array"``: :meth:`render` returns one top view per environment (a
     tuple, Gymnasium's vector contract, which ``gymnasium.wrappers.vector.HumanRendering``
@@ -56,6 +58,7 @@ class PathFollowingVectorEnv(NativeVectorEnv):
     """
 
     _task: ClassVar[str] = "path_following"
+    _single_env_options: tuple[str, ...] = ("waypoints",)
 
     def __init__(
         self,

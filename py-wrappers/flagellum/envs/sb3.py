@@ -35,7 +35,7 @@ from ._state import BatchSnapshot
 from .path import info_dict as path_info
 from .path import observation_space as path_observation_space
 from .swim import info_dict, observation_space
-from .vector import NativeBatch, NativeFactory, default_threads
+from .vector import NativeBatch, NativeFactory, check_reset_options, default_threads
 
 
 class EnvView:
@@ -106,8 +106,21 @@ class NativeSB3VecEnv(BatchSnapshot, VecEnv):
         self._actions: np.ndarray | None = None
         self._started = False
 
+    #: Reset options the task's single env takes (refused by the batch, with a hint).
+    _single_env_options: ClassVar[tuple[str, ...]] = ()
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """SB3's reset options: a native batch takes none, so anything but None or empty
+        dicts is a ``ValueError`` naming the key, here rather than ignored at reset."""
+        for o in options if isinstance(options, list) else [options]:
+            check_reset_options(o, self._single_env_options)
+        super().set_options(options)
+
     def reset(self) -> VecEnvObs:
-        """Resets every environment with the seeds given to :meth:`seed` (then forgets them)."""
+        """Resets every environment with the seeds given to :meth:`seed` (then forgets them);
+        reset options are refused (:meth:`set_options`)."""
+        for o in self._options:
+            check_reset_options(o, self._single_env_options)
         seeds = None
         if any(s is not None for s in self._seeds):
             seeds = [int(s) if s is not None else i for i, s in enumerate(self._seeds)]
@@ -224,6 +237,7 @@ class PathFollowingSB3VecEnv(NativeSB3VecEnv):
 
     _task: ClassVar[str] = "path_following"
     _view_class: ClassVar[type[EnvView]] = PathEnvView
+    _single_env_options: ClassVar[tuple[str, ...]] = ("waypoints",)
 
     def __init__(
         self,

@@ -11,7 +11,8 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import check_render_mode, link_radii, swim_config
+from ._config import check_action, check_render_mode, link_radii, swim_config
+from ._config import native_seed as check_seed
 from ._docs import obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
@@ -144,10 +145,16 @@ class SwimEnv(EnvSnapshot, gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode; ``seed`` makes the start pose reproducible."""
+        """Starts an episode; ``seed`` makes the start pose reproducible. ``Swim`` takes no
+        reset options: any key is a ``ValueError``."""
+        if options:
+            key = str(next(iter(options)))[:40]
+            raise ValueError(f"invalid input `options.{key}`: unknown reset option; known: none")
+        if seed is not None:
+            check_seed(seed)  # [0, 2**64): 2**64 no longer wraps to seed 0
         super().reset(seed=seed)
         if seed is not None:
-            native_seed: int | None = int(seed) % 2**64
+            native_seed: int | None = int(seed)
         elif not self._seeded:
             native_seed = int(self.np_random.integers(0, 2**63))
         else:
@@ -160,7 +167,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Applies one decision; see the class docstring for what comes back."""
-        a = np.ascontiguousarray(action, dtype=np.float32).reshape(-1)
+        a = check_action(action, self.action_space.shape[0])
         obs, reward, terminated, truncated, info, msg = self._env.step(a)
         if self.render_mode == "human":
             self.render()

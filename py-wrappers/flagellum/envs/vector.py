@@ -16,7 +16,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import check_render_mode, link_radii, swim_config
+from ._config import check_render_mode, link_radii, native_seed, swim_config
 from ._info import FAILURES
 from ._state import BatchSnapshot, rng_from_state, rng_state
 from .render import draw_swimmer
@@ -114,7 +114,7 @@ class NativeBatch:
 
     def reset(self, seeds: Sequence[int] | None) -> None:
         """Resets every env (``seeds``: one per env, or None to continue the streams)."""
-        s = None if seeds is None else np.asarray([int(x) % 2**64 for x in seeds], dtype=np.uint64)
+        s = None if seeds is None else np.asarray([native_seed(x) for x in seeds], dtype=np.uint64)
         self.native.reset(self._buffers, s)
 
     def step(self, actions: np.ndarray) -> None:
@@ -174,6 +174,32 @@ def tile_frames(frames: Sequence[np.ndarray], columns: int | None = None) -> np.
     return out
 
 
+def check_reset_options(options: Any, single_env_options: Collection[str] = ()) -> None:
+    """Refuses reset options a native batch cannot honour, rather than ignoring them
+    (issue 24): anything but None or an empty dict is a ``ValueError`` naming the key.
+    ``single_env_options`` (``waypoints`` for the path tasks) are those a single env
+    takes; a batch refuses them too, pointing at the config that gives every robot the
+    same path, since its robots each draw their own."""
+    if options is None:
+        return
+    if not isinstance(options, Mapping):
+        raise ValueError(
+            f"invalid input `options`: expected a dict or None, got {type(options).__name__}"
+        )
+    for key in options:
+        if key in single_env_options:
+            raise ValueError(
+                f"invalid input `options.{key}`: a vector env cannot reset its robots with "
+                f"`{key}` (each draws its own episode); give "
+                f'path={{"waypoints": [...]}} to gym.make_vec for a fixed path, or use '
+                "gym.make for one robot"
+            )
+        known = ", ".join(single_env_options) or "none"
+        raise ValueError(
+            f"invalid input `options.{str(key)[:40]}`: unknown reset option; known: {known}"
+        )
+
+
 def info_arrays(values: np.ndarray) -> dict[str, np.ndarray]:
     """Dict-of-arrays info of a ``Swim`` batch, typed like :class:`SwimEnv`'s info."""
     return typed_info_arrays(values, INFO_KEYS, _INT_KEYS, _BOOL_KEYS, FAILURES)
@@ -204,10 +230,14 @@ class NativeVectorEnv(BatchSnapshot, gym.vector.VectorEnv):
         metadata: Mapping[str, Any],
     ) -> None:
         """Builds the batch, the spaces and the metadata (from the subclass's ``__init__``)."""
-        mode = AutoresetMode(autoreset_mode)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
         if mode not in _MODES:
             raise ValueError(
-                f"invalid input `autoreset_mode`: must be NEXT_STEP or SAME_STEP, got {mode!r}"
+                "invalid input `autoreset_mode`: must be AutoresetMode.NEXT_STEP or SAME_STEP "
+                f"(or 'next_step', 'same_step'), got {str(autoreset_mode)[:60]!r}"
             )
         threads = default_threads() if threads is None else threads
         self._batch = NativeBatch(native, config_json, num_envs, threads, _MODES[mode])
@@ -223,6 +253,9 @@ class NativeVectorEnv(BatchSnapshot, gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._started = False
         self.seed_stride = 1
+
+    #: Reset options the task's single env takes (refused by the batch, with a hint).
+    _single_env_options: tuple[str, ...] = ()
 
     def _set_seed_stride(self, seed_stride: int) -> None:
         if isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)):
@@ -257,7 +290,9 @@ class NativeVectorEnv(BatchSnapshot, gym.vector.VectorEnv):
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets every environment; an int ``seed`` seeds env i with
-        ``seed * seed_stride + i`` (``seed + i`` by default)."""
+        ``seed * seed_stride + i`` (``seed + i`` by default). ``options`` must be None or
+        empty: a native batch takes no reset options (:func:`check_reset_options`)."""
+        check_reset_options(options, self._single_env_options)
         if seed is None:
             seeds = None
             if not self._started:
