@@ -54,8 +54,16 @@ def rng_from_state(state: Any, field: str = "state.np_random") -> np.random.Gene
     return np.random.Generator(bit_generator)
 
 
+def _present(state: dict[str, Any], key: str) -> Any:
+    if key not in state:
+        raise ValueError(
+            f"invalid input `state`: expected the dict get_state() returns (no `{key}`)"
+        )
+    return state[key]
+
+
 def _optional_int(state: dict[str, Any], key: str) -> int | None:
-    v = state.get(key)
+    v = _present(state, key)
     if v is None:
         return None
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
@@ -64,7 +72,7 @@ def _optional_int(state: dict[str, Any], key: str) -> int | None:
 
 
 def _checked_bool(state: dict[str, Any], key: str) -> bool:
-    v = state.get(key)
+    v = _present(state, key)
     if not isinstance(v, (bool, np.bool_)):
         raise ValueError(f"invalid input `state.{key}`: expected a bool, got {v!r:.80}")
     return bool(v)
@@ -88,8 +96,7 @@ def check_python_state(
         raise ValueError(f"invalid input `state.{str(extra[0])[:40]}`: unknown entry")
     out = {}
     for key, value in current.items():
-        if key not in state:
-            raise ValueError(f"invalid input `state.{key}`: missing")
+        _present(state, key)
         got = state[key]
         if key.startswith("np_random"):  # checked by rng_from_state / _optional_int
             out[key] = got
@@ -164,7 +171,7 @@ class EnvSnapshot:
         state = check_state(state, type(self).__name__)
         native = _native_bytes(state)
         seeded = _checked_bool(state, "seeded")
-        rng = rng_from_state(state.get("np_random"))
+        rng = rng_from_state(_present(state, "np_random"))
         seed = _optional_int(state, "np_random_seed")
         own = check_python_state(state, self._python_state(), _ENV_KEYS)
         self._env.set_state(native)

@@ -344,10 +344,14 @@ proptest! {
 
     #[test]
     fn mutated_path_snapshots_are_refused_or_continue(
-        mode in 0usize..4, pick in any::<usize>(), kind in any::<u8>(), x in any::<u64>()
+        mode in 0usize..5, pick in any::<usize>(), kind in any::<u8>(), x in any::<u64>()
     ) {
         let modes = [ActionMode::Waveform, ActionMode::Heading, ActionMode::Joint, ActionMode::Torque];
-        let bytes = stepped_path(modes[mode]).save_state().unwrap();
+        // Mode 4: an env never reset (no episode, the gait's NaN markers).
+        let bytes = match modes.get(mode) {
+            Some(&m) => stepped_path(m).save_state().unwrap(),
+            None => PathEnv::new(PathFollowingConfig::default()).unwrap().save_state().unwrap(),
+        };
         load_and_continue::<PathEnv>(&bytes, pick, kind, x);
     }
 

@@ -162,6 +162,9 @@ const FREE_SUBTREES: &[&str] = &["rng", "error"];
 /// tolerances, step bounds and work budget must be the fresh env's to the bit
 /// (a tampered budget would lift the work limit).
 const EXACT_FLOATS: &[&str] = &["rtol", "atol", "h_min", "h_max", "work_rate", "work_burst"];
+/// Float arrays that may hold infinities: the info records (a wall clearance
+/// without a wall is infinite).
+const INFINITE_OK: &[&str] = &["info", "final_info"];
 /// Floats for which NaN means "none" (the gait's cached shape time).
 const NAN_MARKERS: &[&str] = &["shape_t"];
 /// Option fields a valid state may hold while the fresh environment does
@@ -298,6 +301,7 @@ pub(crate) fn check_shape(path: &str, key: &str, got: &Value, want: &Value) -> R
             if g.is_finite()
                 || g.to_bits() == w.to_bits()
                 || (g.is_nan() && NAN_MARKERS.contains(&key))
+                || (g.is_infinite() && INFINITE_OK.contains(&key))
             {
                 Ok(())
             } else {
