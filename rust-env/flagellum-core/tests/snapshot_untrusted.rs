@@ -71,6 +71,9 @@ fn node<'a>(v: &'a mut Value, path: &str) -> &'a mut Value {
     cur
 }
 
+/// An edit of a snapshot's body tree.
+type Tamper = Box<dyn Fn(&mut Value)>;
+
 fn stepped_path(mode: ActionMode) -> PathEnv {
     let mut env = PathEnv::new(PathFollowingConfig {
         action_mode: mode,
@@ -142,7 +145,7 @@ fn a_tampered_waypoint_index_is_refused() {
 fn wrong_lengths_dimensions_and_ring_indices_are_refused() {
     let env = stepped_path(ActionMode::Torque);
     let bytes = env.save_state().unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+    let cases: Vec<(&str, Tamper)> = vec![
         (
             "alpha",
             Box::new(|b| {
