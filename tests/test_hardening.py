@@ -248,7 +248,7 @@ def test_gait_period_of_two_million_seconds_is_refused() -> None:
 
 
 def test_heading_mode_with_a_tiny_control_interval_names_control_dt() -> None:
-    with raises_named("control_dt", "[0.001, 600]"):
+    with raises_named("control_dt", "[0.001, 60]"):
         gym.make("flagellum/PathFollowing-v1", action_mode="heading", control_dt=1e-9)
     with raises_named("inner_dt", "must not exceed control_dt"):
         gym.make("flagellum/PathFollowing-v1", action_mode="heading", control_dt=0.01)
