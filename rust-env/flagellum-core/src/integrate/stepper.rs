@@ -40,6 +40,24 @@ impl Stepper {
         Stepper::Adaptive(dp)
     }
 
+    /// Adaptive steps as [`Stepper::adaptive`] for decisions of `interval`
+    /// s, each allowed about [`super::dopri::MAX_STEPS_PER_DECISION`]
+    /// attempted steps however they fall among its sub-steps
+    /// ([`DormandPrince::limit_work`]), so one decision's work is bounded
+    /// whatever the stiffness.
+    pub fn adaptive_decision(
+        dim: usize,
+        rtol: f64,
+        atol: f64,
+        h_max: f64,
+        interval: f64,
+    ) -> Stepper {
+        let mut dp = DormandPrince::with_tolerances(dim, rtol, atol);
+        dp.h_max = h_max;
+        dp.limit_work(super::dopri::MAX_STEPS_PER_DECISION, interval);
+        Stepper::Adaptive(dp)
+    }
+
     /// Integrates `y` in place from `t0` over `dt > 0` s.
     pub fn advance<S: OdeSystem + ?Sized>(
         &mut self,
