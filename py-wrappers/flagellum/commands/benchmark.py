@@ -112,9 +112,13 @@ def _write_json(
 def run(args: argparse.Namespace) -> int:
     """Runs the benchmark and prints the table. Every input and output is checked before
     the first episode (issue 24); if a suite fails or is interrupted, the suites that
-    finished are still written to ``--json`` (``"complete": false``, with the error)."""
+    finished are still written to ``--json`` (``"complete": false``, with the error).
+    The learned policies' inference runs under the thread policy (:mod:`flagellum.threads`)."""
     from ..benchmark import bench, suites
     from ..benchmark.shipped import load_index
+    from ..threads import resolve
+
+    resolve().apply()
 
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     bad = [m for m in modes if m not in MODES]
