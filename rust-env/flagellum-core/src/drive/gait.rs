@@ -9,6 +9,8 @@ use crate::integrate::{OdeSystem, Stepper};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 use crate::waveform::{JointReference, WaveShape, WaveformReference};
 
+use super::motor::{Held, MotorJoints};
+
 /// A command ramp: from (phi0, the previous wave) at `t0` to (phi1, the
 /// current wave) at `t0 + h`, along the smoothstep.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -113,6 +115,10 @@ pub struct PrescribedLoop {
     /// none; see [`Ramped`]). A run's last stage is at its end, so the poses
     /// and the observation after it need no evaluation of their own.
     shape_t: f64,
+    /// Motor actuation: the joints track the waveform through PID-controlled
+    /// DC motors ([`MotorJoints`]) instead of following it exactly.
+    #[serde(default)]
+    motor: Option<Box<MotorJoints>>,
 }
 
 impl PrescribedLoop {
@@ -158,6 +164,7 @@ impl PrescribedLoop {
             scratch: ShapeBuffers::new(nj),
             continuous: false,
             shape_t: f64::NAN,
+            motor: None,
         })
     }
 
@@ -204,7 +211,30 @@ impl PrescribedLoop {
         self.stepper.reset();
         self.continuous = false;
         self.shape_t = f64::NAN;
+        if self.motor.is_some() {
+            self.update_shape();
+            let alpha0 = self.shape.alpha.clone();
+            if let Some(m) = self.motor.as_mut() {
+                m.restart(&alpha0, t0);
+            }
+        }
         Ok(())
+    }
+
+    /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
+    /// default); takes effect at the next [`PrescribedLoop::restart`].
+    pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
+        self.motor = motor.map(Box::new);
+    }
+
+    /// The motors, with motor actuation.
+    pub fn motor(&self) -> Option<&MotorJoints> {
+        self.motor.as_deref()
+    }
+
+    /// The motors, with motor actuation (to mark a decision's report).
+    pub fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
+        self.motor.as_deref_mut()
     }
 
     /// Replaces the robot's fluid field.
@@ -260,6 +290,21 @@ impl PrescribedLoop {
             return Err(Error::input("dt", format!("must be > 0, got {dt}")));
         }
         let t0 = self.t;
+        if let Some(motor) = self.motor.as_mut() {
+            // The source writes into the motors' own buffer: a cache of its own.
+            let mut cached = f64::NAN;
+            let mut source = Ramped {
+                reference: &self.reference,
+                previous: &self.previous,
+                scratch: &mut self.scratch,
+                ramp: self.ramp,
+                shape_t: &mut cached,
+            };
+            motor.run(&mut self.swimmer, &mut source, &mut self.state, t0, dt)?;
+            self.t = t0 + dt;
+            self.shape_t = f64::NAN;
+            return Ok(());
+        }
         let mut sys = PrescribedOde {
             swimmer: &mut self.swimmer,
             source: Ramped {
@@ -311,8 +356,12 @@ impl PrescribedLoop {
         src.shape(t, shape);
     }
 
-    /// Joint angles and rates (rad, rad/s) now, tail joint first.
+    /// Joint angles and rates (rad, rad/s) now, tail joint first (the
+    /// motors' with motor actuation, else the reference's).
     pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        if self.motor.is_some() {
+            return self.motor.as_deref().expect("checked").joints();
+        }
         self.update_shape();
         (&self.shape.alpha, &self.shape.alphadot)
     }
@@ -322,8 +371,12 @@ impl PrescribedLoop {
     pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         self.update_shape();
         let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        let alpha = match self.motor.as_deref() {
+            Some(m) => m.joints().0,
+            None => &self.shape.alpha,
+        };
         let sw = &mut self.swimmer;
-        sw.write_z(theta, q, &self.shape.alpha, z);
+        sw.write_z(theta, q, alpha, z);
         sw.write_link_poses(z, out)
     }
 
@@ -400,6 +453,19 @@ impl InnerLoop for PrescribedLoop {
 
     fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.t;
+        if let Some(m) = self.motor.as_deref() {
+            let (alpha, w) = m.joints();
+            let res = PrescribedOde {
+                swimmer: &mut self.swimmer,
+                source: Held { alpha, w },
+                shape: &mut self.scratch,
+                energy: true,
+            }
+            .rhs(t, &self.state, &mut self.deriv);
+            self.shape_t = f64::NAN;
+            let k = self.swimmer.body_state_dim();
+            return res.map(|_| (self.deriv[k + 1], self.deriv[k]));
+        }
         let state = std::mem::take(&mut self.state);
         let mut deriv = std::mem::take(&mut self.deriv);
         let (src, shape, swimmer) = self.source();

@@ -17,11 +17,13 @@
 //! work with the motion. [`Drive`] is the one a path task holds.
 
 mod gait;
+mod motor;
 mod nested;
 mod servo;
 mod torque;
 
 pub use gait::PrescribedLoop;
+pub use motor::{MotorConfig, MotorJoints, MotorReport};
 pub use nested::TorqueLoop;
 pub use servo::JointServo;
 pub use torque::{LimitedTorque, TorqueDrive};
@@ -101,6 +103,27 @@ impl Drive {
                 Ok(())
             }
             Drive::Torque(d) => d.restart(theta_head, q, t0),
+        }
+    }
+
+    /// The motors (motor actuation of the waveform, heading and joint modes).
+    pub fn motor(&self) -> Option<&MotorJoints> {
+        match self {
+            Drive::Gait(g) => g.motor(),
+            Drive::Joint(j) => j.motor(),
+            Drive::Torque(_) => None,
+        }
+    }
+
+    /// Starts a new motor report (a decision's), with motor actuation.
+    pub fn mark_motor(&mut self) {
+        let m = match self {
+            Drive::Gait(g) => g.motor_mut(),
+            Drive::Joint(j) => j.motor_mut(),
+            Drive::Torque(_) => None,
+        };
+        if let Some(m) = m {
+            m.mark();
         }
     }
 

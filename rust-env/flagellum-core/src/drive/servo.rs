@@ -6,6 +6,8 @@ use crate::error::{Error, Result};
 use crate::integrate::{OdeSystem, Stepper};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 
+use super::motor::{Held, MotorJoints};
+
 /// The joints from `from` at `t0` to `to` at `t0 + h`:
 /// `alpha(t) = a0 + (a1 - a0) S(tau)`, `S = 3 tau^2 - 2 tau^3`, `tau = (t - t0) / h`,
 /// held at `to` afterwards.
@@ -46,6 +48,10 @@ pub struct JointServo {
     t0: f64,
     h: f64,
     shape: ShapeBuffers,
+    /// Motor actuation: the joints track the references through
+    /// PID-controlled DC motors ([`MotorJoints`]) instead of exactly.
+    #[serde(default)]
+    motor: Option<Box<MotorJoints>>,
 }
 
 impl JointServo {
@@ -70,6 +76,7 @@ impl JointServo {
             t0: 0.0,
             h: 1.0,
             shape: ShapeBuffers::new(nj),
+            motor: None,
         })
     }
 
@@ -112,6 +119,25 @@ impl JointServo {
         self.target.fill(0.0);
         self.shape = ShapeBuffers::new(self.angles.len());
         self.stepper.reset();
+        if let Some(m) = self.motor.as_mut() {
+            m.restart(&self.angles, t0);
+        }
+    }
+
+    /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
+    /// default); takes effect at the next [`JointServo::restart`].
+    pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
+        self.motor = motor.map(Box::new);
+    }
+
+    /// The motors, with motor actuation.
+    pub fn motor(&self) -> Option<&MotorJoints> {
+        self.motor.as_deref()
+    }
+
+    /// The motors, with motor actuation (to mark a decision's report).
+    pub fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
+        self.motor.as_deref_mut()
     }
 
     /// Starts an interval of `h` s that moves every joint from its angle now to
@@ -126,7 +152,7 @@ impl JointServo {
         if !(h.is_finite() && h > 0.0) {
             return Err(Error::input("h", format!("must be > 0, got {h}")));
         }
-        self.joint_state();
+        self.reference_now();
         self.angles.copy_from_slice(&self.shape.alpha);
         self.target.copy_from_slice(target);
         self.t0 = self.t;
@@ -138,18 +164,23 @@ impl JointServo {
     /// target past its end).
     pub fn run(&mut self, dt: f64) -> Result<()> {
         let t = self.t;
-        let mut sys = PrescribedOde {
-            swimmer: &mut self.swimmer,
-            source: Smoothstep {
-                from: &self.angles,
-                to: &self.target,
-                t0: self.t0,
-                h: self.h,
-            },
-            shape: &mut self.shape,
-            energy: true,
+        let mut source = Smoothstep {
+            from: &self.angles,
+            to: &self.target,
+            t0: self.t0,
+            h: self.h,
         };
-        self.stepper.advance(&mut sys, t, &mut self.state, dt)?;
+        if let Some(motor) = self.motor.as_mut() {
+            motor.run(&mut self.swimmer, &mut source, &mut self.state, t, dt)?;
+        } else {
+            let mut sys = PrescribedOde {
+                swimmer: &mut self.swimmer,
+                source,
+                shape: &mut self.shape,
+                energy: true,
+            };
+            self.stepper.advance(&mut sys, t, &mut self.state, dt)?;
+        }
         self.t = t + dt;
         if self.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
@@ -160,8 +191,17 @@ impl JointServo {
         Ok(())
     }
 
-    /// Joint angles and rates (rad, rad/s) now.
+    /// Joint angles and rates (rad, rad/s) now (the motors' with motor
+    /// actuation, else the references').
     pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
+        if self.motor.is_some() {
+            return self.motor.as_deref().expect("checked").joints();
+        }
+        self.reference_now()
+    }
+
+    /// The references' angles and rates now (into `shape`).
+    fn reference_now(&mut self) -> (&[f64], &[f64]) {
         let t = self.t;
         let mut src = Smoothstep {
             from: &self.angles,
@@ -176,8 +216,12 @@ impl JointServo {
     /// Writes every link's (theta_i, x_i, y_i) now into `out` (3 N), `z` (N+2) scratch.
     pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
-        self.joint_state();
-        self.swimmer.write_z(theta, q, &self.shape.alpha, z);
+        self.reference_now();
+        let alpha = match self.motor.as_deref() {
+            Some(m) => m.joints().0,
+            None => &self.shape.alpha,
+        };
+        self.swimmer.write_z(theta, q, alpha, z);
         self.swimmer.write_link_poses(z, out)
     }
 
@@ -190,6 +234,18 @@ impl JointServo {
     /// (Joint power, fluid dissipation) now (W).
     pub fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.t;
+        let m = self.swimmer.body_state_dim();
+        if let Some(motor) = self.motor.as_deref() {
+            let (alpha, w) = motor.joints();
+            PrescribedOde {
+                swimmer: &mut self.swimmer,
+                source: Held { alpha, w },
+                shape: &mut self.shape,
+                energy: true,
+            }
+            .rhs(t, &self.state, &mut self.deriv)?;
+            return Ok((self.deriv[m + 1], self.deriv[m]));
+        }
         let mut sys = PrescribedOde {
             swimmer: &mut self.swimmer,
             source: Smoothstep {
@@ -202,7 +258,6 @@ impl JointServo {
             energy: true,
         };
         sys.rhs(t, &self.state, &mut self.deriv)?;
-        let m = self.swimmer.body_state_dim();
         Ok((self.deriv[m + 1], self.deriv[m]))
     }
 }

@@ -82,6 +82,21 @@ pub const PATH_INFO: [InfoField; PATH_N_INFO] = [
         "energy dissipated in the fluid over the decision, integrated over every physics step (J)",
     ),
     field("joint_energy", Float, "joint work over the decision (J)"),
+    field(
+        "electrical_energy",
+        Float,
+        "motor actuation: electrical energy int sum V I dt the motors drew over the decision (J); 0 with ideal actuation",
+    ),
+    field(
+        "max_joint_torque",
+        Float,
+        "motor actuation: largest |joint torque| a motor delivered during the decision (N m); 0 with ideal actuation",
+    ),
+    field(
+        "max_voltage",
+        Float,
+        "motor actuation: largest |voltage| a joint PID demanded during the decision, before the supply's saturation at v_max (V); 0 with ideal actuation",
+    ),
     field("reward_progress", Float, "progress term of the reward"),
     field(
         "reward_cross_track",
@@ -120,7 +135,7 @@ pub const PATH_INFO: [InfoField; PATH_N_INFO] = [
 ];
 
 /// Number of path-task info values.
-pub const PATH_N_INFO: usize = 26;
+pub const PATH_N_INFO: usize = 29;
 
 /// Names of [`PATH_INFO`], in order.
 pub const PATH_INFO_KEYS: [&str; PATH_N_INFO] = {

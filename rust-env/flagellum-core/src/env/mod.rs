@@ -31,7 +31,8 @@ pub use info::{
     InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
 };
 pub use nav_config::{
-    ActionMode, CurrentConfig, PathConfig, PathFollowingConfig, TravelDirection, VesselTask,
+    ActionMode, Actuation, CurrentConfig, PathConfig, PathFollowingConfig, TravelDirection,
+    VesselTask,
 };
 pub use obs_table::{ObsField, ObsGroup};
 pub use path::{PATH_BASE_OBS, PATH_OBS, PathEnv, PathOutcome, path_obs_bounds, path_obs_names};

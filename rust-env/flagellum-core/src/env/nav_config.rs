@@ -30,6 +30,19 @@ pub enum ActionMode {
     Torque,
 }
 
+/// How the joints follow their references in the `waveform`, `heading` and
+/// `joint` modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Actuation {
+    /// Ideal servos: the joints follow the reference exactly.
+    #[default]
+    Ideal,
+    /// The thesis's PID joint controllers driving geared DC motors
+    /// ([`crate::drive::MotorJoints`], parameters under `motor`).
+    Motor,
+}
+
 /// Which way the vessel path goes relative to the flow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -262,6 +275,13 @@ pub struct PathFollowingConfig {
     pub robot: RobotConfig,
     /// What the agent sets. Default waveform.
     pub action_mode: ActionMode,
+    /// How the joints follow the waveform, heading and joint modes'
+    /// references: `ideal` servos (default) or the thesis's PID + geared DC
+    /// `motor`s (not for the torque mode, whose action is the torque).
+    pub actuation: Actuation,
+    /// Motor actuation: the motors, PID gains, sample time and body step
+    /// (defaults: Table 5.2, Table 6.1, 0.1 ms, 2 ms).
+    pub motor: crate::drive::MotorConfig,
     /// Duration of one decision (s), > 0. Default 0.5 (a quarter beat).
     pub control_dt: f64,
     /// Sub-step of a decision (s), in (0, control_dt]: the heading mode's
@@ -333,6 +353,8 @@ impl Default for PathFollowingConfig {
         PathFollowingConfig {
             robot,
             action_mode: ActionMode::Waveform,
+            actuation: Actuation::Ideal,
+            motor: crate::drive::MotorConfig::default(),
             control_dt: 0.5,
             inner_dt: 0.05,
             path: PathConfig::default(),
@@ -470,6 +492,26 @@ impl PathFollowingConfig {
                     ));
                 }
             }
+        }
+        if self.actuation == Actuation::Motor {
+            if self.action_mode == ActionMode::Torque {
+                return Err(Error::config(
+                    "actuation",
+                    "the torque mode's action is the joint torque: actuation must be \"ideal\" (\"motor\" is for the waveform, heading and joint modes)",
+                ));
+            }
+            if self.fixed_dt.is_some() {
+                return Err(Error::config(
+                    "fixed_dt",
+                    "motor actuation has its own steps (motor.ts, motor.body_dt): leave fixed_dt unset",
+                ));
+            }
+            self.motor.validate("motor")?;
+            crate::interrupt::check_work(
+                "motor.ts",
+                self.control_dt / self.motor.ts,
+                "one decision (control_dt / motor.ts)",
+            )?;
         }
         require_in_range("control_dt", self.control_dt, 1e-3, 600.0)?;
         if self.inner_dt.is_finite() && self.inner_dt > self.control_dt {

@@ -30,6 +30,9 @@ pub struct Pid {
     integral: f64,
     deriv: f64,
     e_prev: Option<f64>,
+    /// The last sample's output before the saturation.
+    #[serde(default)]
+    raw: f64,
 }
 
 impl Pid {
@@ -51,6 +54,7 @@ impl Pid {
             integral: 0.0,
             deriv: 0.0,
             e_prev: None,
+            raw: 0.0,
         })
     }
 
@@ -59,6 +63,12 @@ impl Pid {
         self.integral = 0.0;
         self.deriv = 0.0;
         self.e_prev = None;
+        self.raw = 0.0;
+    }
+
+    /// The last sample's output before the saturation (0 before the first).
+    pub fn demand(&self) -> f64 {
+        self.raw
     }
 
     /// The integral term's current value.
@@ -73,6 +83,7 @@ impl Pid {
         self.deriv = (self.tf * self.deriv + (e - prev)) / (self.tf + self.ts);
         self.e_prev = Some(e);
         let raw = self.kp * e + self.integral + self.kd * self.deriv;
+        self.raw = raw;
         let u = saturate(raw, self.limit);
         let winding = u != raw && (e * raw) > 0.0;
         if !winding {

@@ -74,9 +74,11 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 
 use super::info::{PATH_INFO, PATH_N_INFO, path_info_index};
-use super::nav_config::{ActionMode, PathFollowingConfig, TravelDirection, check_in_lumen};
+use super::nav_config::{
+    ActionMode, Actuation, PathFollowingConfig, TravelDirection, check_in_lumen,
+};
 use super::swim::{Failure, check_obs_len};
-use crate::drive::{Drive, JointServo, PrescribedLoop, TorqueDrive};
+use crate::drive::{Drive, JointServo, MotorJoints, PrescribedLoop, TorqueDrive};
 use crate::error::{Error, Result};
 use crate::fluid::{Flow, Vessel};
 use crate::guidance::los::path_frame;
@@ -192,16 +194,22 @@ fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig {
 fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result<Drive> {
     let body = swimmer.body_state_dim() + ENERGY_SLOTS;
     let full = swimmer.state_dim() + ENERGY_SLOTS;
+    let motor = match cfg.actuation {
+        Actuation::Ideal => None,
+        Actuation::Motor => Some(MotorJoints::new(&swimmer, &cfg.motor)?),
+    };
     Ok(match cfg.action_mode {
         ActionMode::Waveform | ActionMode::Heading => {
             let mut g = PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?;
             g.tabulate();
             g.set_stepper(integration::stepper(cfg, body)?);
+            g.set_motor(motor);
             Drive::Gait(Box::new(g))
         }
         ActionMode::Joint => {
             let mut j = JointServo::new(swimmer, &cfg.robot)?;
             j.set_stepper(integration::stepper(cfg, body)?);
+            j.set_motor(motor);
             Drive::Joint(j)
         }
         ActionMode::Torque => {
@@ -513,6 +521,7 @@ impl PathEnv {
         }
         self.steps += 1;
         self.energy_mark = self.drive.energy();
+        self.drive.mark_motor();
         match self.decide(action) {
             Ok((ds, switched, wall)) => self.finish(ds, switched, wall, obs),
             Err(e) => Ok(self.fail(e, obs)),
@@ -702,6 +711,11 @@ impl PathEnv {
             }
         };
         let b = |f: bool| f64::from(u8::from(f));
+        let motor = self
+            .drive
+            .motor()
+            .map(MotorJoints::report)
+            .unwrap_or_default();
         self.info = [
             p[1],
             p[2],
@@ -714,6 +728,9 @@ impl PathEnv {
             power.1,
             energy.0,
             energy.1,
+            motor.electrical_energy,
+            motor.max_torque,
+            motor.max_voltage,
             terms[0],
             terms[1],
             terms[2],
@@ -731,6 +748,7 @@ impl PathEnv {
             f64::from(Failure::None as u8),
         ];
         debug_assert_eq!(PATH_INFO[9].name, "energy");
+        debug_assert_eq!(PATH_INFO[13].name, "max_voltage");
     }
 }
 
