@@ -238,3 +238,27 @@ fn thesis_path_with_motors_stays_near_the_ideal_run() {
         "{elec} J for {work_m} J"
     );
 }
+
+/// Wall time per decision of each actuation (`cargo test --release --test
+/// env_motor -- --ignored --nocapture timing`); prints, asserts nothing.
+#[test]
+#[ignore]
+fn timing() {
+    for (mode, actuation) in [
+        (ActionMode::Waveform, Actuation::Ideal),
+        (ActionMode::Waveform, Actuation::Motor),
+        (ActionMode::Joint, Actuation::Motor),
+        (ActionMode::Heading, Actuation::Motor),
+    ] {
+        let cfg = PathFollowingConfig {
+            action_mode: mode,
+            actuation,
+            ..joint_cfg()
+        };
+        let n = 200;
+        let t = std::time::Instant::now();
+        let _ = random_run(cfg, n);
+        let dt = t.elapsed().as_secs_f64() / n as f64;
+        println!("{mode:?} {actuation:?}: {:.1} us per decision", dt * 1e6);
+    }
+}

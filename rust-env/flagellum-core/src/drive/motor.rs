@@ -55,10 +55,10 @@ use crate::integrate::Rk4;
 use crate::joint_control::{Pid, PidParams};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer};
 
-/// Largest second difference of the joint rates over a body step (rad/s)
-/// before the step is halved ([`MotorJoints`]; a body step's error is about
-/// link length x step x this).
-const BODY_RATE_TOL: f64 = 1e-4;
+/// Largest fourth difference of the joint angles over a body step's quarter
+/// points (rad) before the step is halved ([`MotorJoints::run`]); it is about
+/// the error of the rates the body sees times the quarter step.
+const BODY_TOL: f64 = 1e-6;
 
 /// The motors and joint controllers of `actuation = "motor"` (every field
 /// optional; the defaults are the thesis's).
@@ -74,8 +74,8 @@ pub struct MotorConfig {
     pub pid: PidParams,
     /// Controller sample time (s), zero-order hold, in [1e-6, 0.01]. Default 1e-4.
     pub ts: f64,
-    /// Body step (s) of the split integration (module docs), in [ts, 0.05].
-    /// Default 2e-3.
+    /// Longest body step (s) of the split integration (module docs), in
+    /// [ts, 0.05]; the steps adapt below it. Default 0.025.
     pub body_dt: f64,
 }
 
@@ -85,7 +85,7 @@ impl Default for MotorConfig {
             dc_motor: DcMotor::default(),
             pid: PidParams::default(),
             ts: 1e-4,
-            body_dt: 2e-3,
+            body_dt: 0.025,
         }
     }
 }
@@ -159,31 +159,75 @@ impl ExpStep {
     }
 }
 
-/// The motors' joint trajectory over one body step: (alpha, w) at its start,
-/// middle and end, interpolated by the parabola through them.
+/// The motors' joint trajectory over one body step: the quartic through the
+/// joint angles at its five quarter points (their rates from its derivative,
+/// not the sampled rates, whose zero-order-hold ripple would bias the body).
 struct Tracked<'a> {
     t0: f64,
     h: f64,
-    nodes: &'a [ShapeBuffers; 3],
+    nodes: &'a [Vec<f64>; 5],
 }
 
 impl ShapeSource for Tracked<'_> {
     fn shape(&mut self, t: f64, out: &mut ShapeBuffers) {
-        let s = ((t - self.t0) / self.h).clamp(0.0, 1.0);
-        // Lagrange weights on s = 0, 1/2, 1 and their derivatives (per s).
-        let l = [
-            2.0 * (s - 0.5) * (s - 1.0),
-            -4.0 * s * (s - 1.0),
-            2.0 * s * (s - 0.5),
-        ];
-        let dl = [4.0 * s - 3.0, -8.0 * s + 4.0, 4.0 * s - 1.0];
-        let [a, b, c] = self.nodes;
-        for k in 0..out.alpha.len() {
-            out.alpha[k] = l[0] * a.alpha[k] + l[1] * b.alpha[k] + l[2] * c.alpha[k];
-            out.alphadot[k] = l[0] * a.alphadot[k] + l[1] * b.alphadot[k] + l[2] * c.alphadot[k];
-            out.alphaddot[k] =
-                (dl[0] * a.alphadot[k] + dl[1] * b.alphadot[k] + dl[2] * c.alphadot[k]) / self.h;
+        // Lagrange basis on x = 4 (t - t0) / h in {0, 1, 2, 3, 4}, and its derivative.
+        let x = (4.0 * (t - self.t0) / self.h).clamp(0.0, 4.0);
+        let mut l = [0.0; 5];
+        let mut dl = [0.0; 5];
+        for (i, (li, dli)) in l.iter_mut().zip(dl.iter_mut()).enumerate() {
+            let xi = i as f64;
+            let den: f64 = (0..5).filter(|&j| j != i).map(|j| xi - j as f64).product();
+            *li = (0..5)
+                .filter(|&j| j != i)
+                .map(|j| x - j as f64)
+                .product::<f64>()
+                / den;
+            *dli = (0..5)
+                .filter(|&j| j != i)
+                .map(|k| {
+                    (0..5)
+                        .filter(|&j| j != i && j != k)
+                        .map(|j| x - j as f64)
+                        .product::<f64>()
+                })
+                .sum::<f64>()
+                / den;
         }
+        let scale = 4.0 / self.h;
+        for k in 0..out.alpha.len() {
+            let (mut a, mut ad) = (0.0, 0.0);
+            for i in 0..5 {
+                a += l[i] * self.nodes[i][k];
+                ad += dl[i] * self.nodes[i][k];
+            }
+            out.alpha[k] = a;
+            out.alphadot[k] = ad * scale;
+            out.alphaddot[k] = 0.0;
+        }
+    }
+}
+
+/// The joint reference over a quarter of a body step: the cubic Hermite
+/// through the source's angles and rates at its ends.
+struct Segment<'a> {
+    t0: f64,
+    d: f64,
+    a: &'a ShapeBuffers,
+    b: &'a ShapeBuffers,
+}
+
+impl Segment<'_> {
+    fn alpha(&self, t: f64, k: usize) -> f64 {
+        let s = ((t - self.t0) / self.d).clamp(0.0, 1.0);
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        h00 * self.a.alpha[k]
+            + h10 * self.d * self.a.alphadot[k]
+            + h01 * self.b.alpha[k]
+            + h11 * self.d * self.b.alphadot[k]
     }
 }
 
@@ -247,9 +291,11 @@ pub struct MotorJoints {
     /// Body steps taken since the restart.
     body_steps: u64,
     report: MotorReport,
-    /// Joint reference scratch and the body step's nodes.
-    reference: ShapeBuffers,
-    nodes: [ShapeBuffers; 3],
+    /// The reference at the body step's quarter points, and the joint
+    /// angles there.
+    reference: [ShapeBuffers; 5],
+    nodes: [Vec<f64>; 5],
+    shape: ShapeBuffers,
     rk: Rk4,
 }
 
@@ -292,15 +338,12 @@ impl MotorJoints {
             load_rate: vec![0.0; nj],
             load_t: 0.0,
             load_valid: false,
-            body_h: 2.0 * cfg.ts,
+            body_h: (4.0 * cfg.ts).min(cfg.body_dt),
             body_steps: 0,
             report: MotorReport::default(),
-            reference: ShapeBuffers::new(nj),
-            nodes: [
-                ShapeBuffers::new(nj),
-                ShapeBuffers::new(nj),
-                ShapeBuffers::new(nj),
-            ],
+            reference: std::array::from_fn(|_| ShapeBuffers::new(nj)),
+            nodes: std::array::from_fn(|_| vec![0.0; nj]),
+            shape: ShapeBuffers::new(nj),
             rk: Rk4::new(swimmer.body_state_dim() + ENERGY_SLOTS),
         })
     }
@@ -316,7 +359,7 @@ impl MotorJoints {
         self.into = 0.0;
         self.t_origin = t0;
         self.load_valid = false;
-        self.body_h = 2.0 * self.cfg.ts;
+        self.body_h = (4.0 * self.cfg.ts).min(self.cfg.body_dt);
         self.body_steps = 0;
         self.report = MotorReport::default();
     }
@@ -381,12 +424,23 @@ impl MotorJoints {
             if end - t0 - h < 0.5 * self.cfg.ts {
                 h = end - t0;
             }
-            self.copy_node(0);
-            self.track(source, t0, 0.5 * h)?;
-            self.copy_node(1);
-            self.track(source, t0 + 0.5 * h, 0.5 * h)?;
-            self.copy_node(2);
-            let mut shape = std::mem::replace(&mut self.reference, ShapeBuffers::new(0));
+            let d = 0.25 * h;
+            // The last step's end is this one's start: its reference is held
+            // (a source may skip re-evaluating a time it has just evaluated).
+            let first = if t0 == t {
+                0
+            } else {
+                self.reference.swap(0, 4);
+                1
+            };
+            for (i, r) in self.reference.iter_mut().enumerate().skip(first) {
+                source.shape(t0 + i as f64 * d, r);
+            }
+            self.nodes[0].copy_from_slice(&self.alpha);
+            for i in 0..4 {
+                self.track(t0 + i as f64 * d, d, i);
+                self.nodes[i + 1].copy_from_slice(&self.alpha);
+            }
             let mut sys = PrescribedOde {
                 swimmer: &mut *swimmer,
                 source: Tracked {
@@ -394,17 +448,15 @@ impl MotorJoints {
                     h,
                     nodes: &self.nodes,
                 },
-                shape: &mut shape,
+                shape: &mut self.shape,
                 energy: true,
             };
-            let res = self.rk.step(&mut sys, t0, state, h);
-            self.reference = shape;
-            res?;
-            let previous = std::mem::take(&mut self.load);
-            self.load = vec![0.0; previous.len()];
+            self.rk.step(&mut sys, t0, state, h)?;
+            // load_rate holds the previous load while the new one is evaluated.
+            self.load_rate.copy_from_slice(&self.load);
             self.evaluate_load(swimmer, &state[..m], t0 + h)?;
-            for k in 0..previous.len() {
-                self.load_rate[k] = (self.load[k] - previous[k]) / h;
+            for k in 0..self.load.len() {
+                self.load_rate[k] = (self.load[k] - self.load_rate[k]) / h;
             }
             self.adapt(h);
             self.body_steps += 1;
@@ -419,26 +471,22 @@ impl MotorJoints {
         Ok(())
     }
 
-    /// The next body step from the joint rates' second difference over the
-    /// last one (rad/s; the parabola's departure from a line): the body
-    /// integrates the rates through it, so a fast transient (a start from
+    /// The next body step from the joint angles' fourth difference over the
+    /// last one (rad; the quartic's departure from a cubic): the body
+    /// integrates the rates of that quartic, so a fast transient (a start from
     /// rest off the reference) gets short steps, a smooth beat long ones.
     fn adapt(&mut self, h: f64) {
-        let [a, b, c] = &self.nodes;
-        let curvature = (0..a.alphadot.len())
-            .map(|k| (a.alphadot[k] - 2.0 * b.alphadot[k] + c.alphadot[k]).abs())
+        let n = &self.nodes;
+        let diff = (0..n[0].len())
+            .map(|k| (n[0][k] - 4.0 * n[1][k] + 6.0 * n[2][k] - 4.0 * n[3][k] + n[4][k]).abs())
             .fold(0.0f64, f64::max);
-        let (lo, hi) = (2.0 * self.cfg.ts, self.cfg.body_dt);
-        if curvature > BODY_RATE_TOL {
+        let hi = self.cfg.body_dt;
+        let lo = (4.0 * self.cfg.ts).min(hi);
+        if diff > BODY_TOL {
             self.body_h = (0.5 * h).max(lo);
-        } else if curvature < BODY_RATE_TOL / 8.0 && h >= self.body_h * (1.0 - 1e-9) {
+        } else if diff < BODY_TOL / 32.0 && h >= self.body_h * (1.0 - 1e-9) {
             self.body_h = (2.0 * self.body_h).min(hi);
         }
-    }
-
-    fn copy_node(&mut self, i: usize) {
-        self.nodes[i].alpha.copy_from_slice(&self.alpha);
-        self.nodes[i].alphadot.copy_from_slice(&self.w);
     }
 
     /// The load torque at the body state `body`, time `t`, the joints now.
@@ -453,9 +501,10 @@ impl MotorJoints {
         Ok(())
     }
 
-    /// The fast loop over `[t, t + dt]`: a controller sample at every sample
-    /// instant, the exact joint step between them.
-    fn track<S: ShapeSource>(&mut self, source: &mut S, t: f64, dt: f64) -> Result<()> {
+    /// The fast loop over `[t, t + dt]`, quarter `i` of the body step: a
+    /// controller sample at every sample instant, the exact joint step
+    /// between them.
+    fn track(&mut self, t: f64, dt: f64, i: usize) {
         let ts = self.cfg.ts;
         let eps = 1e-9 * ts;
         let mut left = dt;
@@ -463,7 +512,7 @@ impl MotorJoints {
         while left > eps {
             if self.into == 0.0 {
                 let tk = self.t_origin + self.samples as f64 * ts;
-                self.sample(source, tk);
+                self.sample(tk, t, dt, i);
             }
             let mut piece = ts - self.into;
             if piece >= left - eps {
@@ -483,16 +532,21 @@ impl MotorJoints {
                 self.samples += 1;
             }
         }
-        Ok(())
     }
 
-    /// One controller sample at `t`: e = alpha_ref - alpha, V = PID(e), held.
-    fn sample<S: ShapeSource>(&mut self, source: &mut S, t: f64) {
-        source.shape(t, &mut self.reference);
+    /// One controller sample at `tk` in the quarter (t0, d, i):
+    /// e = alpha_ref - alpha, V = PID(e), held.
+    fn sample(&mut self, tk: f64, t0: f64, d: f64, i: usize) {
+        let seg = Segment {
+            t0,
+            d,
+            a: &self.reference[i],
+            b: &self.reference[i + 1],
+        };
         let vmax = self.cfg.dc_motor.v_max;
         for k in 0..self.alpha.len() {
             let pid = &mut self.pids[k];
-            let v = pid.step(self.reference.alpha[k] - self.alpha[k]);
+            let v = pid.step(seg.alpha(tk, k) - self.alpha[k]);
             self.report.max_voltage = self.report.max_voltage.max(pid.demand().abs());
             self.volts[k] = v.clamp(-vmax, vmax);
         }

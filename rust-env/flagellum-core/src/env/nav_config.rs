@@ -280,7 +280,7 @@ pub struct PathFollowingConfig {
     /// `motor`s (not for the torque mode, whose action is the torque).
     pub actuation: Actuation,
     /// Motor actuation: the motors, PID gains, sample time and body step
-    /// (defaults: Table 5.2, Table 6.1, 0.1 ms, 2 ms).
+    /// (defaults: Table 5.2, Table 6.1, 0.1 ms, at most 25 ms).
     pub motor: crate::drive::MotorConfig,
     /// Duration of one decision (s), > 0. Default 0.5 (a quarter beat).
     pub control_dt: f64,
