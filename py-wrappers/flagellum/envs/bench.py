@@ -51,6 +51,10 @@ def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> tupl
     return n / elapsed, 1e6 * cpu / n
 
 
+#: The action modes that take ``actuation="motor"`` (the torque mode's action is the torque).
+MOTOR_MODES = ("waveform", "heading", "joint")
+
+
 def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> tuple[float, float]:
     """One environment through ``gymnasium.make`` (with its default wrappers)."""
     env = gym.make(env_id, **kwargs)
@@ -117,14 +121,19 @@ def run(
         rows.append(
             BenchRow("Swim, Rust batch alone", m, t, *bench_native(config_json, m, t, seconds))
         )
+    # Every mode with ideal actuation, and the modes that take motors with motor actuation.
+    cases = [(mode, "ideal") for mode in path_modes]
+    cases += [(mode, "motor") for mode in path_modes if mode in MOTOR_MODES]
     for env_id, name in ((PATH_ID, "PathFollowing-v1"), (VESSEL_ID, "VesselNavigation-v0")):
-        for mode in path_modes:
-            label = f"{name} {mode} (0.5 s decisions)"
-            rate = bench_single(env_id, seconds, action_mode=mode)
+        for mode, actuation in cases:
+            motor = ", motor actuation" if actuation == "motor" else ""
+            label = f"{name} {mode}{motor} (0.5 s decisions)"
+            kw = {"action_mode": mode, "actuation": actuation}
+            rate = bench_single(env_id, seconds, **kw)
             rows.append(BenchRow(f"{label}, gym.make", 1, None, *rate))
             for t in threads:
                 for m in path_batch_sizes:
-                    venv = gym.make_vec(env_id, num_envs=m, threads=t, action_mode=mode)
+                    venv = gym.make_vec(env_id, num_envs=m, threads=t, **kw)
                     rate = bench_vector(venv, seconds)
                     rows.append(BenchRow(f"{label}, gym.make_vec (native batch)", m, t, *rate))
     if mujoco and importlib.util.find_spec("mujoco") is not None:
