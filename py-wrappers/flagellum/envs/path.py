@@ -312,7 +312,11 @@ class PathFollowingEnv(_PathTaskEnv):
 
     ``gymnasium.make("flagellum/PathFollowing-v1", robot="six_link", robot_overrides=(),
     model=None, render_mode=None, width=640, height=480, **task)`` with the task fields of
-    ``PATH_DEFAULTS`` (``action_mode``, ``control_dt``, ``inner_dt``, ``path`` (the
+    ``PATH_DEFAULTS`` (``action_mode``, ``actuation`` (``"ideal"`` servos, the default, or
+    ``"motor"``: the thesis's PID + geared DC motor on every joint in the waveform, heading
+    and joint modes, parameters under ``motor = {"dc_motor": {...}, "pid": {...}, "ts": ...,
+    "body_dt": ...}``; ``info`` then reports ``electrical_energy`` (J), ``max_joint_torque``
+    (N m) and ``max_voltage`` (V) per decision), ``control_dt``, ``inner_dt``, ``path`` (the
     generator's ``n_segments``, ``min_length``, ``max_length`` (m), ``max_turn_deg``,
     ``min_turn_deg``; or ``{"waypoints": [[x, y], ...]}``, or a built-in name such as
     ``"thesis"``), ``current`` (a uniform current: ``min_speed``, ``max_speed`` (m/s),
