@@ -262,3 +262,28 @@ fn timing() {
         println!("{mode:?} {actuation:?}: {:.1} us per decision", dt * 1e6);
     }
 }
+
+/// The adaptive body steps (up to 25 ms) against body steps of at most
+/// 0.4 ms, over 40 seeded random decisions of each motor mode: the same fast
+/// loop, so this isolates the body integration and the load extrapolation
+/// (the fast loop itself against the thesis loop is `drive/motor.rs`'s test).
+#[test]
+fn adaptive_body_steps_match_fine_ones_over_40_decisions() {
+    for mode in [ActionMode::Waveform, ActionMode::Heading, ActionMode::Joint] {
+        let cfg = PathFollowingConfig {
+            action_mode: mode,
+            actuation: Actuation::Motor,
+            ..joint_cfg()
+        };
+        let mut fine = cfg.clone();
+        fine.motor.body_dt = 4e-4;
+        let (a, _, ea, _) = random_run(cfg, 40);
+        let (b, _, eb, _) = random_run(fine, 40);
+        let (pos, ang) = worst(&a, &b);
+        println!(
+            "{mode:?}: adaptive vs 0.4 ms body steps: {pos:.1e} m, {ang:.1e} rad; electrical {ea:.6} vs {eb:.6} J"
+        );
+        assert!(pos < 1e-5 && ang < 1e-5, "{mode:?}: {pos:e} m, {ang:e} rad");
+        assert!((ea / eb - 1.0).abs() < 1e-4);
+    }
+}

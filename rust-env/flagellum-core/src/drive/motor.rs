@@ -718,8 +718,10 @@ mod tests {
             Err(Error::InvalidConfig { field, .. }) => field,
             other => panic!("{other:?}"),
         };
-        let mut c = MotorConfig::default();
-        c.ts = 0.0;
+        let c = MotorConfig {
+            ts: 0.0,
+            ..MotorConfig::default()
+        };
         assert_eq!(field(c), "motor.ts");
         let mut c = MotorConfig::default();
         c.dc_motor.v_max = -1.0;
@@ -727,8 +729,10 @@ mod tests {
         let mut c = MotorConfig::default();
         c.pid.kp = -1.0;
         assert_eq!(field(c), "motor.pid.kp");
-        let mut c = MotorConfig::default();
-        c.body_dt = 1e-5;
+        let c = MotorConfig {
+            body_dt: 1e-5,
+            ..MotorConfig::default()
+        };
         assert_eq!(field(c), "motor.body_dt");
         let mut c = MotorConfig::default();
         c.dc_motor.rotor_inertia = 0.0;
