@@ -31,7 +31,7 @@ pub use info::{
     InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
 };
 pub use nav_config::{
-    ActionMode, CurrentConfig, MAX_PATH_CONTROL_DT, MAX_PATH_TORQUE, PathConfig,
+    ActionMode, Actuation, CurrentConfig, MAX_PATH_CONTROL_DT, MAX_PATH_TORQUE, PathConfig,
     PathFollowingConfig, TravelDirection, VesselTask,
 };
 pub use obs_table::{ObsField, ObsGroup};
