@@ -349,16 +349,19 @@ def test_bench_command_measures_every_case(capsys):
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     # single env + 2 batch sizes x 2 thread counts + the Rust batch alone x 2 thread counts,
-    # then both path tasks in 4 action modes: single + the path batch of 2 x 2 threads
-    assert len(rows) == 1 + 4 + 2 + 2 * 4 * (1 + 2)
+    # then both path tasks in 4 action modes with ideal actuation and the 3 that take motors
+    # with motor actuation: single + the path batch of 2 x 2 threads
+    assert len(rows) == 1 + 4 + 2 + 2 * (4 + 3) * (1 + 2)
     assert all(r["steps_per_s"] > 0 for r in rows)
     assert [(r["batch"], r["threads"]) for r in rows[1:5]] == [(1, 1), (4, 1), (1, 2), (4, 2)]
     path = rows[7:]
     assert [(r["batch"], r["threads"]) for r in path[:3]] == [(1, None), (2, 1), (2, 2)]
-    modes = ["waveform", "heading", "joint", "torque"]
+    modes = ["waveform", "heading", "joint", "torque", "waveform", "heading", "joint"]
+    motor = [False] * 4 + [True] * 3
     cases = [r["case"] for r in path[::3]]
-    for task, chunk in (("PathFollowing", cases[:4]), ("VesselNavigation", cases[4:])):
+    for task, chunk in (("PathFollowing", cases[:7]), ("VesselNavigation", cases[7:])):
         assert [c.split()[0].startswith(task) and c.split()[1] for c in chunk] == modes
+        assert ["motor actuation" in c for c in chunk] == motor
     assert main(["bench", "--seconds", "-1"]) == 2
 
 
