@@ -360,7 +360,7 @@ def test_bench_command_measures_every_case(capsys):
     motor = [False] * 4 + [True] * 3
     cases = [r["case"] for r in path[::3]]
     for task, chunk in (("PathFollowing", cases[:7]), ("VesselNavigation", cases[7:])):
-        assert [c.split()[0].startswith(task) and c.split()[1] for c in chunk] == modes
+        assert [c.split()[0].startswith(task) and c.split()[1].rstrip(",") for c in chunk] == modes
         assert ["motor actuation" in c for c in chunk] == motor
     assert main(["bench", "--seconds", "-1"]) == 2
 
