@@ -15,29 +15,9 @@ from flagellum import Robot, cardio
 from flagellum.config import load_config, to_json
 from flagellum.envs.vector import check_actions
 from flagellum.gait import read_gait_csv
+from named_errors import raises_named
 
 NAN, INF = float("nan"), float("inf")
-
-
-def raises_named(field: str, *also: str):
-    """pytest.raises(ValueError) whose message names `field` (backquoted) and `also`."""
-
-    class _Check:
-        def __enter__(self):
-            self._cm = pytest.raises(ValueError)
-            self.info = self._cm.__enter__()
-            return self.info
-
-        def __exit__(self, *exc):
-            out = self._cm.__exit__(*exc)
-            msg = str(self.info.value)
-            assert f"`{field}`" in msg, msg
-            for s in also:
-                assert s in msg, msg
-            assert len(msg) < 400, msg
-            return out
-
-    return _Check()
 
 
 # -- 2. the NaN mean_speed -------------------------------------------------------------

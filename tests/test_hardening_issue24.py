@@ -22,30 +22,16 @@ from hypothesis import strategies as st
 
 import flagellum.envs  # noqa: F401  (registers the ids)
 from flagellum.envs import PATH_ID, SWIM_ID, VESSEL_ID, get_state, set_state
+from named_errors import raises_named as _raises_named
 
 ROOT = Path(__file__).resolve().parents[1]
 NAN = float("nan")
 
 
 def raises_named(field: str, *also: str):
-    """pytest.raises(ValueError) whose message names `field` (backquoted) and `also`."""
-
-    class _Check:
-        def __enter__(self):
-            self._cm = pytest.raises(ValueError)
-            self.info = self._cm.__enter__()
-            return self.info
-
-        def __exit__(self, *exc):
-            out = self._cm.__exit__(*exc)
-            msg = str(self.info.value)
-            assert f"`{field}" in msg, msg
-            for s in also:
-                assert s in msg, msg
-            assert len(msg) < 500, msg
-            return out
-
-    return _Check()
+    """:func:`named_errors.raises_named` for this file's checks: a prefix of the name, and
+    messages under 500 characters."""
+    return _raises_named(field, *also, prefix=True, max_len=500)
 
 
 # -- 1. work limits on adaptive decisions ------------------------------------------------
