@@ -206,17 +206,19 @@ class SolveReport:
     load_after: tuple[float, float, float]
     threads: dict[str, Any]
 
-    def median_wall(self) -> float | None:
-        """Median wall time to solve over seeds; None unless every seed solved."""
+    def _median(self, field: str) -> float | None:
+        """Median of a run field over seeds; None unless every seed solved."""
         if not self.runs or not all(r.solved for r in self.runs):
             return None
-        return statistics.median(r.wall_s for r in self.runs)
+        return statistics.median(getattr(r, field) for r in self.runs)
+
+    def median_wall(self) -> float | None:
+        """Median wall time to solve over seeds; None unless every seed solved."""
+        return self._median("wall_s")
 
     def median_decisions(self) -> float | None:
         """Median decisions to solve over seeds; None unless every seed solved."""
-        if not self.runs or not all(r.solved for r in self.runs):
-            return None
-        return statistics.median(r.decisions for r in self.runs)
+        return self._median("decisions")
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict."""
