@@ -10,6 +10,10 @@
 #   make soak   - reliability soak (SOAK_MINUTES, default 1): random and extreme actions on
 #                 every task and mode; fails on a NaN, a panic or RSS growth > 64 MB
 #   make build  - (re)build the Python extension into the project's virtual environment
+#   make wheel  - the abi3 wheel (cp310-abi3: CPython >= 3.10) and the sdist, into dist/
+#   make wheel-smoke - the wheel installed with [rl] into fresh venvs of Python 3.10 and 3.13,
+#                 run outside the checkout without the Rust toolchain (scripts/wheel_smoke.sh)
+#   make docs   - the documentation site (mkdocs, warnings are errors) into site/
 #   make test-rllib - Ray RLlib on a local two-node Ray cluster, in ./.venv-rllib (Ray pins
 #                 its own gymnasium); needs root for the loopback-only network namespace
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
@@ -19,14 +23,32 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
-.PHONY: build demo test test-rust test-py test-thesis lint fmt bench soak clean rllib-venv test-rllib
+.PHONY: build demo test test-rust test-py test-thesis lint fmt bench soak clean rllib-venv test-rllib \
+	wheel wheel-smoke docs
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
+# An extension built before abi3 (_core.cpython-3XX-*.so) would shadow _core.abi3.so: removed.
 build: $(BIN)/python
+	rm -f py-wrappers/flagellum/_core.cpython-*.so
 	$(BIN)/pip install --quiet -e ".[test,plot,rl,zoo]"
+
+# The wheel reuses target/release of `make build` (same profile, same abi3 features, same
+# interpreter), so it costs a relink, not a rebuild. dist/ holds this version's files only.
+DIST := dist
+wheel: build
+	rm -rf $(DIST)
+	$(BIN)/maturin build --release --interpreter $(BIN)/python --out $(DIST)
+	$(BIN)/maturin sdist --out $(DIST)
+	$(BIN)/python scripts/check_dist.py $(DIST)
+
+WHEEL_PYTHONS ?= 3.10 3.13
+WHEEL_SMOKE_EXTRA ?= rl
+wheel-smoke: wheel
+	WHEEL_SMOKE_EXTRA=$(WHEEL_SMOKE_EXTRA) scripts/wheel_smoke.sh \
+		$(DIST)/flagellum-*-abi3-*.whl $(WHEEL_PYTHONS)
 
 demo: build
 	@for robot in six_link purcell ipmc_3link; do \
@@ -48,12 +70,14 @@ demo: build
 lint: build
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
-	$(BIN)/ruff check py-wrappers tests agents
-	$(BIN)/ruff format --check py-wrappers tests agents
+	$(BIN)/ruff check py-wrappers tests agents scripts
+	$(BIN)/ruff format --check py-wrappers tests agents scripts
+	$(BIN)/mypy
+	$(BIN)/python -m mypy.stubtest flagellum._core --allowlist py-wrappers/stubtest-allowlist.txt
 
 fmt: build
 	$(CARGO) fmt --all
-	$(BIN)/ruff check --fix py-wrappers tests agents
+	$(BIN)/ruff check --fix py-wrappers tests agents scripts
 
 test-rust:
 	$(CARGO) test -p flagellum-core --release

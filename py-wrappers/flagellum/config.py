@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 from . import _core
+from ._toml import tomllib
 
 ConfigLike = str | Path | Mapping[str, Any]
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -34,10 +33,8 @@ def _load_table(path: Path) -> dict[str, Any]:
     if path.suffix == ".json":
         return json.loads(text)
     if path.suffix == ".toml":
-        if sys.version_info >= (3, 11):
-            import tomllib
-        else:  # pragma: no cover - Python 3.10
-            raise ValueError("invalid input `--path`: TOML files need Python >= 3.11; use JSON")
+        from ._toml import tomllib
+
         return tomllib.loads(text)
     raise ValueError(f"invalid input `--path`: unknown file type `{path.suffix}`")
 

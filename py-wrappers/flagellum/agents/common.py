@@ -28,11 +28,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
+from ..._toml import tomllib
 from ..benchmark.suites import EVAL_SEED0, check_training_seeds
 
 SWIM_ID = "flagellum/Swim-v0"

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..resources import agent_config
 from .common import (
     PATH_TASKS,
     AgentConfig,
@@ -269,7 +270,11 @@ def _write_run_json(
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The command line of ``flagellum train``."""
-    p.add_argument("config", help="agent config, e.g. configs/agents/ppo_sharp_joint.toml")
+    p.add_argument(
+        "config",
+        help="agent config: a TOML file, or a shipped config's name (e.g. ppo_sharp_joint, "
+        "configs/agents/ppo_sharp_joint.toml in a checkout)",
+    )
     p.add_argument("--out", help="output directory (default runs/<config stem>)")
     p.add_argument("--timesteps", type=int, help="override total_timesteps")
     p.add_argument("--seed", type=int, help="override the training seed (< 10000)")
@@ -279,7 +284,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Runs ``flagellum train`` from parsed arguments."""
-    src = Path(args.config)
+    src = agent_config(args.config)
     cfg = load_config(src, overrides={} if args.seed is None else {"seed": args.seed})
     default_out = Path("runs") / (src.stem + (f"_s{cfg.seed}" if args.seed is not None else ""))
     out = Path(args.out or default_out)

@@ -78,6 +78,23 @@ def native_experiment_manager() -> type:
     return NativeExperimentManager
 
 
+#: rl_zoo3's log folder when the command line names none (the zoo's own default, ``logs/``,
+#: would land in the working directory; ``runs/`` is git-ignored in a checkout).
+DEFAULT_LOG_FOLDER = "runs/zoo"
+
+
+def zoo_args(args: Sequence[str]) -> list[str]:
+    """The zoo's command line: ``args`` with ``--gym-packages flagellum.envs`` and
+    ``--log-folder runs/zoo`` added unless they are given."""
+    out = list(args)
+    if "--gym-packages" not in out:
+        out += ["--gym-packages", "flagellum.envs"]
+    given = {a.split("=", 1)[0] for a in out}
+    if not given & {"-f", "--log-folder"}:
+        out += ["--log-folder", DEFAULT_LOG_FOLDER]
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs rl_zoo3's ``train`` with :func:`native_experiment_manager`."""
     try:
@@ -87,9 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     import flagellum.envs  # noqa: F401  (registers the ids)
 
-    args = list(sys.argv[1:] if argv is None else argv)
-    if "--gym-packages" not in args:
-        args += ["--gym-packages", "flagellum.envs"]
+    args = zoo_args(sys.argv[1:] if argv is None else argv)
     zoo_train.ExperimentManager = native_experiment_manager()  # type: ignore[attr-defined]
     old = sys.argv
     sys.argv = ["flagellum.agents.zoo", *args]

@@ -18,17 +18,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
+from ..._toml import tomllib
+from ..resources import data_file
 from .runner import PolicySpec
-from .suites import check_training_seeds, repo_root
+from .suites import check_training_seeds
 
 MAX_BYTES = 2 * 1024 * 1024
 #: Env keywords of a policy's training that define its interface (kept on every suite).
 INTERFACE_KEYS = ("control_dt", "phi_max", "heading_max", "joint_max", "max_torque")
+#: The action modes a learned policy may act in.
+ACTION_MODES = ("waveform", "heading", "joint", "torque")
 _FIELDS = {
     "name",
     "group",
@@ -46,8 +45,8 @@ _FIELDS = {
 
 
 def index_file() -> Path:
-    """``agents/policies/index.toml`` of the repository."""
-    return repo_root() / "agents" / "policies" / "index.toml"
+    """The shipped policies' ``index.toml`` (package data: :func:`flagellum.resources.data_file`)."""
+    return data_file("policies", "index.toml")
 
 
 @dataclass(frozen=True)
@@ -169,7 +168,7 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
         raise _err(where, "env_id", f"must be one of {PATH_TASKS}, got {raw['env_id']!r}")
     if raw["algorithm"] not in ALGORITHMS:
         raise _err(where, "algorithm", f"must be one of {ALGORITHMS}, got {raw['algorithm']!r}")
-    if raw["action_mode"] not in ("waveform", "heading", "joint", "torque"):
+    if raw["action_mode"] not in ACTION_MODES:
         raise _err(where, "action_mode", f"unknown mode {raw['action_mode']!r}")
     suites = raw.get("suites")
     if not isinstance(suites, list) or not suites or not all(isinstance(s, str) for s in suites):
@@ -240,3 +239,38 @@ def for_suite(suite: str, index: list[ShippedPolicy]) -> dict[str, list[ShippedP
         if suite in e.suites:
             out.setdefault(e.group, []).append(e)
     return out
+
+
+def user_policy(
+    file: str | Path, action_mode: str, algorithm: str, suites: Mapping[str, Any]
+) -> ShippedPolicy:
+    """A user's own SB3 model (``flagellum benchmark --policy FILE --mode M --algorithm A``)
+    as an index entry for the named ``suites`` (``{name: Suite}``, all on one env), checked
+    like an entry of ``index.toml`` (its name is the file's stem; training seed and
+    timesteps are unknown and given as 0)."""
+    from ..agents.common import ALGORITHMS
+
+    path = Path(file).expanduser()
+    if not path.is_file():
+        raise ValueError(f"invalid input `--policy`: no such file {path}")
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"invalid input `--mode`: {action_mode!r} (one of {ACTION_MODES})")
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"invalid input `--algorithm`: {algorithm!r} (one of {ALGORITHMS})")
+    env_ids = sorted({getattr(s, "env_id", None) or s.base.env_id for s in suites.values()})
+    if len(env_ids) != 1:
+        raise ValueError(
+            f"invalid input `--suite`: with `--policy` every suite must be on one env (the "
+            f"policy's), got {', '.join(env_ids)}"
+        )
+    raw = {
+        "name": path.stem,
+        "suites": list(suites),
+        "env_id": env_ids[0],
+        "action_mode": action_mode,
+        "algorithm": algorithm,
+        "file": path.name,
+        "training_seed": 0,
+        "timesteps": 0,
+    }
+    return parse_entry(raw, path.parent, "--policy")

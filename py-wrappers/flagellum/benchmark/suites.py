@@ -14,16 +14,13 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+from ..._toml import tomllib
+from ..resources import data_dir
 
 #: The first evaluation seed; training, tuning and model selection use seeds below it.
 EVAL_SEED0 = 10_000
@@ -62,18 +59,10 @@ def check_training_seeds(seeds: Iterable[int], what: str = "training") -> None:
         raise ValueError(f"invalid input `seed`: must be >= 0, got {neg[0]}")
 
 
-def repo_root() -> Path:
-    """The repository holding ``configs/`` (``FLAGELLUM_ROOT`` or the source checkout of the
-    installed package: ``make build`` installs it in editable mode)."""
-    env = os.environ.get("FLAGELLUM_ROOT")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[3]
-
-
 def benchmarks_dir() -> Path:
-    """``configs/benchmarks`` of :func:`repo_root`."""
-    return repo_root() / "configs" / "benchmarks"
+    """The suites' directory: ``configs/benchmarks`` of the package data
+    (:func:`flagellum.resources.data_dir`)."""
+    return data_dir("benchmarks")
 
 
 def _err(where: str, name: str, reason: str) -> ValueError:

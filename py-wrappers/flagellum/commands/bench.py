@@ -93,16 +93,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def config_path(name: str) -> Path:
-    """An agent config from a path, or a name in ``configs/agents`` of the checkout."""
-    p = Path(name)
-    if p.exists():
-        return p
-    from ..benchmark.suites import repo_root
+    """An agent config from a path, or a name of the shipped agent configs (``configs/agents``)."""
+    from ..resources import agent_config
 
-    q = repo_root() / "configs" / "agents" / (name if name.endswith(".toml") else name + ".toml")
-    if q.exists():
-        return q
-    raise ValueError(f"invalid input `--train`: no config {name!r} (nor {q})")
+    return agent_config(name, "--train")
 
 
 def _run_train(args: argparse.Namespace) -> int:

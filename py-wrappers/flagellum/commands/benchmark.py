@@ -37,7 +37,16 @@ def register(sub: Any) -> None:
     p.add_argument("--modes", default="waveform,heading", help="baseline modes (%(default)s)")
     p.add_argument("--no-learned", action="store_true", help="baselines only")
     p.add_argument("--no-baselines", action="store_true", help="shipped policies only")
-    p.add_argument("--index", help="policy index (default agents/policies/index.toml)")
+    p.add_argument("--index", help="policy index (default: the shipped policies' index.toml)")
+    p.add_argument(
+        "--policy",
+        metavar="FILE.zip",
+        help="your own SB3 model instead of the shipped policies (needs --mode)",
+    )
+    p.add_argument("--mode", help="--policy's action mode (waveform, heading, joint, torque)")
+    p.add_argument(
+        "--algorithm", default="PPO", help="--policy's SB3 algorithm (default %(default)s)"
+    )
     p.add_argument("--json", metavar="FILE", help="write every figure and episode as JSON")
     p.add_argument("--plot", metavar="FILE", help="save the figure (tracks, success, time)")
     p.add_argument("--tracks", type=int, default=3, help="episodes drawn per policy (%(default)s)")
@@ -66,13 +75,28 @@ def _suites(arg: str) -> list[str]:
         if not names:
             raise ValueError(
                 f"invalid input `--suite`: 'all' found no suite in {benchmarks_dir()} "
-                "(set FLAGELLUM_ROOT to the repository holding configs/benchmarks)"
+                "(the package data; FLAGELLUM_ROOT, if set, must hold configs/benchmarks)"
             )
         return names
     names = [s.strip() for s in arg.split(",") if s.strip()]
     if not names:
         raise ValueError(f"invalid input `--suite`: no suite named in {arg!r}")
     return names
+
+
+def _index(args: argparse.Namespace, loaded: dict[str, Any]) -> list[Any]:
+    """The learned policies: ``--policy`` (a user's model) or the index."""
+    from ..benchmark.shipped import load_index, user_policy
+
+    if args.policy is None:
+        if args.mode is not None:
+            raise ValueError("invalid input `--mode`: it is --policy's action mode (no --policy)")
+        return load_index(args.index)
+    if args.index is not None:
+        raise ValueError("invalid input `--policy`: give --policy or --index, not both")
+    if args.mode is None:
+        raise ValueError("invalid input `--mode`: --policy needs its action mode")
+    return [user_policy(args.policy, args.mode, args.algorithm, loaded)]
 
 
 def _check_output(flag: str, path: str | None) -> None:
@@ -115,7 +139,6 @@ def run(args: argparse.Namespace) -> int:
     finished are still written to ``--json`` (``"complete": false``, with the error).
     The learned policies' inference runs under the thread policy (:mod:`flagellum.threads`)."""
     from ..benchmark import bench, suites
-    from ..benchmark.shipped import load_index
     from ..threads import resolve
 
     resolve().apply()
@@ -124,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
     bad = [m for m in modes if m not in MODES]
     if bad:
         raise ValueError(f"invalid input `--modes`: {bad[0]!r} (baselines act in {MODES})")
+    if args.no_learned and args.policy is not None:
+        raise ValueError("invalid input `--no-learned`: with `--policy` the policy would not run")
     if args.no_learned and args.no_baselines:
         raise ValueError("invalid input `--no-learned`: with `--no-baselines` nothing would run")
     if not modes and not args.no_baselines and not args.tune:
@@ -145,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
     loaded = {n: suites.load_suite(n) for n in names}
     if args.tune:
         return _tune(loaded, modes, args)
-    index = [] if args.no_learned else load_index(args.index)
+    index = [] if args.no_learned else _index(args, loaded)
     if args.no_baselines and not any(set(e.suites) & set(names) for e in index):
         raise ValueError(
             "invalid input `--no-baselines`: no learned policy of the index is listed for "
