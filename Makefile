@@ -33,7 +33,7 @@ $(BIN)/python:
 # An extension built before abi3 (_core.cpython-3XX-*.so) would shadow _core.abi3.so: removed.
 build: $(BIN)/python
 	rm -f py-wrappers/flagellum/_core.cpython-*.so
-	$(BIN)/pip install --quiet -e ".[test,plot,rl,zoo]"
+	$(BIN)/pip install --quiet -e ".[test,plot,rl,zoo,docs]"
 
 # The wheel reuses target/release of `make build` (same profile, same abi3 features, same
 # interpreter), so it costs a relink, not a rebuild. dist/ holds this version's files only.
@@ -43,6 +43,12 @@ wheel: build
 	$(BIN)/maturin build --release --interpreter $(BIN)/python --out $(DIST)
 	$(BIN)/maturin sdist --out $(DIST)
 	$(BIN)/python scripts/check_dist.py $(DIST)
+
+# The site: the env cards (docs/gen/, each env's docstring and a GIF it renders itself), then
+# mkdocs with warnings as errors (mkdocs.yml: strict).
+docs: build
+	$(BIN)/python docs/scripts/env_cards.py
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 WHEEL_PYTHONS ?= 3.10 3.13
 WHEEL_SMOKE_EXTRA ?= rl
