@@ -53,6 +53,7 @@ nav:
       - Benchmark results: benchmarks.md
       - Agents and training: agents.md
   - How to add a suite, a policy, an action mode: howto.md
+  - The full guide: guide.md
   - Model and engine:
       - Engine: engine.md
       - Architecture: architecture.md

@@ -1,5 +1,5 @@
-"""The docs run as written: every ``python`` block of the quick start (docs/index.md) and
-the ``get_state`` example of docs/envs.md, each in a fresh interpreter outside the checkout;
+"""The docs run as written: every ``python`` block of the quick start (docs/index.md) and of
+the README, and the ``get_state`` example of docs/envs.md, each in a fresh interpreter outside the checkout;
 the suite example of docs/howto.md loads as a suite."""
 
 from __future__ import annotations
@@ -17,15 +17,15 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 def blocks(page: str, lang: str) -> list[str]:
-    """The fenced ``lang`` blocks of a docs page."""
+    """The fenced ``lang`` blocks of a docs page (relative to docs/)."""
     return re.findall(rf"^```{lang}\n(.*?)^```", (DOCS / page).read_text(), re.M | re.S)
 
 
-QUICK_START = blocks("index.md", "python")
+QUICK_START = blocks("index.md", "python") + blocks("../README.md", "python")
 
 
 def test_the_quick_start_has_its_blocks():
-    assert len(QUICK_START) >= 4
+    assert len(QUICK_START) >= 5
 
 
 @pytest.mark.parametrize("i", range(len(QUICK_START)))

@@ -1,4 +1,5 @@
-"""rl-baselines3-zoo on the native batches: ``python -m flagellum.agents.zoo ARGS``.
+"""rl-baselines3-zoo on the native batches: ``python -m flagellum.agents.zoo ARGS`` (logs
+under ``runs/zoo`` unless ``-f``/``--log-folder`` is given: :func:`zoo_args`).
 
 The same command line as ``python -m rl_zoo3.train`` (``--algo ppo --env
 flagellum/VesselNavigation-v0 --conf-file configs/zoo/ppo.yml ...``; ``--gym-packages
