@@ -11,9 +11,10 @@
 #                 every task and mode; fails on a NaN, a panic or RSS growth > 64 MB
 #   make build  - (re)build the Python extension into the project's virtual environment
 #   make wheel  - the abi3 wheel (cp310-abi3: CPython >= 3.10) and the sdist, into dist/
-#   make wheel-smoke - the wheel installed with [rl] into fresh venvs of Python 3.10 and 3.13,
+#   make wheel-smoke - the wheel installed with [rl] (WHEEL_SMOKE_EXTRA=envs: [envs]) into fresh venvs of Python 3.10 and 3.13,
 #                 run outside the checkout without the Rust toolchain (scripts/wheel_smoke.sh)
 #   make docs   - the documentation site (mkdocs, warnings are errors) into site/
+#   make typecheck - mypy on the package and mypy.stubtest on the stub _core.pyi
 #   make test-rllib - Ray RLlib on a local two-node Ray cluster, in ./.venv-rllib (Ray pins
 #                 its own gymnasium); needs root for the loopback-only network namespace
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
@@ -24,7 +25,7 @@ BIN    := $(VENV)/bin
 CARGO  ?= cargo
 
 .PHONY: build demo test test-rust test-py test-thesis lint fmt bench soak clean rllib-venv test-rllib \
-	wheel wheel-smoke docs
+	wheel wheel-smoke docs typecheck
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -78,6 +79,11 @@ lint: build
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	$(BIN)/ruff check py-wrappers tests agents scripts
 	$(BIN)/ruff format --check py-wrappers tests agents scripts
+
+# mypy on py-wrappers/flagellum at the level pyproject's [tool.mypy] states, and the stub
+# _core.pyi checked against the built module by mypy.stubtest (not yet part of `make lint`:
+# see CHANGELOG.md).
+typecheck: build
 	$(BIN)/mypy
 	$(BIN)/python -m mypy.stubtest flagellum._core --allowlist py-wrappers/stubtest-allowlist.txt
 
