@@ -66,7 +66,7 @@ def test_flagellum_root_overrides_the_package_data(monkeypatch, tmp_path):
 def test_unknown_kind_and_unknown_agent_config_name_their_field():
     with raises_named("kind"):
         resources.data_dir("nope")
-    with raises_named("config", "ppo_sharp_joint"):
+    with raises_named("config", "ppo_sharp_joint", max_len=1000):  # lists the known names
         resources.agent_config("no_such_config")
 
 

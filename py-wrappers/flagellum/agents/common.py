@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..._toml import tomllib
+from .._toml import tomllib
 from ..benchmark.suites import EVAL_SEED0, check_training_seeds
 
 SWIM_ID = "flagellum/Swim-v0"

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..._toml import tomllib
+from .._toml import tomllib
 from ..resources import data_file
 from .runner import PolicySpec
 from .suites import check_training_seeds

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..._toml import tomllib
+from .._toml import tomllib
 from ..resources import data_dir
 
 #: The first evaluation seed; training, tuning and model selection use seeds below it.
