@@ -23,7 +23,13 @@ def main(dist: str) -> int:
     if not tag or not (tag[0] == "cp310" and tag[1] == "abi3"):
         sys.exit(f"check_dist: {wheel.name} is not a cp310-abi3 wheel")
     with zipfile.ZipFile(wheel) as z:
-        files = {n for n in z.namelist() if n.startswith("flagellum/")}
+        listed = [n for n in z.namelist() if n.startswith("flagellum/")]
+    files = set(listed)
+    if len(files) != len(listed):
+        sys.exit(f"check_dist: {wheel.name} holds a file twice")
+    caches = sorted(f for f in files if "__pycache__" in f or f.endswith(".pyc"))
+    if caches:
+        sys.exit(f"check_dist: {wheel.name} ships byte-code caches: {caches[:3]}")
     need = {
         "flagellum/py.typed",
         "flagellum/_core.pyi",
@@ -49,7 +55,8 @@ def main(dist: str) -> int:
     with tarfile.open(sdist) as t:
         root = f"{name}-{version}/"
         names = {m.name.removeprefix(root) for m in t.getmembers() if m.isfile()}
-    in_sdist = {n.removeprefix("py-wrappers/flagellum/") for n in names}
+    pkg = "py-wrappers/flagellum/"
+    in_sdist = {n.removeprefix(pkg) for n in names if n.startswith(pkg)}
     lack = sorted(
         f
         for f in files
