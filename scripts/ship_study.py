@@ -7,8 +7,11 @@ it in ``agents/policies/index.toml`` (docs/benchmark.md, "How to add an agent").
 Takes every ``<study>/<config>_s<seed>/`` with a finished ``model.zip``; the shipped file
 is ``best_model.zip`` by default (chosen by the run's EvalCallback on training seeds
 9,000-9,015, never an evaluation seed) or ``model.zip`` (the final one). Reads the env id,
-action mode, algorithm, seed, steps and env keywords from the run's resolved
-``config.toml``; replaces the index entries of the same group.
+action mode, algorithm, seed, steps, hyperparameters and env keywords from the run's
+resolved ``config.toml``, and the commit, source config and env streams from its
+``run.json``; the shipped step is the evaluation at which the ``EvalCallback`` saved
+``best_model.zip`` (the first best mean return in ``eval/evaluations.npz``), or the run's
+last step for ``model``. Replaces the index entries of the same group.
 """
 
 from __future__ import annotations
@@ -19,13 +22,26 @@ import shutil
 import sys
 from pathlib import Path
 
+import json
 import tomllib
+
+import numpy as np
 
 from flagellum.agents.common import to_toml
 
 ROOT = Path(__file__).resolve().parent.parent
 POLICIES = ROOT / "agents" / "policies"
 MAX_BYTES = 2 * 1024 * 1024
+
+
+def shipped_step(run: Path, model: str, done: int) -> int:
+    """The training step of the shipped file: for ``best_model`` the first evaluation with
+    the best mean return (SB3's ``EvalCallback`` saves on a strict improvement)."""
+    if model == "model":
+        return done
+    ev = np.load(run / "eval" / "evaluations.npz")
+    means = ev["results"].mean(axis=1)
+    return int(ev["timesteps"][int(np.argmax(means))])
 
 
 def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> tuple[str, Path]:
@@ -37,6 +53,9 @@ def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> t
     if src.stat().st_size > MAX_BYTES:
         sys.exit(f"{src}: {src.stat().st_size} bytes, over the 2 MB a shipped policy may have")
     kwargs = cfg.get("env_kwargs", {})
+    info = json.loads((run / "run.json").read_text())
+    done = int(info["timesteps_done"])
+    source = Path(info["command"][2]) if len(info["command"]) > 2 else None
     record: dict = {
         "name": name,
         "group": group,
@@ -46,12 +65,19 @@ def entry(run: Path, group: str, suites: list[str], model: str, notes: str) -> t
         "algorithm": cfg["algorithm"],
         "file": name.replace("-", "_") + ".zip",
         "training_seed": seed,
-        "timesteps": int(cfg["total_timesteps"]),
+        "timesteps": done,
+        "shipped_step": shipped_step(run, model, done),
+        "commit": str(info.get("commit") or "unknown"),
+        "config": f"configs/agents/{source.name}" if source is not None else "unknown",
     }
+    if "env_streams" in info:
+        record["env_streams"] = [int(x) for x in info["env_streams"]]
     if notes:
         record["notes"] = notes
     if kwargs:
         record["env_kwargs"] = kwargs
+    if cfg.get("hyperparams"):
+        record["hyperparams"] = cfg["hyperparams"]
     return "[[policy]]\n" + to_toml(record, "policy.") + "\n", src
 
 

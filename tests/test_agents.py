@@ -187,13 +187,38 @@ def test_success_is_reported_as_is_success():
 
 
 def test_seeds_of_training_and_selection_stay_below_10000():
+    # 2 envs: training seed S has the streams 2S and 2S + 1.
     with pytest.raises(ValueError, match="seed"):
-        common.validate(_path_cfg(seed=9_999), check_env=False)  # 9999 + 1 env = 10000
+        common.validate(_path_cfg(seed=5_000), check_env=False)  # streams 10000, 10001
     with pytest.raises(ValueError, match="eval_seed"):
         common.validate(
             _path_cfg(eval_every=16, eval_seed=9_990, eval_episodes=16), check_env=False
         )
-    common.validate(_path_cfg(seed=9_998), check_env=False)
+    common.validate(_path_cfg(seed=4_999), check_env=False)  # streams 9998, 9999
+    # The streams may not run into the model-selection seeds either.
+    with pytest.raises(ValueError, match="model-selection"):
+        common.validate(_path_cfg(seed=4_500, eval_every=16, eval_seed=9_000), check_env=False)
+
+
+def test_training_seeds_share_no_env_stream_and_env_i_is_that_streams_single_env():
+    """Issue 20: with ``seed + i`` seeds 0-4 of a 16-env run shared 12-15 of their streams.
+    Now the runs of one config are disjoint, and env i of seed S starts exactly the episode
+    of a single env reset with seed S * n_envs + i (gymnasium's own seeding, independent)."""
+    import gymnasium as gym
+
+    cfgs = [common.validate(_path_cfg(seed=s, n_envs=16), check_env=False) for s in range(5)]
+    streams = [set(common.env_seeds(c)) for c in cfgs]
+    assert all(len(s) == 16 for s in streams)
+    assert len(set().union(*streams)) == 5 * 16  # pairwise disjoint
+    cfg = common.validate(_path_cfg(seed=3, n_envs=2, env_kwargs={"max_episode_steps": 4}))
+    venv = common.make_vec_env(cfg)
+    obs = venv.reset()
+    for i in range(2):
+        single = gym.make("flagellum/PathFollowing-v1", max_episode_steps=4)
+        o, _ = single.reset(seed=3 * 2 + i)
+        np.testing.assert_array_equal(obs[i], o)
+        single.close()
+    venv.close()
 
 
 @needs_path_contract

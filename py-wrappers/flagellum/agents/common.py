@@ -3,8 +3,10 @@
 A config names the environment (``env_id`` and ``[env_kwargs]``, or a benchmark ``suite``
 whose env it trains on, with ``[env_kwargs]`` laid over it), the algorithm
 (``algorithm``, ``[hyperparams]``, ``[policy_kwargs]``, ``policy``), ``total_timesteps``,
-``n_envs``, ``seed`` (env i of the batch gets seed + i; all below 10_000, the benchmark's
-evaluation seeds), ``checkpoint_every``, ``eval_every`` / ``eval_episodes`` /
+``n_envs``, ``seed`` (the training seed; env i of the batch gets the stream
+``seed * n_envs + i`` (:func:`env_seeds`), so runs of one config with different seeds
+share no env stream; all below ``eval_seed``, the model-selection seeds, and 10_000, the
+benchmark's evaluation seeds), ``checkpoint_every``, ``eval_every`` / ``eval_episodes`` /
 ``eval_seed`` (the ``EvalCallback`` that keeps the best model, on training seeds),
 ``vec_normalize`` (false, true or a table of ``VecNormalize`` options),
 ``tensorboard`` (default true), ``[threads]`` (``env`` and ``torch``: the thread policy of
@@ -283,12 +285,24 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
     )
     if stages and sum(c["timesteps"] for c in stages) >= cfg.total_timesteps:
         raise _err("curriculum", "its stages must leave timesteps for the config's own env")
+    streams = env_seeds(cfg)
     try:
-        check_training_seeds(range(cfg.seed, cfg.seed + cfg.n_envs))
+        check_training_seeds(streams)
     except ValueError:
         raise _err(
-            "seed", f"seed + n_envs - 1 must be < {EVAL_SEED0} (evaluation seeds), got {cfg.seed}"
+            "seed",
+            f"the env streams seed * n_envs .. (seed + 1) * n_envs - 1 must be < {EVAL_SEED0} "
+            f"(evaluation seeds), got seed {cfg.seed} x n_envs {cfg.n_envs}",
         ) from None
+    if cfg.eval_every > 0 and streams.start < cfg.eval_seed + cfg.eval_episodes and (
+        cfg.eval_seed < streams.stop
+    ):
+        raise _err(
+            "seed",
+            f"the env streams {streams.start}..{streams.stop - 1} (seed * n_envs + i) overlap "
+            f"the model-selection seeds {cfg.eval_seed}..{cfg.eval_seed + cfg.eval_episodes - 1}"
+            " (eval_seed): pick a smaller seed or move eval_seed",
+        )
     if cfg.eval_every > 0 and cfg.eval_seed + cfg.eval_episodes > EVAL_SEED0:
         raise _err(
             "eval_seed",
@@ -303,6 +317,13 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
                 where = f"curriculum[{i}]." if i < len(stages) else ""
                 raise ValueError(f"{where}{e}") from None
     return cfg
+
+
+def env_seeds(cfg: AgentConfig) -> range:
+    """The env seeds (streams) of a training run: env i of training seed S gets
+    ``S * n_envs + i``. With the old ``S + i`` seeds 0-4 of a 16-env run shared 12-15 of
+    their 16 streams (issue 20); these never overlap between the seeds of one config."""
+    return range(cfg.seed * cfg.n_envs, (cfg.seed + 1) * cfg.n_envs)
 
 
 def load_config(
@@ -406,13 +427,13 @@ def success_wrapper(venv: Any) -> Any:
 def make_vec_env(
     cfg: AgentConfig, monitor_file: str | Path | None = None, threads: int | None = None
 ) -> Any:
-    """The training VecEnv: the native batch (:func:`make_native_vec`), seeded with ``seed``
-    (env i gets seed + i), ``is_success`` in its infos (path tasks), wrapped in
+    """The training VecEnv: the native batch (:func:`make_native_vec`), env i seeded with
+    the stream ``seed * n_envs + i`` (:func:`env_seeds`), ``is_success`` in its infos (path tasks), wrapped in
     ``VecMonitor`` (CSV at ``monitor_file``, header naming the env id)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     venv = make_native_vec(cfg, threads=threads)
-    venv.seed(cfg.seed)
+    venv.seed(env_seeds(cfg).start)
     info_keywords: tuple[str, ...] = ()
     if cfg.env_id in PATH_TASKS:
         venv = success_wrapper(venv)

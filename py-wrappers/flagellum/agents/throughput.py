@@ -16,7 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from .common import AgentConfig, algorithm_class, make_native_vec, make_vec_env, thread_policy
+from .common import (
+    AgentConfig,
+    algorithm_class,
+    env_seeds,
+    make_native_vec,
+    make_vec_env,
+    thread_policy,
+)
 from .train import threads_callback
 
 
@@ -91,7 +98,7 @@ def batch_rate(cfg: AgentConfig, decisions: int, threads: int) -> tuple[float, f
     in [-1, 1]): through the SB3 adapter's ``step`` (the Python layer training uses) and
     through the native batch's own ``step`` (the env's rate)."""
     venv = make_native_vec(cfg, threads=threads, infos="final")
-    venv.seed(cfg.seed)
+    venv.seed(env_seeds(cfg).start)
     venv.reset()
     rng = np.random.default_rng(0)
     n = venv.num_envs

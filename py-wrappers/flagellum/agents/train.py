@@ -33,6 +33,7 @@ from .common import (
     AgentConfig,
     algorithm_class,
     command_main,
+    env_seeds,
     load_config,
     make_native_vec,
     make_vec_env,
@@ -232,6 +233,29 @@ def threads_callback(env_threads: int) -> Any:
     return ThreadsInForce()
 
 
+def git_commit() -> str | None:
+    """The source checkout's commit (``+dirty`` with uncommitted changes to tracked files),
+    or None outside a git checkout (an installed wheel)."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[3]
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10
+        )
+        if head.returncode != 0:
+            return None
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
 def _write_run_json(
     out: Path, cfg: AgentConfig, done: int, wall: float, threads: dict[str, Any]
 ) -> None:
@@ -244,6 +268,8 @@ def _write_run_json(
         "env_id": cfg.env_id,
         "algorithm": cfg.algorithm,
         "seed": cfg.seed,
+        "env_streams": [env_seeds(cfg).start, env_seeds(cfg).stop - 1],
+        "commit": git_commit(),
         "timesteps_requested": cfg.total_timesteps,
         "timesteps_done": int(done),
         "wall_time_s": round(wall, 1),

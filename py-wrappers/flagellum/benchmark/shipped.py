@@ -5,7 +5,10 @@ differ only by training seed and are aggregated over seeds; default the name), `
 ``env_id``, ``action_mode``, ``algorithm``, ``file`` (relative to the index, < 2 MB,
 ``stable_baselines3.<ALGO>.load(file)``), ``training_seed`` (< 10_000), ``timesteps``, an
 optional ``vecnormalize`` statistics file, ``[policy.env_kwargs]`` (what it was trained on)
-and an optional ``notes``. On a suite the policy acts on the suite's env in its
+and an optional ``notes``; policies shipped since issue 20 also record ``shipped_step``
+(the training step of the shipped file: ``timesteps`` is the run's length), ``commit``,
+``config`` (the agent config it was trained from), ``env_streams`` (the first and last env
+seed of its training batch) and ``[policy.hyperparams]``. On a suite the policy acts on the suite's env in its
 ``action_mode``; of its training ``env_kwargs`` only the interface keys
 (:data:`INTERFACE_KEYS`: decision time and action scales) are carried over.
 """
@@ -42,6 +45,11 @@ _FIELDS = {
     "vecnormalize",
     "env_kwargs",
     "notes",
+    "shipped_step",
+    "commit",
+    "config",
+    "env_streams",
+    "hyperparams",
 }
 
 
@@ -66,6 +74,11 @@ class ShippedPolicy:
     vecnormalize: Path | None = None
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     notes: str = ""
+    shipped_step: int | None = None  # training step of the file (None: not recorded)
+    commit: str = ""
+    config: str = ""
+    env_streams: tuple[int, int] | None = None
+    hyperparams: dict[str, Any] = field(default_factory=dict)
 
     def interface(self) -> dict[str, Any]:
         """The env keywords the policy needs on any suite (mode and interface keys)."""
@@ -108,7 +121,10 @@ class ShippedPolicy:
             params={
                 "algorithm": self.algorithm,
                 "timesteps": self.timesteps,
+                "shipped_step": self.shipped_step,
                 "file": self.file.name,
+                "commit": self.commit,
+                "config": self.config,
             },
             kind="learned",
             seed=self.training_seed,
@@ -197,6 +213,30 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
     kw = raw.get("env_kwargs", {})
     if not isinstance(kw, dict):
         raise _err(where, "env_kwargs", f"must be a table, got {kw!r}")
+    hp = raw.get("hyperparams", {})
+    if not isinstance(hp, dict):
+        raise _err(where, "hyperparams", f"must be a table, got {hp!r}")
+    step = raw.get("shipped_step")
+    if step is not None and (
+        isinstance(step, bool) or not isinstance(step, int) or not 0 <= step <= raw["timesteps"]
+    ):
+        raise _err(where, "shipped_step", f"must be an integer in [0, timesteps], got {step!r}")
+    for key in ("commit", "config"):
+        if not isinstance(raw.get(key, ""), str):
+            raise _err(where, key, f"must be a string, got {raw[key]!r}")
+    streams = raw.get("env_streams")
+    if streams is not None:
+        if (
+            not isinstance(streams, list)
+            or len(streams) != 2
+            or not all(isinstance(x, int) and not isinstance(x, bool) for x in streams)
+            or not 0 <= streams[0] <= streams[1]
+        ):
+            raise _err(where, "env_streams", f"must be [first, last] seeds, got {streams!r}")
+        try:
+            check_training_seeds(streams)
+        except ValueError as e:
+            raise _err(where, "env_streams", str(e)) from None
     return ShippedPolicy(
         name=raw["name"],
         group=str(raw.get("group", raw["name"])),
@@ -210,6 +250,11 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
         vecnormalize=vn_path,
         env_kwargs=dict(kw),
         notes=str(raw.get("notes", "")),
+        shipped_step=step,
+        commit=str(raw.get("commit", "")),
+        config=str(raw.get("config", "")),
+        env_streams=None if streams is None else (int(streams[0]), int(streams[1])),
+        hyperparams=dict(hp),
     )
 
 

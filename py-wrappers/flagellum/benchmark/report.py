@@ -1,0 +1,340 @@
+"""The benchmark's results from data: per-episode records, and the tables made from them.
+
+A **record** is one evaluated episode: ``suite`` (``name@value`` for a frontier point),
+``policy`` (the row: a baseline, a learned group, ``planner``), ``mode``, ``kind``
+(``baseline``, ``learned`` or ``bound``), ``training_seed`` (0 for a baseline),
+``path_seed`` (the evaluation seed), ``success``, ``end``, ``time`` (s; the time limit if
+not finished), ``elapsed``, ``energy`` (J dissipated in the fluid), ``electrical_energy``
+(J, the motors', under ``motor`` actuation; None otherwise), ``energy_per_metre``,
+``decisions``, ``actuation`` (``ideal`` or ``motor``), ``commit`` and the policy's
+``params``. ``flagellum benchmark --records FILE`` writes them (with a ``meta`` block);
+the committed runs live in ``docs/data/benchmark/``.
+
+:func:`tables` turns any set of records into the Markdown blocks of docs/benchmark.md
+(``flagellum report``): per suite and actuation a row per policy (success with its interval
+over paths and training seeds), and the **verdicts** of every learned group against the
+best LOS row of its suite and actuation (:func:`flagellum.benchmark.paired.compare`), with
+the planner's success beside it as the bound, and the **frontier** (navigable flow with its
+bootstrap interval). :func:`update_page` replaces the page's generated blocks
+(``<!-- generated:NAME -->`` ... ``<!-- /generated:NAME -->``) and, with ``check``, only
+says whether the page and the data agree (a test runs it).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .metrics import EpisodeMetrics, wilson_interval
+from .paired import Runs, best_of, compare, navigable_interval, success_interval
+
+#: The fields every record has.
+FIELDS = (
+    "suite",
+    "policy",
+    "mode",
+    "kind",
+    "training_seed",
+    "path_seed",
+    "success",
+    "end",
+    "time",
+    "elapsed",
+    "energy",
+    "electrical_energy",
+    "energy_per_metre",
+    "decisions",
+    "actuation",
+    "commit",
+    "params",
+)
+#: The baselines a learned policy is judged against (the best of those present).
+LOS_ROWS = ("los-thesis", "los-tuned", "los-anticipate")
+
+
+def _round(x: Any) -> Any:
+    if isinstance(x, float):
+        return float(f"{x:.6g}") if np.isfinite(x) else None
+    return x
+
+
+def record(
+    suite: str,
+    policy: str,
+    mode: str,
+    kind: str,
+    training_seed: int,
+    ep: EpisodeMetrics,
+    actuation: str,
+    commit: str | None,
+    params: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """One episode as a record (floats to 6 significant digits; nan as None)."""
+    return {
+        "suite": suite,
+        "policy": policy,
+        "mode": mode,
+        "kind": kind,
+        "training_seed": int(training_seed),
+        "path_seed": int(ep.seed),
+        "success": bool(ep.success),
+        "end": ep.end,
+        "time": _round(float(ep.time)),
+        "elapsed": _round(float(ep.elapsed)),
+        "energy": _round(float(ep.energy)),
+        "electrical_energy": _round(ep.electrical_energy),
+        "energy_per_metre": _round(float(ep.energy_per_metre)),
+        "decisions": int(ep.decisions),
+        "actuation": actuation,
+        "commit": commit or "unknown",
+        "params": {k: _round(v) for k, v in dict(params or {}).items()},
+    }
+
+
+def write_records(path: str | Path, records: Sequence[Mapping[str, Any]], meta: Mapping) -> None:
+    """Writes ``{"meta": ..., "records": [...]}`` (one record a line, for readable diffs)."""
+    lines = ",\n".join(json.dumps(dict(r), sort_keys=True) for r in records)
+    body = json.dumps(dict(meta), sort_keys=True)
+    Path(path).write_text(f'{{"meta": {body},\n"records": [\n{lines}\n]}}\n')
+
+
+def load_records(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
+    """Every record of the given files (directories: every ``*.json`` in them), checked
+    for the fields of :data:`FIELDS`; the same (suite, policy, mode, actuation, seed, path)
+    twice is an error (two runs of one row must not be mixed silently)."""
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files.extend(sorted(p.glob("*.json")))
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise ValueError(f"invalid input `records`: no such file or directory {p}")
+    out: list[dict[str, Any]] = []
+    seen: dict[tuple, Path] = {}
+    for f in files:
+        data = json.loads(f.read_text())
+        recs = data.get("records") if isinstance(data, dict) else None
+        if not isinstance(recs, list):
+            raise ValueError(f"invalid records file {f}: no `records` list")
+        for i, r in enumerate(recs):
+            missing = [k for k in FIELDS if k not in r]
+            if missing:
+                raise ValueError(f"invalid records file {f}: record {i} lacks `{missing[0]}`")
+            key = tuple(
+                r[k]
+                for k in ("suite", "policy", "mode", "actuation", "training_seed", "path_seed")
+            )
+            if key in seen:
+                raise ValueError(
+                    f"invalid records: {key} appears in {seen[key]} and {f} (one row per run)"
+                )
+            seen[key] = f
+            out.append(r)
+    return out
+
+
+def _key(r: Mapping[str, Any]) -> tuple[str, str, str, str]:
+    return (r["suite"], r["actuation"], r["policy"], r["mode"])
+
+
+def _rows(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, str, str], list]:
+    rows: dict[tuple[str, str, str, str], list] = {}
+    for r in records:
+        rows.setdefault(_key(r), []).append(r)
+    return rows
+
+
+def _ci(lo_hi: tuple[float, float]) -> str:
+    lo, hi = lo_hi
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "[-]"
+    return f"[{lo:.0%}, {hi:.0%}]"
+
+
+def _num(x: float | None, scale: float = 1.0, fmt: str = ".0f") -> str:
+    return format(x * scale, fmt) if x is not None and np.isfinite(x) else "-"
+
+
+def _median_ok(recs: Sequence[Mapping[str, Any]], key: str) -> float:
+    v = [r[key] for r in recs if r["success"] and r[key] is not None]
+    return float(np.median(v)) if v else float("nan")
+
+
+def row_interval(runs: Runs) -> tuple[float, float]:
+    """A row's success interval: the bootstrap over paths and training seeds with two or
+    more seeds; with one (a baseline, a single run) the Wilson interval over paths, which
+    the path bootstrap approximates but which stays honest at 0 % and 100 %."""
+    if len(runs.seeds) >= 2:
+        return success_interval(runs)[1]
+    k = int(runs.success.sum())
+    return wilson_interval(k, runs.success.size)
+
+
+def _suites(records: Sequence[Mapping[str, Any]]) -> list[tuple[str, str]]:
+    return sorted({(r["suite"], r["actuation"]) for r in records if "@" not in r["suite"]})
+
+
+def suite_table(records: Sequence[Mapping[str, Any]]) -> str:
+    """Every policy row of every (suite, actuation): seeds, episodes, success with its
+    interval, medians over the successes, electrical energy under ``motor``."""
+    rows = _rows(records)
+    lines = [
+        "| suite | actuation | policy | mode | seeds | paths | success [95 % CI] "
+        "| median time (s) | median energy (mJ) | median electrical (J) |",
+        "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for suite, act in _suites(records):
+        keys = [k for k in rows if k[0] == suite and k[1] == act]
+        order = {"baseline": 0, "bound": 1, "learned": 2}
+        keys.sort(key=lambda k: (order.get(rows[k][0]["kind"], 3), k[2], k[3]))
+        for k in keys:
+            recs = rows[k]
+            runs = Runs.from_records(recs)
+            lines.append(
+                f"| {suite} | {act} | {k[2]} | {k[3]} | {len(runs.seeds)} | {len(runs.paths)} "
+                f"| {runs.rate:.0%} {_ci(row_interval(runs))} "
+                f"| {_num(_median_ok(recs, 'time'))} "
+                f"| {_num(_median_ok(recs, 'energy'), 1e3, '.1f')} "
+                f"| {_num(_median_ok(recs, 'electrical_energy'), 1.0, '.2f')} |"
+            )
+    return "\n".join(lines)
+
+
+def verdicts(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Every learned group against the best LOS row of its suite and actuation (any mode),
+    paired by path; the planner's success on the same suite beside it."""
+    rows = _rows(records)
+    out = []
+    for suite, act in _suites(records):
+        here = {k: v for k, v in rows.items() if k[0] == suite and k[1] == act}
+        los = {f"{k[2]} ({k[3]})": Runs.from_records(v) for k, v in here.items() if k[2] in LOS_ROWS}
+        planner = {k[3]: Runs.from_records(v) for k, v in here.items() if v[0]["kind"] == "bound"}
+        if not los:
+            continue
+        best = best_of(los)
+        for k, v in sorted(here.items()):
+            if v[0]["kind"] != "learned":
+                continue
+            a = Runs.from_records(v)
+            c = compare(a, los[best])
+            bound = planner.get(k[3])
+            out.append(
+                {
+                    "suite": suite,
+                    "actuation": act,
+                    "policy": k[2],
+                    "mode": k[3],
+                    "seeds": len(a.seeds),
+                    "against": best,
+                    "planner": None if bound is None else bound.on(list(a.paths)).rate,
+                    **c.to_json(),
+                }
+            )
+    return out
+
+
+def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
+    """The verdicts as Markdown."""
+    lines = [
+        "| suite | actuation | learned (mode, seeds) | vs best LOS | success: learned / LOS "
+        "| difference [95 % CI] | paths both finished | time [95 % CI] | energy [95 % CI] "
+        "| planner (bound) | verdict |",
+        "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for v in verdicts(records):
+        t = "-" if not np.isfinite(v["time_reduction"]) else (
+            f"{-v['time_reduction']:+.0%} [{-v['time_interval'][1]:+.0%}, "
+            f"{-v['time_interval'][0]:+.0%}]"
+        )
+        e = "-" if not np.isfinite(v["energy_reduction"]) else (
+            f"{-v['energy_reduction']:+.0%} [{-v['energy_interval'][1]:+.0%}, "
+            f"{-v['energy_interval'][0]:+.0%}]"
+        )
+        d, (lo, hi) = v["success_difference"], v["success_difference_interval"]
+        lines.append(
+            f"| {v['suite']} | {v['actuation']} | {v['policy']} ({v['mode']}, {v['seeds']}) "
+            f"| {v['against']} | {v['success'][0]:.0%} / {v['success'][1]:.0%} "
+            f"| {d:+.0%} [{lo:+.0%}, {hi:+.0%}] | {v['paired']} | {t} | {e} "
+            f"| {'-' if v['planner'] is None else format(v['planner'], '.0%')} "
+            f"| **{v['outcome']}** |"
+        )
+    return "\n".join(lines)
+
+
+def frontier_table(records: Sequence[Mapping[str, Any]]) -> str:
+    """Per frontier, actuation and policy: success at each swept value and the navigable
+    flow with its bootstrap interval over paths and training seeds."""
+    pts: dict[tuple[str, str, str, str], dict[float, list]] = {}
+    for r in records:
+        if "@" not in r["suite"]:
+            continue
+        name, value = r["suite"].split("@", 1)
+        pts.setdefault((name, r["actuation"], r["policy"], r["mode"]), {}).setdefault(
+            float(value), []
+        ).append(r)
+    if not pts:
+        return "(no frontier records)"
+    values = sorted({v for d in pts.values() for v in d})
+    lines = [
+        "| frontier | actuation | policy | mode | "
+        + " | ".join(f"{v:g}" for v in values)
+        + " | navigable flow [95 % CI] |",
+        "| --- | --- | --- | --- | " + " | ".join("---:" for _ in values) + " | ---: |",
+    ]
+    for (name, act, pol, mode), d in sorted(pts.items()):
+        xs = sorted(d)
+        runs = [Runs.from_records(d[x]) for x in xs]
+        cells = {x: f"{r.rate:.0%}" for x, r in zip(xs, runs, strict=True)}
+        nav, (lo, hi) = navigable_interval(xs, runs)
+        top = " (>= top)" if nav >= xs[-1] else ""
+        lines.append(
+            f"| {name} | {act} | {pol} | {mode} | "
+            + " | ".join(cells.get(v, "-") for v in values)
+            + f" | {nav:.3f} [{lo:.3f}, {hi:.3f}]{top} |"
+        )
+    return "\n".join(lines)
+
+
+def tables(records: Sequence[Mapping[str, Any]]) -> dict[str, str]:
+    """The generated blocks of docs/benchmark.md, by name."""
+    return {
+        "verdicts": verdict_table(records),
+        "suites": suite_table(records),
+        "frontier": frontier_table(records),
+    }
+
+
+_BLOCK = re.compile(r"(<!-- generated:(\w+) -->\n)(.*?)(<!-- /generated:\2 -->)", re.S)
+
+
+def update_page(page: str | Path, blocks: Mapping[str, str], check: bool = False) -> list[str]:
+    """Replaces each ``<!-- generated:NAME -->`` block of ``page`` with ``blocks[NAME]``;
+    returns the names whose text changed (with ``check`` nothing is written). A block of the
+    page with no table, or a table with no block, is an error."""
+    p = Path(page)
+    text = p.read_text()
+    found = [m.group(2) for m in _BLOCK.finditer(text)]
+    unknown = sorted(set(found) - set(blocks))
+    if unknown:
+        raise ValueError(f"invalid page {p}: generated block {unknown[0]!r} has no table")
+    missing = sorted(set(blocks) - set(found))
+    if missing:
+        raise ValueError(f"invalid page {p}: no <!-- generated:{missing[0]} --> block")
+    changed: list[str] = []
+
+    def sub(m: re.Match) -> str:
+        new = blocks[m.group(2)].rstrip() + "\n"
+        if m.group(3) != new:
+            changed.append(m.group(2))
+        return m.group(1) + new + m.group(4)
+
+    out = _BLOCK.sub(sub, text)
+    if changed and not check:
+        p.write_text(out)
+    return changed
