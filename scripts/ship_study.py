@@ -17,15 +17,14 @@ last step for ``model``. Replaces the index entries of the same group.
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import shutil
 import sys
 from pathlib import Path
 
-import json
-import tomllib
-
 import numpy as np
+import tomllib
 
 from flagellum.agents.common import to_toml
 

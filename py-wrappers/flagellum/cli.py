@@ -27,6 +27,7 @@ from .commands import cvs as _cvs
 from .commands import follow as _follow
 from .commands import joint_tracking
 from .commands import platform as _platform
+from .commands import report as _report
 from .commands import soak as _soak
 from .commands import train as _train
 from .commands import vessel as _vessel
@@ -80,6 +81,7 @@ _PLUGINS: list[Callable[[Any], None]] = [
     _baseline.register,
     _soak.register,
     _benchmark.register,
+    _report.register,
     _train.register,
 ]
 

@@ -294,8 +294,10 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
             f"the env streams seed * n_envs .. (seed + 1) * n_envs - 1 must be < {EVAL_SEED0} "
             f"(evaluation seeds), got seed {cfg.seed} x n_envs {cfg.n_envs}",
         ) from None
-    if cfg.eval_every > 0 and streams.start < cfg.eval_seed + cfg.eval_episodes and (
-        cfg.eval_seed < streams.stop
+    if (
+        cfg.eval_every > 0
+        and streams.start < cfg.eval_seed + cfg.eval_episodes
+        and (cfg.eval_seed < streams.stop)
     ):
         raise _err(
             "seed",

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..provenance import git_commit as _git_commit
 from .common import (
     PATH_TASKS,
     AgentConfig,
@@ -233,29 +234,6 @@ def threads_callback(env_threads: int) -> Any:
     return ThreadsInForce()
 
 
-def git_commit() -> str | None:
-    """The source checkout's commit (``+dirty`` with uncommitted changes to tracked files),
-    or None outside a git checkout (an installed wheel)."""
-    import subprocess
-
-    root = Path(__file__).resolve().parents[3]
-    try:
-        head = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10
-        )
-        if head.returncode != 0:
-            return None
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-
-
 def _write_run_json(
     out: Path, cfg: AgentConfig, done: int, wall: float, threads: dict[str, Any]
 ) -> None:
@@ -269,7 +247,7 @@ def _write_run_json(
         "algorithm": cfg.algorithm,
         "seed": cfg.seed,
         "env_streams": [env_seeds(cfg).start, env_seeds(cfg).stop - 1],
-        "commit": git_commit(),
+        "commit": _git_commit(),
         "timesteps_requested": cfg.total_timesteps,
         "timesteps_done": int(done),
         "wall_time_s": round(wall, 1),

@@ -142,11 +142,13 @@ def run_spec(
     seeds: Sequence[int] | None = None,
     progress: Callable[[int], None] | None = None,
     keep_track: bool = True,
+    extra: Mapping[str, Any] | None = None,
 ) -> list[Any]:
-    """Runs a :class:`PolicySpec` on a suite (its evaluation seeds unless ``seeds``)."""
-    return run_policy(
-        spec.make, suite, seeds, resolve(suite, spec), keep_track=keep_track, progress=progress
-    )
+    """Runs a :class:`PolicySpec` on a suite (its evaluation seeds unless ``seeds``);
+    ``extra`` env keywords are laid over the spec's (e.g. ``{"actuation": "motor"}``)."""
+    ov = resolve(suite, spec)
+    ov.update(extra or {})
+    return run_policy(spec.make, suite, seeds, ov, keep_track=keep_track, progress=progress)
 
 
 def tune(

@@ -2,6 +2,10 @@
 waveform and heading modes, the shipped learned policies) on a suite's evaluation seeds,
 the per-suite table with intervals, the verdict of each learned policy against the better
 LOS, the upstream frontier, JSON and a figure. Nothing is trained or tuned here.
+
+Every episode becomes a record (:mod:`flagellum.benchmark.report`); the verdicts are the
+paired comparisons of :mod:`flagellum.benchmark.paired` (the same paths for both sides),
+and the printed tables are made from the records, as docs/benchmark.md's are.
 """
 
 from __future__ import annotations
@@ -13,16 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from . import report
 from .baselines import LOS_MODES, baselines, load_tuned, run_spec
-from .metrics import (
-    EpisodeMetrics,
-    SuiteSummary,
-    better_of,
-    navigable_flow,
-    summarize,
-    summarize_seeds,
-    verdict,
-)
+from .metrics import EpisodeMetrics, SuiteSummary, navigable_flow, summarize, summarize_seeds
+from .paired import Runs, best_of, compare
 from .runner import PolicySpec
 from .shipped import ShippedPolicy, for_suite
 from .suites import Frontier, Suite
@@ -58,12 +56,25 @@ class SuiteResult:
     results: list[PolicyResult]
     best_los: str | None
     seconds: float
+    actuation: str = "ideal"
+
+    def records(self, commit: str | None = None) -> list[dict[str, Any]]:
+        """Every episode as a record (:func:`flagellum.benchmark.report.record`)."""
+        return [
+            report.record(
+                self.suite.name, r.name, r.mode, r.kind, seed, e, self.actuation, commit, r.params
+            )
+            for r in self.results
+            for seed, eps in r.episodes.items()
+            for e in eps
+        ]
 
     def to_json(self, tracks: int = 0) -> dict[str, Any]:
         """JSON-ready (the first ``tracks`` episodes of each policy keep their tracks)."""
         return {
             "suite": self.suite.to_json(),
             "best_los": self.best_los,
+            "actuation": self.actuation,
             "seconds": round(self.seconds, 1),
             "policies": [
                 {
@@ -125,16 +136,21 @@ def run_suite(
     tuned: dict[str, Any] | None = None,
     reps: int = 2000,
     floor: bool = True,
+    actuation: str = "ideal",
 ) -> SuiteResult:
     """Runs every policy row of :func:`suite_specs` on the suite's evaluation seeds (the
-    first ``episodes`` of them if given) and the verdicts of the learned rows."""
+    first ``episodes`` of them if given) under ``actuation`` (``"ideal"`` or ``"motor"``)
+    and the paired verdicts of the learned rows against the best LOS row."""
+    if actuation not in ("ideal", "motor"):
+        raise ValueError(f"invalid input `actuation`: 'ideal' or 'motor', got {actuation!r}")
+    extra = {} if actuation == "ideal" else {"actuation": actuation}
     t0 = time.perf_counter()
     seeds = list(suite.eval_seeds)[: episodes or suite.n_eval]
     results: list[PolicyResult] = []
     for name, mode, kind, specs in suite_specs(suite, index, modes, with_baselines, tuned, floor):
         per_seed: dict[int, list[EpisodeMetrics]] = {}
         for spec in specs:
-            per_seed[spec.seed or 0] = run_spec(spec, suite, seeds, progress=progress)
+            per_seed[spec.seed or 0] = run_spec(spec, suite, seeds, progress=progress, extra=extra)
         if kind == "learned" and len(per_seed) > 1:
             summary = summarize_seeds(name, suite.name, per_seed, reps=reps)
         else:
@@ -143,17 +159,33 @@ def run_suite(
         if kind == "learned":
             params["training_seeds"] = sorted(per_seed)
         results.append(PolicyResult(name, mode, kind, summary, per_seed, params))
-    los = [r for r in results if r.kind == "baseline" and r.name.startswith("los")]
+    los = {r.label: r for r in results if r.kind == "baseline" and r.name in report.LOS_ROWS}
     best = None
     if los:
-        b = better_of([r.summary for r in los])
-        best_r = next(r for r in los if r.summary is b)
-        best = best_r.label
+        runs = {k: _runs(r) for k, r in los.items()}
+        best = best_of(runs)
         for r in results:
             if r.kind == "learned":
-                v = verdict(r.summary, best_r.summary, r.episodes, best_r.all_episodes(), reps=reps)
+                v = compare(_runs(r), runs[best], reps=reps)
                 r.verdict = {"against": best, **v.to_json()}
-    return SuiteResult(suite, results, best, time.perf_counter() - t0)
+    return SuiteResult(suite, results, best, time.perf_counter() - t0, actuation)
+
+
+def _runs(r: PolicyResult) -> Runs:
+    """A result's episodes as paired :class:`~flagellum.benchmark.paired.Runs`."""
+    return Runs.from_records(
+        [
+            {
+                "training_seed": s,
+                "path_seed": e.seed,
+                "success": e.success,
+                "time": e.time,
+                "energy": e.energy,
+            }
+            for s, eps in r.episodes.items()
+            for e in eps
+        ]
+    )
 
 
 def _ci(lo_hi: tuple[float, float]) -> str:
@@ -165,42 +197,20 @@ def _num(x: float, scale: float = 1.0, fmt: str = ".0f") -> str:
 
 
 def table(results: Sequence[SuiteResult]) -> str:
-    """The Markdown table: a row per suite and policy (success with its 95 % interval,
-    medians over successes, failures, the verdict of learned policies)."""
-    head = (
-        "| suite | policy | mode | seeds | episodes | success [95 % CI] | median time (s) "
-        "| median energy (mJ) | energy (mJ/m) | mean \\|e\\| (cm) | wall | corridor "
-        "| vs better LOS |"
-    )
-    lines = [
-        head,
-        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
-    ]
-    for sr in results:
-        for r in sr.results:
-            s = r.summary
-            success = f"{s.success_rate:.0%} {_ci(s.success_interval)}"
-            if s.iqm_success is not None:
-                success += f" (IQM {s.iqm_success:.0%} {_ci(s.iqm_success_interval)})"
-            v = "-"
-            if r.verdict is not None:
-                v = f"**{r.verdict['outcome']}** ({r.verdict['reason']})"
-            elif r.label == sr.best_los:
-                v = "(better LOS)"
-            lines.append(
-                f"| {sr.suite.name} | {r.name} | {r.mode} | {s.seeds} | {s.episodes} | {success} "
-                f"| {_num(s.median_time)} | {_num(s.median_energy, 1e3, '.1f')} "
-                f"| {_num(s.median_energy_per_metre, 1e3, '.1f')} "
-                f"| {_num(s.mean_abs_cross_track, 100, '.1f')} | {s.wall_hits} "
-                f"| {s.corridor_exits} | {v} |"
-            )
+    """The Markdown tables of a run, made from its records as docs/benchmark.md's are
+    (:func:`flagellum.benchmark.report.suite_table` and, if there are learned rows,
+    :func:`~flagellum.benchmark.report.verdict_table`)."""
+    recs = [r for sr in results for r in sr.records()]
+    out = report.suite_table(recs)
+    if any(r["kind"] == "learned" for r in recs):
+        out += "\n\nVerdicts (paired by path, against the best LOS row):\n\n"
+        out += report.verdict_table(recs)
     if any(not e.energy_exact for sr in results for r in sr.results for e in r.all_episodes()):
-        lines.append("")
-        lines.append(
-            "Energy estimated from one dissipated-power sample per decision: this env build "
-            "has no info['energy']."
+        out += (
+            "\n\nEnergy estimated from one dissipated-power sample per decision: this env "
+            "build has no info['energy']."
         )
-    return "\n".join(lines)
+    return out
 
 
 @dataclass
@@ -225,18 +235,14 @@ class FrontierResult:
         """label -> navigable flow (largest value with >= 50 % success, interpolated)."""
         return {k: navigable_flow(x, y) for k, (x, y, _) in self.curves().items()}
 
+    def records(self, commit: str | None = None) -> list[dict[str, Any]]:
+        """Every episode of every point as a record (suites named ``<frontier>@<value>``)."""
+        return [r for p in self.points for r in p.records(commit)]
+
     def table(self) -> str:
-        """Markdown: success per value and the navigable flow, a row per policy."""
-        vals = self.frontier.values
-        head = "| policy | " + " | ".join(f"{v:g}" for v in vals) + " | navigable flow |"
-        lines = [head, "| --- | " + " | ".join("---:" for _ in vals) + " | ---: |"]
-        nav = self.navigable()
-        for label, (_, ys, _) in self.curves().items():
-            cap = " (>= top)" if nav[label] >= vals[-1] else ""
-            lines.append(
-                f"| {label} | " + " | ".join(f"{y:.0%}" for y in ys) + f" | {nav[label]:.3f}{cap} |"
-            )
-        return "\n".join(lines)
+        """Markdown: success per value and the navigable flow with its bootstrap interval
+        over paths and training seeds, a row per policy (from the records)."""
+        return report.frontier_table(self.records())
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready curves and navigable flows (episodes per point without tracks)."""
@@ -261,13 +267,24 @@ def run_frontier(
     with_baselines: bool = True,
     progress: Callable[[int], None] | None = None,
     reps: int = 2000,
+    actuation: str = "ideal",
 ) -> FrontierResult:
     """Every policy at every point of the frontier (learned policies that list the
     frontier's name in their ``suites``); no ``random`` row (it fails everywhere)."""
     pts = []
     for pt in frontier.points(episodes):
         pts.append(
-            run_suite(pt, index, modes, None, with_baselines, progress, reps=reps, floor=False)
+            run_suite(
+                pt,
+                index,
+                modes,
+                None,
+                with_baselines,
+                progress,
+                reps=reps,
+                floor=False,
+                actuation=actuation,
+            )
         )
     return FrontierResult(frontier, pts)
 

@@ -51,6 +51,7 @@ class EpisodeMetrics:
     waypoints_reached: int
     n_waypoints: int
     energy_exact: bool = True  # False: one power sample per decision (no info["energy"])
+    electrical_energy: float | None = None  # J, the motors' (motor actuation); None: ideal
     xy: np.ndarray | None = field(default=None, repr=False)  # head track (m)
     waypoints: np.ndarray | None = field(default=None, repr=False)
 
@@ -91,6 +92,7 @@ class EpisodeRecorder:
         self.xy = [(float(reset_info["x_position"]), float(reset_info["y_position"]))]
         self.cross: list[float] = []
         self.energy = 0.0
+        self.electrical: float | None = None
         self.ret = 0.0
         self.n = 0
         self.last: Mapping[str, Any] = reset_info
@@ -110,6 +112,9 @@ class EpisodeRecorder:
             self.energy_exact = False
         else:
             raise KeyError("info has no `energy` (and no control_dt was given for the estimate)")
+        el = info.get("electrical_energy")
+        if el is not None and np.isfinite(float(el)):
+            self.electrical = (self.electrical or 0.0) + float(el)
         if self.keep_track:
             self.xy.append((float(info["x_position"]), float(info["y_position"])))
         self.last = info
@@ -150,6 +155,7 @@ class EpisodeRecorder:
             waypoints_reached=int(info.get("waypoints_reached", 0)),
             n_waypoints=len(self.waypoints) - 1,
             energy_exact=self.energy_exact,
+            electrical_energy=self.electrical,
             xy=np.asarray(self.xy) if self.keep_track else None,
             waypoints=self.waypoints,
         )

@@ -14,8 +14,12 @@ baseline) a success flag and the time and energies of every evaluation path.
 * :func:`paired_reduction` - how much lower A's mean time (or energy) is than B's on the
   paths both finished: per path, the mean over the seeds that finished it, then
   1 - mean_A / mean_B over the paths both sides finished; same bootstrap.
+* :func:`sign_test` - the exact sign test over paths of the per-path success difference
+  (A's mean over its training seeds minus B's): with one seed a side it is McNemar's exact
+  test. The percentile bootstrap alone is too liberal with few discordant paths (7 to 1
+  gives an interval excluding 0 where McNemar's p is 0.07).
 * :func:`compare` - the verdict: **beats** / **loses** (the success difference's interval
-  excludes 0; else a time or energy reduction of at least 20 % whose interval excludes 0,
+  excludes 0 *and* the sign test gives p < 0.05; else a time or energy reduction of at least 20 % whose interval excludes 0,
   on at least :data:`MIN_PAIRED` paths both finished), **too few** (success not separated
   and fewer than :data:`MIN_PAIRED` paired successes: time and energy cannot be judged),
   otherwise **ties**.
@@ -188,6 +192,20 @@ def success_difference(
     return a.rate - b.rate, _percentile(ma - mb, confidence)
 
 
+def sign_test(a: Runs, b: Runs) -> tuple[int, int, float]:
+    """Paths where A's success rate (over its training seeds) is above B's, below it, and
+    the two-sided exact binomial p-value of that split (ties dropped); p = 1 with no
+    discordant path."""
+    from scipy.stats import binomtest
+
+    a, b = _common(a, b)
+    d = a.success.mean(axis=0) - b.success.mean(axis=0)
+    pos, neg = int((d > 0).sum()), int((d < 0).sum())
+    if pos + neg == 0:
+        return pos, neg, 1.0
+    return pos, neg, float(binomtest(pos, pos + neg, 0.5).pvalue)
+
+
 def _per_path_mean(ok: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(..., S, P) -> (..., P): mean of ``v`` over the seeds with ``ok``; nan where none."""
     n = ok.sum(axis=-2)
@@ -250,6 +268,7 @@ class Comparison:
     success: tuple[float, float]  # A's and B's success rates on the shared paths
     success_difference: float
     success_difference_interval: tuple[float, float]
+    sign_test_p: float  # exact sign test over paths (McNemar with one seed a side)
     paired: int  # paths both finished
     time_reduction: float  # 1 - mean time A / mean time B on those paths
     time_interval: tuple[float, float]
@@ -277,16 +296,17 @@ def compare(
     energy only on the paths both finished, and only from ``min_paired`` of them."""
     a, b = _common(a, b)
     d, (dlo, dhi) = success_difference(a, b, reps, seed)
+    _, _, p = sign_test(a, b)
     t, ti, n = paired_reduction(a, b, "time", reps, seed + 1)
     en, ei, _ = paired_reduction(a, b, "energy", reps, seed + 2)
 
     def out(outcome: str, reason: str) -> Comparison:
-        return Comparison(outcome, reason, (a.rate, b.rate), d, (dlo, dhi), n, t, ti, en, ei)
+        return Comparison(outcome, reason, (a.rate, b.rate), d, (dlo, dhi), p, n, t, ti, en, ei)
 
-    ci = f"95 % interval {_pct(dlo)}..{_pct(dhi)}"
-    if dlo > 0:
+    ci = f"95 % interval {_pct(dlo)}..{_pct(dhi)}, sign test p = {p:.2g}"
+    if dlo > 0 and p < 0.05:
         return out("beats", f"success {_pct(d)} on the same paths ({ci})")
-    if dhi < 0:
+    if dhi < 0 and p < 0.05:
         return out("loses", f"success {_pct(d)} on the same paths ({ci})")
     if n < min_paired:
         return out("too few", f"success not separated ({ci}); {n} paths both finished")
@@ -296,9 +316,7 @@ def compare(
     for name, r, (lo, hi) in (("time", t, ti), ("energy", en, ei)):
         # B lower than A by >= margin of A's value: (m_A - m_B) / m_A >= margin.
         if np.isfinite(r) and r < 0 and (-r) / (1 - r) >= margin and hi < 0:
-            return out(
-                "loses", f"{name} {_pct(-r)} on {n} shared paths ({_pct(-hi)}..{_pct(-lo)})"
-            )
+            return out("loses", f"{name} {_pct(-r)} on {n} shared paths ({_pct(-hi)}..{_pct(-lo)})")
     return out("ties", f"success not separated ({ci}); no 20 % time or energy margin")
 
 

@@ -87,7 +87,7 @@ def record(
         "time": _round(float(ep.time)),
         "elapsed": _round(float(ep.elapsed)),
         "energy": _round(float(ep.energy)),
-        "electrical_energy": _round(ep.electrical_energy),
+        "electrical_energy": _round(ep.electrical_energy) if actuation == "motor" else None,
         "energy_per_metre": _round(float(ep.energy_per_metre)),
         "decisions": int(ep.decisions),
         "actuation": actuation,
@@ -127,8 +127,7 @@ def load_records(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
             if missing:
                 raise ValueError(f"invalid records file {f}: record {i} lacks `{missing[0]}`")
             key = tuple(
-                r[k]
-                for k in ("suite", "policy", "mode", "actuation", "training_seed", "path_seed")
+                r[k] for k in ("suite", "policy", "mode", "actuation", "training_seed", "path_seed")
             )
             if key in seen:
                 raise ValueError(
@@ -167,13 +166,17 @@ def _median_ok(recs: Sequence[Mapping[str, Any]], key: str) -> float:
 
 
 def row_interval(runs: Runs) -> tuple[float, float]:
-    """A row's success interval: the bootstrap over paths and training seeds with two or
-    more seeds; with one (a baseline, a single run) the Wilson interval over paths, which
-    the path bootstrap approximates but which stays honest at 0 % and 100 %."""
+    """A row's success interval: the Wilson interval with the *paths* as the sample size
+    (the pooled rate times the number of paths: S seeds x P paths are not S x P independent
+    trials), widened, with two or more training seeds, to cover the bootstrap over paths and
+    seeds together. A percentile bootstrap alone collapses to [100 %, 100 %] when every
+    episode succeeds; the Wilson part keeps the interval honest at 0 % and 100 %."""
+    n = len(runs.paths)
+    lo, hi = wilson_interval(runs.rate * n, n)
     if len(runs.seeds) >= 2:
-        return success_interval(runs)[1]
-    k = int(runs.success.sum())
-    return wilson_interval(k, runs.success.size)
+        blo, bhi = success_interval(runs)[1]
+        lo, hi = min(lo, blo), max(hi, bhi)
+    return lo, hi
 
 
 def _suites(records: Sequence[Mapping[str, Any]]) -> list[tuple[str, str]]:
@@ -213,7 +216,9 @@ def verdicts(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for suite, act in _suites(records):
         here = {k: v for k, v in rows.items() if k[0] == suite and k[1] == act}
-        los = {f"{k[2]} ({k[3]})": Runs.from_records(v) for k, v in here.items() if k[2] in LOS_ROWS}
+        los = {
+            f"{k[2]} ({k[3]})": Runs.from_records(v) for k, v in here.items() if k[2] in LOS_ROWS
+        }
         planner = {k[3]: Runs.from_records(v) for k, v in here.items() if v[0]["kind"] == "bound"}
         if not los:
             continue
@@ -248,13 +253,21 @@ def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
         "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
     for v in verdicts(records):
-        t = "-" if not np.isfinite(v["time_reduction"]) else (
-            f"{-v['time_reduction']:+.0%} [{-v['time_interval'][1]:+.0%}, "
-            f"{-v['time_interval'][0]:+.0%}]"
+        t = (
+            "-"
+            if not np.isfinite(v["time_reduction"])
+            else (
+                f"{-v['time_reduction']:+.0%} [{-v['time_interval'][1]:+.0%}, "
+                f"{-v['time_interval'][0]:+.0%}]"
+            )
         )
-        e = "-" if not np.isfinite(v["energy_reduction"]) else (
-            f"{-v['energy_reduction']:+.0%} [{-v['energy_interval'][1]:+.0%}, "
-            f"{-v['energy_interval'][0]:+.0%}]"
+        e = (
+            "-"
+            if not np.isfinite(v["energy_reduction"])
+            else (
+                f"{-v['energy_reduction']:+.0%} [{-v['energy_interval'][1]:+.0%}, "
+                f"{-v['energy_interval'][0]:+.0%}]"
+            )
         )
         d, (lo, hi) = v["success_difference"], v["success_difference_interval"]
         lines.append(

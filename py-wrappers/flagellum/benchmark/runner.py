@@ -127,6 +127,8 @@ def _run_chunk(
             if k in info:
                 cols[k] = info[k]
                 break
+        if "electrical_energy" in info:
+            cols["electrical_energy"] = info["electrical_energy"]
         for i in np.nonzero(~done)[0]:
             row = {k: v[i] for k, v in cols.items()}
             recs[i].step(float(reward[i]), bool(term[i]), bool(trunc[i]), row)

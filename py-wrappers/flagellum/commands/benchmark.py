@@ -39,6 +39,19 @@ def register(sub: Any) -> None:
     p.add_argument("--no-baselines", action="store_true", help="shipped policies only")
     p.add_argument("--index", help="policy index (default agents/policies/index.toml)")
     p.add_argument("--json", metavar="FILE", help="write every figure and episode as JSON")
+    p.add_argument(
+        "--records",
+        metavar="FILE",
+        help="write the per-episode records (the input of `flagellum report`; "
+        "docs/data/benchmark/ holds the committed ones)",
+    )
+    p.add_argument(
+        "--actuation",
+        choices=("ideal", "motor"),
+        default="ideal",
+        help="joint actuation of every policy: ideal servos or the thesis's PID + DC motors "
+        "(%(default)s)",
+    )
     p.add_argument("--plot", metavar="FILE", help="save the figure (tracks, success, time)")
     p.add_argument("--tracks", type=int, default=3, help="episodes drawn per policy (%(default)s)")
     p.add_argument(
@@ -109,6 +122,29 @@ def _write_json(
         json.dump(out, f, indent=1, allow_nan=True)
 
 
+def _write_records(
+    path: str, args: argparse.Namespace, results: list, frontier: Any, error: str | None = None
+) -> None:
+    from ..benchmark.report import write_records
+    from ..provenance import git_commit
+
+    commit = git_commit()
+    recs = [r for sr in results for r in sr.records(commit)]
+    if frontier is not None:
+        recs += frontier.records(commit)
+    meta = {
+        "command": ["flagellum", *sys.argv[1:]],
+        "commit": commit,
+        "actuation": args.actuation,
+        "python": platform.python_version(),
+        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "complete": error is None,
+    }
+    if error is not None:
+        meta["error"] = error
+    write_records(path, recs, meta)
+
+
 def run(args: argparse.Namespace) -> int:
     """Runs the benchmark and prints the table. Every input and output is checked before
     the first episode (issue 24); if a suite fails or is interrupted, the suites that
@@ -139,6 +175,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"invalid input `--tracks`: must be >= 0, got {args.tracks}")
     _check_output("--json", args.json)
     _check_output("--plot", args.plot)
+    _check_output("--records", args.records)
     if args.index is not None and not Path(args.index).is_file():
         raise ValueError(f"invalid input `--index`: no such file {args.index}")
     names = _suites(args.suite)
@@ -166,7 +203,13 @@ def run(args: argparse.Namespace) -> int:
                 )
                 bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
                 frontier = bench.run_frontier(
-                    s, index, modes, per, not args.no_baselines, bar.update if bar else None
+                    s,
+                    index,
+                    modes,
+                    per,
+                    not args.no_baselines,
+                    bar.update if bar else None,
+                    actuation=args.actuation,
                 )
                 if bar:
                     bar.close()
@@ -177,7 +220,13 @@ def run(args: argparse.Namespace) -> int:
             bar = _progress(total, name, args.no_progress)
             results.append(
                 bench.run_suite(
-                    s, index, modes, n, not args.no_baselines, bar.update if bar else None
+                    s,
+                    index,
+                    modes,
+                    n,
+                    not args.no_baselines,
+                    bar.update if bar else None,
+                    actuation=args.actuation,
                 )
             )
             if bar:
@@ -186,9 +235,12 @@ def run(args: argparse.Namespace) -> int:
                 print(bench.table(results[-1:]), flush=True)
                 print(flush=True)
     except BaseException as e:
-        if args.json and (results or frontier is not None):
+        if (args.json or args.records) and (results or frontier is not None):
             what = "interrupted" if isinstance(e, KeyboardInterrupt) else str(e)
-            _write_json(args.json, args, modes, results, frontier, error=what)
+            if args.json:
+                _write_json(args.json, args, modes, results, frontier, error=what)
+            if args.records:
+                _write_records(args.records, args, results, frontier, error=what)
             print(
                 f"flagellum: wrote the {len(results)} finished suite(s) to {args.json}",
                 file=sys.stderr,
@@ -204,6 +256,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"\n({time.perf_counter() - t0:.0f} s; evaluation seeds from {suites.EVAL_SEED0})")
     if args.json:
         _write_json(args.json, args, modes, results, frontier)
+    if args.records:
+        _write_records(args.records, args, results, frontier)
     if args.plot:
         bench.plot(results, frontier, args.plot, tracks=args.tracks)
     return 0
