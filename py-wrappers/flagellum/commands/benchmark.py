@@ -3,8 +3,9 @@
 evaluation seeds (10_000 and up): the table with 95 % intervals, the verdict of each
 learned policy against the better LOS, a JSON file and a figure. Nothing is trained.
 
-``flagellum benchmark --tune``: chooses ``los-tuned``'s gains per suite and mode by a grid on
-training seeds (0-19) and writes ``configs/benchmarks/los_tuned.json``.
+``flagellum benchmark --tune``: searches ``los-tuned``'s and ``los-anticipate``'s gains per
+suite and mode by CMA-ES on training seeds (0-19) and writes them, with each search's
+history, to ``configs/benchmarks/los_tuned.json``.
 """
 
 from __future__ import annotations
@@ -55,7 +56,20 @@ def register(sub: Any) -> None:
     p.add_argument("--plot", metavar="FILE", help="save the figure (tracks, success, time)")
     p.add_argument("--tracks", type=int, default=3, help="episodes drawn per policy (%(default)s)")
     p.add_argument(
-        "--tune", action="store_true", help="tune los-tuned on training seeds and save it"
+        "--tune",
+        action="store_true",
+        help="search the LOS baselines' gains on training seeds (CMA-ES) and save them",
+    )
+    p.add_argument(
+        "--baseline",
+        default="los-tuned,los-anticipate",
+        help="with --tune: the baselines to search (%(default)s)",
+    )
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=40,
+        help="with --tune: evaluations per search, each one episode per tuning seed (%(default)s)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
@@ -266,25 +280,33 @@ def run(args: argparse.Namespace) -> int:
 def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) -> int:
     from ..benchmark import baselines, suites
 
-    out = {}
+    names = [b.strip() for b in args.baseline.split(",") if b.strip()]
+    bad = [b for b in names if b not in baselines.SEARCHED]
+    if bad or not names:
+        raise ValueError(
+            f"invalid input `--baseline`: {bad[0] if bad else args.baseline!r} (searched "
+            f"baselines: {', '.join(baselines.SEARCHED)})"
+        )
+    if not 8 <= args.budget <= 1000:
+        raise ValueError(f"invalid input `--budget`: must be in [8, 1000], got {args.budget}")
+    n_seeds = len(baselines.TUNE_SEEDS)
     for name, s in loaded.items():
         if isinstance(s, suites.Frontier):
             continue
         for mode in modes:
-            n_grid = 1
-            for v in baselines.GRID.values():
-                n_grid *= len(v)
-            bar = _progress(
-                n_grid * len(baselines.TUNE_SEEDS), f"tune {name}/{mode}", args.no_progress
-            )
-            res = baselines.tune(s, mode, progress=bar.update if bar else None)
-            if bar:
-                bar.close()
-            out[f"{name}/{mode}"] = res
-            print(
-                f"{name}/{mode}: K_ph {res['k_ph_per_L']:g} L, lookahead {res['lookahead']:g} m, "
-                f"v_ref {res['v_ref'] * 1e3:g} mm/s: training success {res['training_success']:.0%}"
-            )
-    path = baselines.save_tuned(out)
-    print(f"saved {path}")
+            for b in names:
+                bar = _progress(args.budget * n_seeds, f"{b} {name}/{mode}", args.no_progress)
+                res = baselines.search(
+                    s, mode, b, budget=args.budget, progress=bar.update if bar else None
+                )
+                if bar:
+                    bar.close()
+                path = baselines.save_search({f"{name}/{mode}": res}, b)  # saved as it goes
+                extra = "".join(f", {k} {res[k]:.3g}" for k in ("radius", "shrink") if k in res)
+                print(
+                    f"{b} {name}/{mode}: K_ph {res['k_ph_per_L']:.3g} L, lookahead "
+                    f"{res['lookahead']:.3g} m, v_ref {res['v_ref'] * 1e3:.3g} mm/s{extra}: "
+                    f"training success {res['training_success']:.0%} ({path})",
+                    flush=True,
+                )
     return 0

@@ -24,9 +24,17 @@ like an SB3 recurrent policy's, and ``episode_start`` resets it, so one evaluati
 model alike; a caller that ignores ``state`` gets the policy's own copy (``reset()``
 forgets it). With ``speed=False`` alpha_w stays at ``alpha_w``.
 
-:class:`HeadingLOSPolicy` (heading mode): the zero heading offset, i.e. the env's own LOS
-law and speed PI steer (their gains are the env's ``k_ph``, ``lookahead`` and ``speed``
-keywords).
+:class:`HeadingLOSPolicy` (heading mode): the LOS correction as the heading offset. The
+heading mode's reference is beta + offset (the offset is relative to the segment, ENVS.md),
+so a zero offset holds the segment's direction with no cross-track correction; the LOS law
+is the offset atan(-e_w / Delta), which with the env's look-ahead is exactly the env's
+theta_LOS - beta (observations 2-5). The env's heading law and speed PI then steer (their
+gains are the env's ``k_ph`` and ``speed`` keywords). Until issue 20 this policy returned
+zero offsets, which BENCHMARK.md had taken for "the env's own LOS law": the heading-mode
+LOS rows before then were heading-hold, weaker than LOS.
+
+Both take turn anticipation (:mod:`flagellum.envs.anticipate`: ``radius`` > 0, ``shrink``
+< 1), the benchmark's ``los-anticipate``.
 """
 
 from __future__ import annotations
@@ -39,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .anticipate import reference_offset
 
 #: Observation size of the path tasks without joints (the joint block follows).
 _MIN_OBS = 16
@@ -97,7 +106,10 @@ class LOSPolicy:
     held without the speed loop, in [0, 1], default 0.2; ``speed``: use the speed PI;
     ``v_ref`` (m/s), ``kp``, ``ki``: its set-point and gains, default the env's ``speed``
     config. The decisions per beat averaged by the speed loop are the beat period over
-    ``control_dt`` (4 = 2 s / 0.5 s by default).
+    ``control_dt`` (4 = 2 s / 0.5 s by default). ``radius`` (m, > 0: anticipate turns as a
+    vehicle of that turning radius would), ``shrink`` (the look-ahead's fraction left at
+    the virtual switch) and ``corridor_use`` (the fraction of the env's corridor an
+    anticipated turn may use): :mod:`flagellum.envs.anticipate`.
     """
 
     def __init__(
@@ -112,11 +124,15 @@ class LOSPolicy:
         v_ref: float | None = None,
         kp: float | None = None,
         ki: float | None = None,
+        radius: float = 0.0,
+        shrink: float = 1.0,
+        corridor_use: float = 0.8,
     ) -> None:
         if task_config is None:
             task_config = _default_task_config() if env is None else task_config_of(env)
         cfg = dict(task_config)
         _check_mode(cfg, "waveform", "LOSPolicy")
+        self.anticipation = _anticipation(cfg, radius, shrink, corridor_use)
         if not (np.isfinite(k_ph) and k_ph > 0):
             raise ValueError(f"invalid input `k_ph`: must be > 0, got {k_ph}")
         if not (0.0 <= alpha_w <= 1.0):
@@ -158,6 +174,7 @@ class LOSPolicy:
             "kp": self.kp,
             "ki": self.ki,
             "alpha_w": self.alpha_w,
+            **{k: v for k, v in self.anticipation.items() if k != "corridor"},
         }
 
     def reset(self) -> None:
@@ -183,6 +200,13 @@ class LOSPolicy:
         policy's own from the cross-track error and theta_bar - beta."""
         m = batch.shape[0]
         zeros = np.zeros(m)
+        if self.anticipation["radius"] > 0 or self.anticipation["shrink"] < 1:
+            ref = reference_offset(
+                batch, self.body_length, self.lookahead, **_ref_kw(self.anticipation)
+            )
+            rel = np.arctan2(batch[:, 2], batch[:, 3])  # theta_bar - beta
+            err = np.arctan2(np.sin(rel - ref), np.cos(rel - ref))  # theta_bar - theta_ref
+            return _core.los_phi_t(zeros, zeros, err, 1.0, self.k_ph, self.phi_max)
         if not self._own_lookahead:
             err = np.arctan2(batch[:, 4], batch[:, 5])  # theta_bar - theta_LOS
             return _core.los_phi_t(zeros, zeros, err, 1.0, self.k_ph, self.phi_max)
@@ -237,12 +261,51 @@ class LOSPolicy:
         return action.reshape(*obs.shape[:-1], 2), state
 
 
-class HeadingLOSPolicy:
-    """Heading mode's classical policy: offset 0, so the env's own LOS law [4.54] (its
-    ``k_ph``, default 2 L, and ``lookahead``) and speed PI [4.47] (its ``speed`` config)
-    steer. ``env`` or ``task_config`` is checked to be in the heading mode."""
+def _anticipation(
+    cfg: Mapping[str, Any], radius: float, shrink: float, corridor_use: float
+) -> dict[str, float]:
+    """Checked anticipation parameters (the corridor from the env's config)."""
+    if not (np.isfinite(radius) and 0 <= radius <= 10):
+        raise ValueError(f"invalid input `radius`: must be in [0, 10] m, got {radius}")
+    if not (np.isfinite(shrink) and 0 < shrink <= 1):
+        raise ValueError(f"invalid input `shrink`: must be in (0, 1], got {shrink}")
+    if not (np.isfinite(corridor_use) and 0 < corridor_use <= 1):
+        raise ValueError(f"invalid input `corridor_use`: must be in (0, 1], got {corridor_use}")
+    corridor = cfg.get("corridor")
+    return {
+        "radius": float(radius),
+        "shrink": float(shrink),
+        "corridor_use": float(corridor_use),
+        "corridor": float("inf") if corridor is None else float(corridor),
+    }
 
-    def __init__(self, env: Any = None, *, task_config: Mapping[str, Any] | None = None) -> None:
+
+def _ref_kw(a: Mapping[str, float]) -> dict[str, Any]:
+    c = a["corridor"] * a["corridor_use"]
+    return {
+        "radius": a["radius"],
+        "shrink": a["shrink"],
+        "corridor": c if np.isfinite(c) else None,
+    }
+
+
+class HeadingLOSPolicy:
+    """Heading mode's classical policy: the LOS offset atan(-e_w / Delta) on the segment
+    (module docstring; Delta the env's look-ahead unless ``lookahead``), with turn
+    anticipation if ``radius`` > 0 or ``shrink`` < 1; the env's heading law [4.54] (its
+    ``k_ph``, default 2 L) and speed PI [4.47] (its ``speed`` config) steer. ``env`` or
+    ``task_config`` is checked to be in the heading mode."""
+
+    def __init__(
+        self,
+        env: Any = None,
+        *,
+        task_config: Mapping[str, Any] | None = None,
+        lookahead: float | None = None,
+        radius: float = 0.0,
+        shrink: float = 1.0,
+        corridor_use: float = 0.8,
+    ) -> None:
         if task_config is None:
             if env is None:
                 raise ValueError(
@@ -251,18 +314,30 @@ class HeadingLOSPolicy:
             task_config = task_config_of(env)
         cfg = dict(task_config)
         _check_mode(cfg, "heading", "HeadingLOSPolicy")
+        if lookahead is not None and not (np.isfinite(lookahead) and lookahead > 0):
+            raise ValueError(f"invalid input `lookahead`: must be > 0, got {lookahead}")
         self.task_config = cfg
         self.body_length = body_length_of(cfg)
+        self.lookahead = float(cfg["lookahead"] if lookahead is None else lookahead)
+        self.heading_max = float(cfg["heading_max"])
+        self.anticipation = _anticipation(cfg, radius, shrink, corridor_use)
 
     def params(self) -> dict[str, float]:
-        """The env's gains in force (k_ph None means 2 L)."""
+        """The gains in force (k_ph None means 2 L)."""
         k = self.task_config.get("k_ph")
         sp = self.task_config.get("speed") or {}
         return {
             "k_ph": 2.0 * self.body_length if k is None else float(k),
-            "lookahead": float(self.task_config["lookahead"]),
+            "lookahead": self.lookahead,
             "v_ref": float(sp.get("v_ref", float("nan"))),
+            **{k: v for k, v in self.anticipation.items() if k != "corridor"},
         }
+
+    def offset(self, observation: np.ndarray) -> np.ndarray:
+        """theta_ref - beta (rad) per row of (M, >= 16) observations, before clipping."""
+        return reference_offset(
+            observation, self.body_length, self.lookahead, **_ref_kw(self.anticipation)
+        )
 
     def predict(
         self,
@@ -271,11 +346,13 @@ class HeadingLOSPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Zero offsets, shape (..., 1)."""
-        obs = np.asarray(observation)
+        """Offsets over ``heading_max``, clipped to [-1, 1], shape (..., 1)."""
+        obs = np.asarray(observation, dtype=np.float64)
         if obs.shape[-1] < _MIN_OBS:
             raise ValueError(
                 "invalid input `observation`: expected a path-task observation "
                 f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
             )
-        return np.zeros((*obs.shape[:-1], 1), dtype=np.float32), state
+        batch = obs.reshape(-1, obs.shape[-1])
+        a = np.clip(self.offset(batch) / self.heading_max, -1.0, 1.0).astype(np.float32)
+        return a.reshape(*obs.shape[:-1], 1), state
