@@ -330,9 +330,11 @@ def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     res = bench.run_suite(short, index, modes=("heading",), episodes=2, reps=100)
     names = [(r.name, r.mode, r.kind) for r in res.results]
     # los-tuned runs where configs/benchmarks/los_tuned.json has this suite and mode.
-    tuned = (
-        [("los-tuned", "heading", "baseline")] if "still/heading" in baselines.load_tuned() else []
-    )
+    tuned = [
+        (b, "heading", "baseline")
+        for b in ("los-tuned", "los-anticipate")
+        if "still/heading" in baselines.load_tuned(baseline=b)
+    ]
     assert names == [
         ("los-thesis", "heading", "baseline"),
         *tuned,
@@ -342,8 +344,9 @@ def test_shipped_index_loads_and_a_policy_runs_on_its_suite(tmp_path):
     learned = res.results[-1]
     los_rows = [f"{n} (heading)" for n, _, _ in names if n.startswith("los-")]
     assert learned.summary.episodes == 2 and learned.verdict["against"] in los_rows
-    assert learned.verdict["outcome"] in ("beats", "ties", "loses")
-    assert "| still | tiny | heading | 1 | 2 |" in bench.table([res])
+    # Two paths: never 10 both finished, so no time or energy verdict can be given.
+    assert learned.verdict["outcome"] in ("beats", "loses", "too few")
+    assert "| still | ideal | tiny | heading | 1 | 2 |" in bench.table([res])
     for bad, field in (
         ({"training_seed": 10_000}, "training_seed"),
         ({"file": "missing.zip"}, "file"),

@@ -256,4 +256,8 @@ def test_frontier_curves_and_navigable_flow():
     assert ys == [0.0, 1.0] and cis[1] == wilson_interval(3, 3)
     # Rising curve: success >= 50 % at the top value.
     assert res.navigable()[label] == 5.0
-    assert "| los-thesis (waveform) | 0% | 100% | 5.000 (>= top) |" in res.table()
+    # The table comes from the records, with the navigable flow's bootstrap interval
+    # (degenerate here: every episode of each point ends the same way).
+    assert "| f | ideal | los-thesis | waveform | 0% | 100% | 5.000 [5.000, 5.000] (>= top) |" in (
+        res.table()
+    )

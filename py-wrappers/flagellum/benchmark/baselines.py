@@ -293,7 +293,7 @@ def score(episodes: Sequence[Any], time_limit: float) -> float:
 
 
 def search(
-    suite: Suite,
+    suite: Suite | Sequence[Suite],
     mode: str,
     baseline: str = "los-tuned",
     seeds: Sequence[int] = TUNE_SEEDS,
@@ -305,8 +305,9 @@ def search(
     """CMA-ES (``cma``) over ``baseline``'s parameters (:data:`SEARCHED`, in the unit box
     of :data:`SPACE`) on training ``seeds`` (< 10_000, enforced), ``budget`` evaluations of
     one episode per seed each, started at the thesis's gains (which are evaluated first,
-    so the result never scores below them on these seeds). Returns the best point with its
-    training score, success and median time, and the whole history."""
+    so the result never scores below them on these seeds). Several suites (a frontier's
+    points): each evaluation runs every one and scores their mean. Returns the best point
+    with its training score, success and median time, and the whole history."""
     import cma
 
     if baseline not in SEARCHED:
@@ -320,11 +321,19 @@ def search(
     names = list(SEARCHED[baseline])
     history: list[dict[str, Any]] = []
 
+    group = [suite] if isinstance(suite, Suite) else list(suite)
+    if not group:
+        raise ValueError("invalid input `suite`: no suite to search on")
+
     def evaluate(p: dict[str, float]) -> float:
         spec = searched_spec("search", mode, p)
-        eps = run_spec(spec, suite, seeds, progress=progress, keep_track=False)
-        s = summarize("search", suite.name, eps)
-        f = score(eps, suite.time_limit)
+        eps, scores = [], []
+        for su in group:
+            got = run_spec(spec, su, seeds, progress=progress, keep_track=False)
+            eps.extend(got)
+            scores.append(score(got, su.time_limit))
+        s = summarize("search", group[0].name, eps)
+        f = float(np.mean(scores))
         history.append(
             {
                 **{k: round(v, 6) for k, v in p.items()},
@@ -352,6 +361,7 @@ def search(
         "training_success": best["success_rate"],
         "training_median_time": best["median_time"],
         "tuning_seeds": [seeds[0], seeds[-1]],
+        "suites": [su.name for su in group],
         "method": f"CMA-ES (cma {cma.__version__}), popsize {popsize}, sigma0 0.3 in the unit "
         f"box, {len(history)} evaluations x {len(seeds)} episodes, started at the thesis's gains",
         "history": history,

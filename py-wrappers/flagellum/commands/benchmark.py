@@ -39,6 +39,11 @@ def register(sub: Any) -> None:
     p.add_argument("--no-learned", action="store_true", help="baselines only")
     p.add_argument("--no-baselines", action="store_true", help="shipped policies only")
     p.add_argument("--index", help="policy index (default agents/policies/index.toml)")
+    p.add_argument(
+        "--groups",
+        help="only these learned groups of the index (comma-separated; default every one "
+        "listed for the suites)",
+    )
     p.add_argument("--json", metavar="FILE", help="write every figure and episode as JSON")
     p.add_argument(
         "--records",
@@ -197,6 +202,16 @@ def run(args: argparse.Namespace) -> int:
     if args.tune:
         return _tune(loaded, modes, args)
     index = [] if args.no_learned else load_index(args.index)
+    if args.groups is not None:
+        wanted = [g.strip() for g in args.groups.split(",") if g.strip()]
+        known = sorted({e.group for e in index})
+        unknown = [g for g in wanted if g not in known]
+        if unknown or not wanted:
+            raise ValueError(
+                f"invalid input `--groups`: {unknown[0] if unknown else args.groups!r} is "
+                f"not a group of the index (known: {', '.join(known) or 'none'})"
+            )
+        index = [e for e in index if e.group in wanted]
     if args.no_baselines and not any(set(e.suites) & set(names) for e in index):
         raise ValueError(
             "invalid input `--no-baselines`: no learned policy of the index is listed for "
@@ -289,15 +304,27 @@ def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) ->
         )
     if not 8 <= args.budget <= 1000:
         raise ValueError(f"invalid input `--budget`: must be in [8, 1000], got {args.budget}")
-    n_seeds = len(baselines.TUNE_SEEDS)
     for name, s in loaded.items():
+        # A frontier is searched where LOS's navigable flow is decided (its points from
+        # 0.04 to 0.07), 8 training seeds a point; a suite on its 20 tuning seeds.
         if isinstance(s, suites.Frontier):
-            continue
+            target: Any = [
+                p for v, p in zip(s.values, s.points(), strict=True) if 0.035 < v < 0.075
+            ]
+            seeds = range(0, 8)
+        else:
+            target, seeds = s, baselines.TUNE_SEEDS
+        per = len(seeds) * (len(target) if isinstance(target, list) else 1)
         for mode in modes:
             for b in names:
-                bar = _progress(args.budget * n_seeds, f"{b} {name}/{mode}", args.no_progress)
+                bar = _progress(args.budget * per, f"{b} {name}/{mode}", args.no_progress)
                 res = baselines.search(
-                    s, mode, b, budget=args.budget, progress=bar.update if bar else None
+                    target,
+                    mode,
+                    b,
+                    seeds=seeds,
+                    budget=args.budget,
+                    progress=bar.update if bar else None,
                 )
                 if bar:
                     bar.close()

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The committed benchmark (docs/benchmark.md): every suite under ideal actuation, the
+# joint-mode headline rows and the waveform LOS rows under the thesis's motors, each run's
+# per-episode records in docs/data/benchmark/ (the input of `flagellum report`), logs in
+# runs/bench/. A suite whose records exist is skipped, so an interrupted run resumes.
+#
+#   nohup scripts/run_benchmark.sh > runs/bench.log 2>&1 &
+#   .venv/bin/flagellum report docs/data/benchmark --page docs/benchmark.md
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+flagellum=${FLAGELLUM:-$root/.venv/bin/flagellum}
+data=$root/docs/data/benchmark
+logs=$root/runs/bench
+mkdir -p "$data" "$logs"
+
+run() {  # NAME ARGS...
+    local name=$1
+    shift
+    if [[ -f $data/$name.json ]]; then
+        echo "$(date -u +%H:%M:%S) skip $name (records exist)"
+        return 0
+    fi
+    echo "$(date -u +%H:%M:%S) start $name"
+    if "$flagellum" benchmark "$@" --no-progress --tracks 0 --records "$data/$name.json.part" \
+        > "$logs/$name.log" 2>&1; then
+        mv "$data/$name.json.part" "$data/$name.json"
+        echo "$(date -u +%H:%M:%S) done  $name"
+    else
+        echo "$(date -u +%H:%M:%S) FAIL  $name (see $logs/$name.log)"
+    fi
+}
+
+for suite in sharp vessel-upstream-hard still current vessel vessel-upstream carotid; do
+    run "${suite}_ideal" --suite "$suite"
+done
+run sharp_motor --suite sharp --modes waveform --groups ppo-sharp-joint --actuation motor
+run vessel-upstream-hard_motor --suite vessel-upstream-hard --modes waveform \
+    --groups ppo-uphard-joint --actuation motor
+run upstream-frontier_ideal --suite upstream-frontier
+echo "$(date -u +%H:%M:%S) benchmark finished"
