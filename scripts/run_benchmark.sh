@@ -4,7 +4,7 @@
 # per-episode records in docs/data/benchmark/ (the input of `flagellum report`), logs in
 # runs/bench/. A suite whose records exist is skipped, so an interrupted run resumes.
 #
-#   nohup scripts/run_benchmark.sh > runs/bench.log 2>&1 &
+#   nohup scripts/run_benchmark.sh [NAME ...] > runs/bench.log 2>&1 &   (NAMEs: only those runs)
 #   .venv/bin/flagellum report docs/data/benchmark --page docs/benchmark.md
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -13,9 +13,14 @@ data=$root/docs/data/benchmark
 logs=$root/runs/bench
 mkdir -p "$data" "$logs"
 
+only=("$@")
+
 run() {  # NAME ARGS...
     local name=$1
     shift
+    if ((${#only[@]})) && [[ " ${only[*]} " != *" $name "* ]]; then
+        return 0
+    fi
     if [[ -f $data/$name.json ]]; then
         echo "$(date -u +%H:%M:%S) skip $name (records exist)"
         return 0

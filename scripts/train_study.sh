@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Train a study: every "CONFIG SEED [TIMESTEPS]" line of a plan file (configs/agents/
-# relative names), P runs at a time, each pinned to one core with one torch and one
+# relative names), P runs at a time, each pinned to one core (CORE_OFFSET shifts the
+# cores, for two studies side by side) with one torch and one
 # rayon thread, in the background-friendly way: one directory per run under OUT
 # (runs/study by default) with its train.log, checkpoints, TensorBoard logs and the
 # resolved config; a run whose model.zip exists is skipped, so re-running the script
@@ -28,10 +29,10 @@ run_one() {
     fi
     local extra=()
     [[ -n $steps ]] && extra=(--timesteps "$steps")
-    echo "$(date -u +%H:%M:%S) start $name on core $((slot % ncores))"
+    echo "$(date -u +%H:%M:%S) start $name on core $(((slot + ${CORE_OFFSET:-0}) % ncores))"
     mkdir -p "$dir"
     if OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 RAYON_NUM_THREADS=1 \
-        taskset -c $((slot % ncores)) "$flagellum" train "$root/configs/agents/$cfg" \
+        taskset -c $(((slot + ${CORE_OFFSET:-0}) % ncores)) "$flagellum" train "$root/configs/agents/$cfg" \
         --seed "$seed" --out "$dir" --no-progress --verbose 0 "${extra[@]}" \
         > "$dir/train.log" 2>&1; then
         echo "$(date -u +%H:%M:%S) done  $name: $(tail -n 1 "$dir/train.log")"

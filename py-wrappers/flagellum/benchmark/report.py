@@ -236,6 +236,7 @@ def verdicts(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                     "policy": k[2],
                     "mode": k[3],
                     "seeds": len(a.seeds),
+                    "streams": v[0]["params"].get("streams", "-"),
                     "against": best,
                     "planner": None if bound is None else bound.on(list(a.paths)).rate,
                     **c.to_json(),
@@ -252,6 +253,8 @@ def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
         "| planner (bound) | verdict |",
         "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
+    legacy = False
+    body = []
     for v in verdicts(records):
         t = (
             "-"
@@ -270,14 +273,23 @@ def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
             )
         )
         d, (lo, hi) = v["success_difference"], v["success_difference_interval"]
-        lines.append(
-            f"| {v['suite']} | {v['actuation']} | {v['policy']} ({v['mode']}, {v['seeds']}) "
+        mark = ""
+        if v["streams"] == "overlapping":
+            mark, legacy = " \\*", True
+        body.append(
+            f"| {v['suite']} | {v['actuation']} | {v['policy']} ({v['mode']}, {v['seeds']}){mark} "
             f"| {v['against']} | {v['success'][0]:.0%} / {v['success'][1]:.0%} "
             f"| {d:+.0%} [{lo:+.0%}, {hi:+.0%}] | {v['paired']} | {t} | {e} "
             f"| {'-' if v['planner'] is None else format(v['planner'], '.0%')} "
             f"| **{v['outcome']}** |"
         )
-    return "\n".join(lines)
+    out = "\n".join(lines + body)
+    if legacy:
+        out += (
+            "\n\n\\* trained before issue 20: env i of seed S on stream S + i, so its seeds "
+            "share most env streams (to be retrained)."
+        )
+    return out
 
 
 def frontier_table(records: Sequence[Mapping[str, Any]]) -> str:
