@@ -188,3 +188,25 @@ def test_committed_benchmark_page_agrees_with_its_records():
     assert changed == [], f"docs/benchmark.md is stale in {changed}: run flagellum report"
     meta = [json.loads(p.read_text())["meta"] for p in sorted(data.glob("*.json"))]
     assert all(m.get("complete") for m in meta)
+
+
+def test_benchmark_records_feed_the_report_command(tmp_path, capsys):
+    """`flagellum benchmark --records` then `flagellum report`: every episode one record of
+    the run's actuation and commit, and the tables printed from them."""
+    from flagellum import cli
+
+    out = tmp_path / "still.json"
+    argv = ["benchmark", "--suite", "still", "--episodes", "2", "--modes", "heading"]
+    argv += ["--no-learned", "--no-progress", "--tracks", "0", "--records", str(out)]
+    assert cli.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["meta"]["complete"] and data["meta"]["actuation"] == "ideal"
+    recs = data["records"]
+    assert {r["path_seed"] for r in recs} == {10_000, 10_001}
+    assert all(r["mode"] == "heading" and r["electrical_energy"] is None for r in recs)
+    capsys.readouterr()
+    assert cli.main(["report", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| still | ideal | los-thesis | heading | 1 | 2 |" in text
+    assert cli.main(["benchmark", "--suite", "still", "--groups", "no-such-group"]) != 0
+    assert "invalid input `--groups`: 'no-such-group'" in capsys.readouterr().err
