@@ -134,9 +134,18 @@ def test_waveform_los_without_anticipation_is_unchanged_and_with_it_is_checked()
 
 def test_search_never_scores_below_its_start_and_records_its_history():
     s = suites.Suite("short", "", PATH_ID, 6.0, 50, env_kwargs={"path": {"n_segments": 2}})
-    res = bl.search(s, "waveform", "los-anticipate", seeds=range(0, 3), budget=6, popsize=2)
+    res = bl.search(
+        s,
+        "waveform",
+        "los-anticipate",
+        seeds=range(0, 3),
+        budget=6,
+        popsize=2,
+        starts=[{"radius": 0.0, "shrink": 1.0}],
+    )
     hist = res["history"]
     assert len(hist) >= 3 and hist[0]["k_ph_per_L"] == 2.0  # the thesis's gains first
+    assert hist[1]["radius"] == 0.0 and hist[1]["shrink"] == 1.0  # then the given start
     assert res["training_score"] == max(h["score"] for h in hist) >= hist[0]["score"]
     for h in hist:  # every point inside the searched box
         for k in bl.SEARCHED["los-anticipate"]:

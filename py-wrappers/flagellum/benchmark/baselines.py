@@ -50,7 +50,7 @@ SPACE: dict[str, tuple[float, float, str]] = {
     "k_ph_per_L": (0.5, 15.0, "log"),
     "lookahead": (0.05, 1.5, "log"),
     "v_ref": (0.01, 0.07, "lin"),
-    "radius": (0.2, 2.5, "lin"),
+    "radius": (0.0, 2.5, "lin"),
     "shrink": (0.2, 1.0, "lin"),
 }
 #: The parameters of each searched baseline, and its start (the thesis's gains).
@@ -301,11 +301,15 @@ def search(
     popsize: int = 8,
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
+    starts: Sequence[Mapping[str, float]] = (),
 ) -> dict[str, Any]:
     """CMA-ES (``cma``) over ``baseline``'s parameters (:data:`SEARCHED`, in the unit box
     of :data:`SPACE`) on training ``seeds`` (< 10_000, enforced), ``budget`` evaluations of
     one episode per seed each, started at the thesis's gains (which are evaluated first,
-    so the result never scores below them on these seeds). Several suites (a frontier's
+    so the result never scores below them on these seeds); ``starts`` are further points
+    evaluated first (e.g. ``los-tuned``'s optimum with R = 0 for ``los-anticipate``, so
+    that it never scores below ``los-tuned``), and CMA-ES starts from the best of them all.
+    Several suites (a frontier's
     points): each evaluation runs every one and scores their mean. Returns the best point
     with its training score, success and median time, and the whole history."""
     import cma
@@ -344,8 +348,10 @@ def search(
         )
         return f
 
-    x0 = _encode(SEARCHED[baseline], names)
-    evaluate(_decode(x0, names))
+    firsts = [_encode(SEARCHED[baseline], names)]
+    firsts += [_encode({**SEARCHED[baseline], **dict(p)}, names) for p in starts]
+    scores = [evaluate(_decode(x, names)) for x in firsts]
+    x0 = firsts[int(np.argmax(scores))]
     es = cma.CMAEvolutionStrategy(
         x0,
         0.3,
@@ -363,7 +369,8 @@ def search(
         "tuning_seeds": [seeds[0], seeds[-1]],
         "suites": [su.name for su in group],
         "method": f"CMA-ES (cma {cma.__version__}), popsize {popsize}, sigma0 0.3 in the unit "
-        f"box, {len(history)} evaluations x {len(seeds)} episodes, started at the thesis's gains",
+        f"box, {len(history)} evaluations x {len(seeds)} episodes, started at the best of the "
+        f"thesis's gains and {len(starts)} given point(s)",
         "history": history,
     }
 

@@ -317,6 +317,13 @@ def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) ->
         per = len(seeds) * (len(target) if isinstance(target, list) else 1)
         for mode in modes:
             for b in names:
+                # los-anticipate also starts from los-tuned's optimum without anticipation
+                # (R = 0), so it is never weaker than los-tuned on the training seeds.
+                starts = []
+                t = baselines.load_tuned().get(f"{name}/{mode}")
+                if b == "los-anticipate" and t is not None:
+                    keys = ("k_ph_per_L", "lookahead", "v_ref")
+                    starts = [{**{k: t[k] for k in keys}, "radius": 0.0, "shrink": 1.0}]
                 bar = _progress(args.budget * per, f"{b} {name}/{mode}", args.no_progress)
                 res = baselines.search(
                     target,
@@ -325,6 +332,7 @@ def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) ->
                     seeds=seeds,
                     budget=args.budget,
                     progress=bar.update if bar else None,
+                    starts=starts,
                 )
                 if bar:
                     bar.close()
