@@ -376,3 +376,16 @@ def test_every_shipped_policy_loads_and_runs_on_its_suites():
             suite = dataclasses.replace(suite, time_limit=2.0)
             (ep,) = baselines.run_spec(entry.spec(), suite, seeds=[10_000])
             assert ep.decisions == 4 and np.isfinite(ep.ret) and ep.n_waypoints >= 1
+
+
+def test_index_shipped_step_is_the_files_own_step():
+    """Issue 20: `timesteps` is a run's length, `shipped_step` the step of the shipped file.
+    SB3 stores the step a model was saved at (`num_timesteps` in its `data`), an
+    independent record of it."""
+    import zipfile
+
+    for e in shipped.load_index():
+        with zipfile.ZipFile(e.file) as z:
+            step = json.loads(z.read("data"))["num_timesteps"]
+        assert e.shipped_step == step, e.name
+        assert e.config.startswith("configs/agents/") and e.commit
