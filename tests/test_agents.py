@@ -384,6 +384,8 @@ def test_index_shipped_step_is_the_files_own_step():
     independent record of it."""
     import zipfile
 
+    from flagellum.benchmark import shipped
+
     for e in shipped.load_index():
         with zipfile.ZipFile(e.file) as z:
             step = json.loads(z.read("data"))["num_timesteps"]
