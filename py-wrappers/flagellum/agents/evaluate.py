@@ -152,8 +152,8 @@ def control_dt(cfg: AgentConfig) -> float:
 
 def baselines(cfg: AgentConfig, seed: int = 0) -> dict[str, Any]:
     """The baselines that fit the run's task and action mode, by name: on the path tasks
-    :class:`PolicySpec`s (``los-thesis``, ``los-tuned`` if the run's suite was tuned, in the
-    waveform and heading modes; ``random`` in every mode); on Swim, policies (random and
+    :class:`PolicySpec`s (``los-thesis``, ``los-tuned`` and ``los-anticipate`` where the
+    run's suite was searched, in the waveform and heading modes; ``random`` in every mode); on Swim, policies (random and
     the open-loop travelling wave)."""
     if cfg.env_id in PATH_TASKS:
         from ..benchmark.baselines import baselines as specs
