@@ -22,6 +22,16 @@ SWIM_DEFAULTS: dict[str, Any] = {
 }
 
 
+#: ``Swim`` task defaults that depend on the robot, by the robot config's ``name``; a field
+#: the caller gives (not None) wins. ``max_torque``'s default (1e-3 N m) is sized for
+#: ``purcell`` and ``six_link``; on the 10 mm, 15 mg links of ``ipmc_3link`` in water it
+#: turns a joint at about 1e6 rad/s, so the first decision of any non-zero action diverged
+#: (RK4 at control_dt / frame_skip = 0.01 s: "non-finite state"). At 1e-7 N m random and
+#: bang-bang actions keep its joint rates below 60 rad/s (the bound is 200) at the default
+#: ``frame_skip`` (within 0.1 % of ``frame_skip=200``), and a torque wave swims it.
+SWIM_ROBOT_DEFAULTS: dict[str, dict[str, Any]] = {"ipmc_3link": {"max_torque": 1e-7}}
+
+
 def _task_config(
     task_name: str,
     defaults: Mapping[str, Any],
@@ -62,9 +72,12 @@ def swim_config(
     ``robot`` is a built-in name, a ``.toml``/``.json`` file or a dict; ``robot_overrides``
     are dotted ``key=value`` strings or a mapping; ``model`` ("low_re" or "medium_re")
     overrides the robot's dynamics; the other keywords are the task fields of
-    :data:`SWIM_DEFAULTS` (``None`` keeps the default).
+    :data:`SWIM_DEFAULTS` (``None`` keeps the default, the robot's own from
+    :data:`SWIM_ROBOT_DEFAULTS` where it has one).
     """
     cfg = _task_config("Swim", SWIM_DEFAULTS, robot, {}, robot_overrides, model, task)
+    for key, value in SWIM_ROBOT_DEFAULTS.get(str(cfg["robot"].get("name")), {}).items():
+        cfg.setdefault(key, value)
     return to_json(cfg, _core.SwimEnv), cfg["robot"]
 
 

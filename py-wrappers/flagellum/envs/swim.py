@@ -95,9 +95,9 @@ class SwimEnv(EnvSnapshot, gym.Env):
     control_dt=0.04, frame_skip=4, max_torque=1e-3, joint_limit=1.745, joint_limit_stiffness=None,
     forward_reward_weight=1.0, ctrl_cost_weight=1e-4, reset_noise_scale=0.1, render_mode=None,
     width=480, height=480)``: ``robot`` is a built-in config name (``purcell``, ``six_link``,
-    ``ipmc_3link``), a ``.toml``/``.json`` file or a dict, ``robot_overrides`` dotted
-    ``key=value`` strings or a mapping (``{"body.n_links": 5}``), ``model`` ``"low_re"`` or
-    ``"medium_re"``. Every value is validated; a bad one raises ``ValueError`` naming it.
+    ``ipmc_3link``, whose ``max_torque`` default is 1e-7), a ``.toml``/``.json`` file or a
+    dict, ``robot_overrides`` dotted ``key=value`` strings or a mapping
+    (``{"body.n_links": 5}``), ``model`` ``"low_re"`` or ``"medium_re"``. Every value is validated; a bad one raises ``ValueError`` naming it.
     ``render_mode`` is ``"rgb_array"`` (a top view, ``width`` x ``height``) or ``"human"``
     (a matplotlib window).
 
