@@ -34,6 +34,24 @@ class SwimResult:
     trajectory: dict[str, np.ndarray]
 
 
+#: Largest joint torque (N m) ``Robot.step`` and ``Robot.rollout`` take: the Swim task's
+#: ``max_torque`` bound, a plausibility bound (issue 24: a torque of 1e300 was integrated).
+MAX_JOINT_TORQUE = 1e3
+
+
+def _torques(name: str, u: np.ndarray) -> np.ndarray:
+    """``u`` if every value is finite with |value| <= :data:`MAX_JOINT_TORQUE`, else
+    ``ValueError`` naming ``name`` and the bound."""
+    bad = ~(np.abs(u) <= MAX_JOINT_TORQUE)
+    if bad.any():
+        value = u[bad].flat[0]
+        raise ValueError(
+            f"invalid input `{name}`: joint torques must be finite and within "
+            f"[-1e3, 1e3] N m, got {value:.6g}"
+        )
+    return u
+
+
 def _vector(name: str, x: Any, n: int | None = None) -> np.ndarray:
     """A 1-D float64 input, else ``ValueError`` naming it (not numpy's TypeError)."""
     try:
@@ -81,10 +99,16 @@ class Robot:
         return self.swimmer.body_length
 
     def waveform(self, **overrides: Any) -> _core.Waveform:
-        """The config's waveform with field overrides (e.g. ``shape="linear"``, ``alpha_w=0.2``)."""
+        """The config's waveform with field overrides (e.g. ``shape="linear"``, ``alpha_w=0.2``),
+        checked as the robot config's would be (``waveform.frequency`` in [1e-4, 1e3] Hz, the
+        amplitude at most a body length; ``ValueError`` naming the field)."""
         params = dict(self.config["waveform"])
         for key, value in overrides.items():
             apply_override(params, key, value)
+        # The robot's config with this waveform: its bounds (issue 24: frequency=1e9 swam
+        # at 7.6e7 m/s, the overrides were never checked).
+        robot = dict(self.config, waveform=params)
+        _core.resolve_config(to_json(robot, _core.resolve_config))
         return _core.Waveform(
             to_json(params, None, "waveform"), np.asarray(self.links["length"], dtype=np.float64)
         )
@@ -160,7 +184,7 @@ class Robot:
         """Torque-driven dynamics: ``n_steps`` RK4 steps with the joint torques (N m) held."""
         return self.swimmer.step(
             _vector("state", state, self.swimmer.state_dim),
-            _vector("torque", torque, self.n_joints),
+            _torques("torque", _vector("torque", torque, self.n_joints)),
             n_steps,
             dt,
             t,
@@ -182,7 +206,7 @@ class Robot:
             )
         return self.swimmer.rollout(
             _vector("state", state, self.swimmer.state_dim),
-            np.ascontiguousarray(u, dtype=np.float64),
+            _torques("torques", np.ascontiguousarray(u, dtype=np.float64)),
             substeps,
             dt,
         )
