@@ -421,3 +421,58 @@ def test_far_waypoints_and_empty_lengths_name_their_field() -> None:
         Robot("six_link", {"body.lengths": []})
     with raises_named("samples_per_period"):
         Robot("six_link").swim(periods=2, samples_per_period=-1)
+
+
+# -- 7. the IPMC robot in Swim-v0 ---------------------------------------------------------
+
+
+def test_the_ipmc_robot_swims_in_swim_v0() -> None:
+    # It diverged in the first decision of any non-zero action: the 1e-3 N m torque
+    # sized for purcell turns its 10 mm joints at ~1e6 rad/s.
+    env = gym.make(SWIM_ID, robot="ipmc_3link")
+    env.reset(seed=1)
+    rng = np.random.default_rng(1)
+    for i in range(200):
+        a = rng.choice([-1.0, 1.0], 2) if i % 2 else rng.uniform(-1, 1, 2)
+        obs, _, terminated, _, info = env.step(a.astype(np.float32))
+        # Finite and within the documented observation bounds (nothing clipped).
+        assert np.isfinite(obs).all() and not terminated and not info["obs_clipped"], info
+    # A travelling torque wave (1 Hz) moves the 30 mm robot more than a tenth of its length.
+    env.reset(seed=0)
+    for k in range(100):
+        phase = 2 * np.pi * k * 0.04
+        wave = np.array([np.sin(phase), np.sin(phase - np.pi / 2)], np.float32)
+        _, _, terminated, _, info = env.step(wave)
+        assert not terminated, info
+    assert abs(info["x_position"]) > 0.003, info
+    venv = gym.make_vec(SWIM_ID, num_envs=2, robot="ipmc_3link")
+    venv.reset(seed=0)
+    obs = venv.step(np.ones((2, 2), np.float32))[0]
+    assert np.isfinite(obs).all()
+    # An explicit max_torque wins; purcell's still ends the episode as a named failure.
+    big = gym.make(SWIM_ID, robot="ipmc_3link", max_torque=1e-3)
+    big.reset(seed=0)
+    _, _, terminated, _, info = big.step(np.full(2, 0.5, np.float32))
+    assert terminated and info["failure"] == "numerical", info
+
+
+# -- 6. plausibility bounds of the Robot API ----------------------------------------------
+
+
+def test_robot_waveform_overrides_and_torques_are_bounded() -> None:
+    from flagellum import Robot
+
+    robot = Robot("six_link")
+    # frequency=1e9 swam at 7.6e7 m/s: the overrides were never checked.
+    with raises_named("waveform.frequency", "1000"):
+        robot.waveform(frequency=1e9)
+    with raises_named("waveform.amplitude"):
+        robot.waveform(amplitude=100.0)
+    robot.waveform(shape="linear", frequency=2.0)  # plausible overrides still work
+    # A torque of 1e300 was integrated into a 1e301 state.
+    state = robot.initial_state()
+    with raises_named("torque", "1e3"):
+        robot.step(state, np.full(robot.n_joints, 1e300))
+    with raises_named("torques", "1e3"):
+        robot.rollout(state, np.full((2, robot.n_joints), -2e3))
+    assert np.isfinite(robot.step(state, np.full(robot.n_joints, 1e-3))).all()
