@@ -28,12 +28,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..provenance import git_commit as _git_commit
 from ..resources import agent_config
 from .common import (
     PATH_TASKS,
     AgentConfig,
     algorithm_class,
     command_main,
+    env_seeds,
     load_config,
     make_native_vec,
     make_vec_env,
@@ -245,6 +247,8 @@ def _write_run_json(
         "env_id": cfg.env_id,
         "algorithm": cfg.algorithm,
         "seed": cfg.seed,
+        "env_streams": [env_seeds(cfg).start, env_seeds(cfg).stop - 1],
+        "commit": _git_commit(),
         "timesteps_requested": cfg.total_timesteps,
         "timesteps_done": int(done),
         "wall_time_s": round(wall, 1),

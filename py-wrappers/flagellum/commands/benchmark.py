@@ -3,8 +3,9 @@
 evaluation seeds (10_000 and up): the table with 95 % intervals, the verdict of each
 learned policy against the better LOS, a JSON file and a figure. Nothing is trained.
 
-``flagellum benchmark --tune``: chooses ``los-tuned``'s gains per suite and mode by a grid on
-training seeds (0-19) and writes ``configs/benchmarks/los_tuned.json``.
+``flagellum benchmark --tune``: searches ``los-tuned``'s and ``los-anticipate``'s gains per
+suite and mode by CMA-ES on training seeds (0-19) and writes them, with each search's
+history, to ``configs/benchmarks/los_tuned.json``.
 """
 
 from __future__ import annotations
@@ -47,11 +48,42 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--algorithm", default="PPO", help="--policy's SB3 algorithm (default %(default)s)"
     )
+    p.add_argument(
+        "--groups",
+        help="only these learned groups of the index (comma-separated; default every one "
+        "listed for the suites)",
+    )
     p.add_argument("--json", metavar="FILE", help="write every figure and episode as JSON")
+    p.add_argument(
+        "--records",
+        metavar="FILE",
+        help="write the per-episode records (the input of `flagellum report`; "
+        "docs/data/benchmark/ holds the committed ones)",
+    )
+    p.add_argument(
+        "--actuation",
+        choices=("ideal", "motor"),
+        default="ideal",
+        help="joint actuation of every policy: ideal servos or the thesis's PID + DC motors "
+        "(%(default)s)",
+    )
     p.add_argument("--plot", metavar="FILE", help="save the figure (tracks, success, time)")
     p.add_argument("--tracks", type=int, default=3, help="episodes drawn per policy (%(default)s)")
     p.add_argument(
-        "--tune", action="store_true", help="tune los-tuned on training seeds and save it"
+        "--tune",
+        action="store_true",
+        help="search the LOS baselines' gains on training seeds (CMA-ES) and save them",
+    )
+    p.add_argument(
+        "--baseline",
+        default="los-tuned,los-anticipate",
+        help="with --tune: the baselines to search (%(default)s)",
+    )
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=40,
+        help="with --tune: evaluations per search, each one episode per tuning seed (%(default)s)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
@@ -133,6 +165,29 @@ def _write_json(
         json.dump(out, f, indent=1, allow_nan=True)
 
 
+def _write_records(
+    path: str, args: argparse.Namespace, results: list, frontier: Any, error: str | None = None
+) -> None:
+    from ..benchmark.report import write_records
+    from ..provenance import git_commit
+
+    commit = git_commit()
+    recs = [r for sr in results for r in sr.records(commit)]
+    if frontier is not None:
+        recs += frontier.records(commit)
+    meta = {
+        "command": ["flagellum", *sys.argv[1:]],
+        "commit": commit,
+        "actuation": args.actuation,
+        "python": platform.python_version(),
+        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "complete": error is None,
+    }
+    if error is not None:
+        meta["error"] = error
+    write_records(path, recs, meta)
+
+
 def run(args: argparse.Namespace) -> int:
     """Runs the benchmark and prints the table. Every input and output is checked before
     the first episode (issue 24); if a suite fails or is interrupted, the suites that
@@ -164,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"invalid input `--tracks`: must be >= 0, got {args.tracks}")
     _check_output("--json", args.json)
     _check_output("--plot", args.plot)
+    _check_output("--records", args.records)
     if args.index is not None and not Path(args.index).is_file():
         raise ValueError(f"invalid input `--index`: no such file {args.index}")
     names = _suites(args.suite)
@@ -171,6 +227,16 @@ def run(args: argparse.Namespace) -> int:
     if args.tune:
         return _tune(loaded, modes, args)
     index = [] if args.no_learned else _index(args, loaded)
+    if args.groups is not None:
+        wanted = [g.strip() for g in args.groups.split(",") if g.strip()]
+        known = sorted({e.group for e in index})
+        unknown = [g for g in wanted if g not in known]
+        if unknown or not wanted:
+            raise ValueError(
+                f"invalid input `--groups`: {unknown[0] if unknown else args.groups!r} is "
+                f"not a group of the index (known: {', '.join(known) or 'none'})"
+            )
+        index = [e for e in index if e.group in wanted]
     if args.no_baselines and not any(set(e.suites) & set(names) for e in index):
         raise ValueError(
             "invalid input `--no-baselines`: no learned policy of the index is listed for "
@@ -191,7 +257,13 @@ def run(args: argparse.Namespace) -> int:
                 )
                 bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
                 frontier = bench.run_frontier(
-                    s, index, modes, per, not args.no_baselines, bar.update if bar else None
+                    s,
+                    index,
+                    modes,
+                    per,
+                    not args.no_baselines,
+                    bar.update if bar else None,
+                    actuation=args.actuation,
                 )
                 if bar:
                     bar.close()
@@ -202,7 +274,13 @@ def run(args: argparse.Namespace) -> int:
             bar = _progress(total, name, args.no_progress)
             results.append(
                 bench.run_suite(
-                    s, index, modes, n, not args.no_baselines, bar.update if bar else None
+                    s,
+                    index,
+                    modes,
+                    n,
+                    not args.no_baselines,
+                    bar.update if bar else None,
+                    actuation=args.actuation,
                 )
             )
             if bar:
@@ -211,9 +289,12 @@ def run(args: argparse.Namespace) -> int:
                 print(bench.table(results[-1:]), flush=True)
                 print(flush=True)
     except BaseException as e:
-        if args.json and (results or frontier is not None):
+        if (args.json or args.records) and (results or frontier is not None):
             what = "interrupted" if isinstance(e, KeyboardInterrupt) else str(e)
-            _write_json(args.json, args, modes, results, frontier, error=what)
+            if args.json:
+                _write_json(args.json, args, modes, results, frontier, error=what)
+            if args.records:
+                _write_records(args.records, args, results, frontier, error=what)
             print(
                 f"flagellum: wrote the {len(results)} finished suite(s) to {args.json}",
                 file=sys.stderr,
@@ -229,6 +310,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"\n({time.perf_counter() - t0:.0f} s; evaluation seeds from {suites.EVAL_SEED0})")
     if args.json:
         _write_json(args.json, args, modes, results, frontier)
+    if args.records:
+        _write_records(args.records, args, results, frontier)
     if args.plot:
         bench.plot(results, frontier, args.plot, tracks=args.tracks)
     return 0
@@ -237,25 +320,53 @@ def run(args: argparse.Namespace) -> int:
 def _tune(loaded: dict[str, Any], modes: list[str], args: argparse.Namespace) -> int:
     from ..benchmark import baselines, suites
 
-    out = {}
+    names = [b.strip() for b in args.baseline.split(",") if b.strip()]
+    bad = [b for b in names if b not in baselines.SEARCHED]
+    if bad or not names:
+        raise ValueError(
+            f"invalid input `--baseline`: {bad[0] if bad else args.baseline!r} (searched "
+            f"baselines: {', '.join(baselines.SEARCHED)})"
+        )
+    if not 8 <= args.budget <= 1000:
+        raise ValueError(f"invalid input `--budget`: must be in [8, 1000], got {args.budget}")
     for name, s in loaded.items():
+        # A frontier is searched where LOS's navigable flow is decided (its points from
+        # 0.04 to 0.07), 8 training seeds a point; a suite on its 20 tuning seeds.
         if isinstance(s, suites.Frontier):
-            continue
+            target: Any = [
+                p for v, p in zip(s.values, s.points(), strict=True) if 0.035 < v < 0.075
+            ]
+            seeds = range(0, 8)
+        else:
+            target, seeds = s, baselines.TUNE_SEEDS
+        per = len(seeds) * (len(target) if isinstance(target, list) else 1)
         for mode in modes:
-            n_grid = 1
-            for v in baselines.GRID.values():
-                n_grid *= len(v)
-            bar = _progress(
-                n_grid * len(baselines.TUNE_SEEDS), f"tune {name}/{mode}", args.no_progress
-            )
-            res = baselines.tune(s, mode, progress=bar.update if bar else None)
-            if bar:
-                bar.close()
-            out[f"{name}/{mode}"] = res
-            print(
-                f"{name}/{mode}: K_ph {res['k_ph_per_L']:g} L, lookahead {res['lookahead']:g} m, "
-                f"v_ref {res['v_ref'] * 1e3:g} mm/s: training success {res['training_success']:.0%}"
-            )
-    path = baselines.save_tuned(out)
-    print(f"saved {path}")
+            for b in names:
+                # los-anticipate also starts from los-tuned's optimum without anticipation
+                # (R = 0), so it is never weaker than los-tuned on the training seeds.
+                starts = []
+                t = baselines.load_tuned().get(f"{name}/{mode}")
+                if b == "los-anticipate" and t is not None:
+                    keys = ("k_ph_per_L", "lookahead", "v_ref")
+                    starts = [{**{k: t[k] for k in keys}, "radius": 0.0, "shrink": 1.0}]
+                bar = _progress(args.budget * per, f"{b} {name}/{mode}", args.no_progress)
+                res = baselines.search(
+                    target,
+                    mode,
+                    b,
+                    seeds=seeds,
+                    budget=args.budget,
+                    progress=bar.update if bar else None,
+                    starts=starts,
+                )
+                if bar:
+                    bar.close()
+                path = baselines.save_search({f"{name}/{mode}": res}, b)  # saved as it goes
+                extra = "".join(f", {k} {res[k]:.3g}" for k in ("radius", "shrink") if k in res)
+                print(
+                    f"{b} {name}/{mode}: K_ph {res['k_ph_per_L']:.3g} L, lookahead "
+                    f"{res['lookahead']:.3g} m, v_ref {res['v_ref'] * 1e3:.3g} mm/s{extra}: "
+                    f"training success {res['training_success']:.0%} ({path})",
+                    flush=True,
+                )
     return 0
