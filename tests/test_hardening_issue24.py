@@ -423,7 +423,72 @@ def test_far_waypoints_and_empty_lengths_name_their_field() -> None:
         Robot("six_link").swim(periods=2, samples_per_period=-1)
 
 
-# -- 7. the IPMC robot in Swim-v0 ---------------------------------------------------------
+# -- 8. shared tables in snapshots ----------------------------------------------------------
+
+
+def _vessel_vec(n: int):
+    venv = gym.make_vec(VESSEL_ID, num_envs=n)
+    venv.reset(seed=0)
+    venv.step(np.full((n, venv.single_action_space.shape[0]), 0.3, np.float32))
+    return venv
+
+
+def test_a_pickled_vessel_batch_holds_the_flow_table_once() -> None:
+    # Most of a one-env snapshot is the vessel's flow table (and the gait's), which
+    # every env of a batch shares: each further env adds less than half of it. (It
+    # added all of it, 36 kB, when every env carried its own copy.)
+    one, sixteen, many = (len(pickle.dumps(_vessel_vec(n))) for n in (1, 16, 64))
+    assert (many - sixteen) / 48 < one / 2, (one, sixteen, many)
+
+
+def test_an_unpickled_vessel_batch_continues_bit_identically() -> None:
+    venv = _vessel_vec(4)
+    copy = pickle.loads(pickle.dumps(venv))
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        action = rng.uniform(-1, 1, (4, venv.single_action_space.shape[0])).astype(np.float32)
+        a, b = venv.step(action), copy.step(action)
+        assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
+
+
+# -- 7. one env from two threads; the IPMC robot in Swim-v0 ---------------------------------
+
+
+@pytest.mark.parametrize("vector", [False, True], ids=["single", "vector"])
+def test_one_env_used_from_two_threads_is_a_named_error(vector: bool) -> None:
+    import threading
+
+    if vector:
+        env = gym.make_vec(SWIM_ID, num_envs=2, frame_skip=100000)
+        native, action = env.unwrapped._batch.native, np.zeros((2, 2), np.float32)
+    else:
+        env = gym.make(SWIM_ID, frame_skip=100000)
+        native, action = env.unwrapped._env, np.zeros(2, np.float32)
+    env.reset(seed=0)
+    started, done = threading.Event(), threading.Event()
+
+    def long_step() -> None:
+        started.set()
+        try:
+            env.step(action)
+        finally:
+            done.set()
+
+    worker = threading.Thread(target=long_step)
+    worker.start()
+    started.wait()
+    seen = None
+    while seen is None and not done.is_set():
+        try:
+            native.get_state()  # fine until the worker's step holds the env
+        except RuntimeError as e:
+            seen = str(e)
+    worker.join()
+    # PyO3's own message was only "Already borrowed".
+    assert seen is not None, "the second thread never saw the env in use"
+    assert "in use by another thread" in seen and "not thread-safe" in seen, seen
+    assert "one environment per thread" in seen and "vector environment" in seen, seen
+    env.step(action)  # usable again once the other thread is done
 
 
 def test_the_ipmc_robot_swims_in_swim_v0() -> None:

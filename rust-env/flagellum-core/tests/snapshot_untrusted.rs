@@ -14,6 +14,7 @@ use flagellum_core::env::{
 };
 use flagellum_core::error::Error;
 use proptest::prelude::*;
+use std::sync::Arc;
 
 /// The format's checksum (64-bit FNV-1a), written out here to pin it.
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -39,23 +40,43 @@ fn entry<'a>(m: &'a mut [(Value, Value)], key: &str) -> &'a mut Value {
         .1
 }
 
+/// The CBOR tree stored as bytes in the header's field `key`.
+fn part(bytes: &[u8], key: &str) -> Value {
+    let mut h = header(bytes);
+    let b = entry(&mut h, key).as_bytes().unwrap().clone();
+    ciborium::from_reader(&b[..]).unwrap()
+}
+
 /// The body of a snapshot as a CBOR tree.
 fn body(bytes: &[u8]) -> Value {
+    part(bytes, "body")
+}
+
+/// The shared tables of a snapshot (a CBOR array of trees).
+fn tables(bytes: &[u8]) -> Value {
+    part(bytes, "tables")
+}
+
+fn cbor(v: &Value) -> Vec<u8> {
+    let mut b = Vec::new();
+    ciborium::into_writer(v, &mut b).unwrap();
+    b
+}
+
+/// `bytes` with its tables and body replaced and the checksum (FNV-1a of the
+/// tables' bytes followed by the body's) recomputed.
+fn reseal_all(bytes: &[u8], tables: &Value, body: &Value) -> Vec<u8> {
+    let (t, b) = (cbor(tables), cbor(body));
     let mut h = header(bytes);
-    let b = entry(&mut h, "body").as_bytes().unwrap().clone();
-    ciborium::from_reader(&b[..]).unwrap()
+    *entry(&mut h, "checksum") = Value::from(fnv1a(&[t.as_slice(), b.as_slice()].concat()));
+    *entry(&mut h, "tables") = Value::Bytes(t);
+    *entry(&mut h, "body") = Value::Bytes(b);
+    cbor(&Value::Map(h))
 }
 
 /// `bytes` with its body replaced by `body` and the checksum recomputed.
 fn reseal(bytes: &[u8], body: &Value) -> Vec<u8> {
-    let mut b = Vec::new();
-    ciborium::into_writer(body, &mut b).unwrap();
-    let mut h = header(bytes);
-    *entry(&mut h, "checksum") = Value::from(fnv1a(&b));
-    *entry(&mut h, "body") = Value::Bytes(b);
-    let mut out = Vec::new();
-    ciborium::into_writer(&Value::Map(h), &mut out).unwrap();
-    out
+    reseal_all(bytes, &tables(bytes), body)
 }
 
 /// The tree node at a dotted path (`a.b.3.c`).
@@ -318,12 +339,17 @@ fn mutate(v: &mut Value, kind: u8, x: u64) {
 /// a reset end in results or named errors, never a panic, never a NaN
 /// observation.
 fn load_and_continue<E: BatchTask + Snapshot>(bytes: &[u8], pick: usize, kind: u8, x: u64) {
-    let mut b = body(bytes);
+    // One tree of the shared tables and the body, so either may be mutated.
+    let mut both = Value::Array(vec![tables(bytes), body(bytes)]);
     let mut all = vec![];
-    paths(&b, &mut vec![], &mut all);
+    paths(&both, &mut vec![], &mut all);
+    all.retain(|p| !p.is_empty());
     let path = all[pick % all.len()].clone();
-    mutate(at(&mut b, &path), kind, x);
-    let Ok(mut env) = E::load_state(&reseal(bytes, &b)) else {
+    mutate(at(&mut both, &path), kind, x);
+    let Value::Array(parts) = both else {
+        unreachable!("the root is not mutated")
+    };
+    let Ok(mut env) = E::load_state(&reseal_all(bytes, &parts[0], &parts[1])) else {
         return;
     };
     let mut obs = vec![0.0f32; env.obs_dim()];
@@ -377,4 +403,120 @@ proptest! {
         flipped[i] ^= 1 << bit;
         prop_assert!(PathEnv::load_state(&flipped).is_err());
     }
+}
+
+// -- shared tables (issue 24, item 8) ---------------------------------------------------
+
+/// A VesselNavigation batch of `n` envs, reset and stepped twice.
+fn vessel_batch(n: usize) -> (BatchEnv<PathEnv>, Bufs) {
+    let env = PathEnv::new(PathFollowingConfig::vessel_navigation()).unwrap();
+    let mut batch = BatchEnv::from_env(env, n, 1, AutoresetMode::NextStep).unwrap();
+    let mut b = Bufs::new(n, batch.obs_dim(), batch.n_info());
+    let seeds: Vec<u64> = (0..n as u64).collect();
+    batch.reset(Some(&seeds), &mut b.view()).unwrap();
+    let act = vec![0.3f32; n * batch.action_dim()];
+    for _ in 0..2 {
+        batch.step(&act, &mut b.view()).unwrap();
+    }
+    (batch, b)
+}
+
+fn tables_len(bytes: &[u8]) -> usize {
+    entry(&mut header(bytes), "tables")
+        .as_bytes()
+        .unwrap()
+        .len()
+}
+
+#[test]
+fn a_vessel_batch_snapshot_stores_the_flow_table_once() {
+    let one = vessel_batch(1).0.save_state().unwrap();
+    let (batch, _) = vessel_batch(64);
+    let many = batch.save_state().unwrap();
+    // The shared tables are most of one env's snapshot (format 2 held them
+    // twice per env: the env's vessel and its swimmer's flow field)...
+    let table = tables_len(&one);
+    assert!(2 * table > one.len(), "{table} of {}", one.len());
+    // ...and are stored once: 63 more envs add only their own state.
+    let per_env = one.len() - table;
+    assert_eq!(tables_len(&many), table);
+    assert!(
+        many.len() < one.len() + 63 * (per_env + per_env / 10),
+        "64 envs: {} bytes, one: {} ({table} of tables)",
+        many.len(),
+        one.len()
+    );
+    assert_eq!(tables(&many), tables(&one));
+}
+
+#[test]
+fn a_restored_vessel_batch_shares_its_table_and_continues_bit_identically() {
+    let n = 16;
+    let (mut fresh, mut bf) = vessel_batch(n);
+    let bytes = fresh.save_state().unwrap();
+    let mut loaded = BatchEnv::<PathEnv>::load_state(&bytes).unwrap();
+    // One allocation for the whole batch, referred to as often as in the
+    // batch that was saved: each env's vessel and its swimmer's flow field.
+    let handle =
+        |b: &BatchEnv<PathEnv>, i: usize| b.env(i).unwrap().vessel_handle().unwrap().clone();
+    let (hf, hl) = (handle(&fresh, 0), handle(&loaded, 0));
+    assert!(Arc::strong_count(&hf) > 2 * n);
+    assert_eq!(Arc::strong_count(&hl), Arc::strong_count(&hf));
+    for i in 1..n {
+        assert!(Arc::ptr_eq(&handle(&loaded, i), &hl));
+    }
+    drop((hf, hl));
+    let mut bl = Bufs::new(n, loaded.obs_dim(), loaded.n_info());
+    for k in 0..3 {
+        let act: Vec<f32> = (0..n * fresh.action_dim())
+            .map(|j| ((j + k) % 7) as f32 / 3.5 - 1.0)
+            .collect();
+        fresh.step(&act, &mut bf.view()).unwrap();
+        loaded.step(&act, &mut bl.view()).unwrap();
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&bf.obs), bits(&bl.obs), "step {k}");
+        assert_eq!(bf.reward, bl.reward);
+    }
+    assert_eq!(fresh.save_state().unwrap(), loaded.save_state().unwrap());
+}
+
+#[test]
+fn tampered_or_missing_shared_tables_are_refused() {
+    let (batch, _) = vessel_batch(2);
+    let bytes = batch.save_state().unwrap();
+    // No table where the body refers to one.
+    let msg = refused(BatchEnv::<PathEnv>::load_state(&reseal_all(
+        &bytes,
+        &Value::Array(vec![]),
+        &body(&bytes),
+    )));
+    assert!(msg.contains("table"), "{msg}");
+    // A reference to a table that does not exist.
+    let mut b = body(&bytes);
+    *node(&mut b, "slots.1.env.vessel") = Value::from(7u64);
+    let msg = refused(BatchEnv::<PathEnv>::load_state(&reseal(&bytes, &b)));
+    assert!(msg.contains("shared table 7"), "{msg}");
+    // A NaN inside the shared table.
+    let mut t = tables(&bytes);
+    let mut all = vec![];
+    paths(&t, &mut vec![], &mut all);
+    let float = all
+        .into_iter()
+        .find(|p| matches!(at(&mut t, p), Value::Float(f) if *f != 0.0))
+        .unwrap();
+    *at(&mut t, &float) = Value::Float(f64::NAN);
+    let msg = refused(BatchEnv::<PathEnv>::load_state(&reseal_all(
+        &bytes,
+        &t,
+        &body(&bytes),
+    )));
+    assert!(msg.contains("tables[") && msg.contains("finite"), "{msg}");
+    // A snapshot of format 2 (before shared tables) is refused naming both formats.
+    let mut h = header(&bytes);
+    *entry(&mut h, "version") = Value::from(2u64);
+    let msg = refused(BatchEnv::<PathEnv>::load_state(&cbor(&Value::Map(h))));
+    assert!(
+        msg.contains("format 2") && msg.contains("format 3"),
+        "{msg}"
+    );
 }

@@ -14,7 +14,9 @@ use flagellum_core::env::{
 use numpy::{
     PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2,
 };
-use pyo3::exceptions::PyIndexError;
+use std::sync::{Mutex, MutexGuard, TryLockError};
+
+use pyo3::exceptions::{PyIndexError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyTuple, PyType};
 
@@ -48,6 +50,22 @@ fn task(name: &str) -> PyResult<Task> {
 /// A path-task config from JSON laid over the defaults of the task `name`.
 pub(crate) fn parse_path(config_json: &str, name: &str) -> PyResult<PathFollowingConfig> {
     PathFollowingConfig::from_json_for(config_json, task(name)?).py()
+}
+
+/// What a second thread calling an object that another thread is using (inside a
+/// `step` or `reset` with the GIL released) gets.
+const IN_USE: &str = "this flagellum environment is in use by another thread (a call of it is \
+     running with the GIL released); flagellum environments are not thread-safe: use one \
+     environment per thread, or a vector environment (gymnasium.make_vec) for many";
+
+/// The object behind `m`, or RuntimeError [`IN_USE`] if another thread holds it (a
+/// panic inside a call leaves the object as the call left it, as PyO3's own borrow did).
+fn lock<T>(m: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
+    match m.try_lock() {
+        Ok(g) => Ok(g),
+        Err(TryLockError::Poisoned(p)) => Ok(p.into_inner()),
+        Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(IN_USE)),
+    }
 }
 
 /// What the classes wrap: saves, loads and restores its whole state
@@ -107,52 +125,67 @@ fn reduce<'py, S: Saved>(obj: &Bound<'py, PyAny>, inner: &S) -> PyResult<Bound<'
 /// `set_state`, `from_state`, pickling through `__reduce__`) and the
 /// `$methods` of [`env_class!`] or [`batch_class!`]. One macro so every class
 /// saves, restores and pickles the same way (`#[pymethods]` takes no macro
-/// call inside, so the methods come in as tokens).
+/// call inside, so the methods come in as tokens). The class is frozen and
+/// holds its object behind a mutex: a call from a second thread while a first
+/// one runs with the GIL released raises [`IN_USE`] (PyO3's own borrow check
+/// said only "Already borrowed").
 macro_rules! native_class {
     ($(#[$doc:meta])* $py:ident, $name:literal, $inner:ty, { $($methods:tt)* }) => {
         $(#[$doc])*
-        #[pyclass(name = $name, module = "flagellum._core")]
+        #[pyclass(name = $name, module = "flagellum._core", frozen)]
         pub struct $py {
-            inner: $inner,
+            inner: Mutex<$inner>,
+        }
+
+        impl $py {
+            /// A class object around `inner`.
+            fn wrap(inner: $inner) -> Self {
+                Self { inner: Mutex::new(inner) }
+            }
+
+            /// The wrapped object, or RuntimeError if another thread is using it.
+            fn env(&self) -> PyResult<MutexGuard<'_, $inner>> {
+                lock(&self.inner)
+            }
         }
 
         #[pymethods]
         impl $py {
             /// Observation values (per environment).
             #[getter]
-            fn obs_dim(&self) -> usize {
-                self.inner.obs_dim()
+            fn obs_dim(&self) -> PyResult<usize> {
+                Ok(self.env()?.obs_dim())
             }
 
             /// Action values (per environment).
             #[getter]
-            fn action_dim(&self) -> usize {
-                self.inner.action_dim()
+            fn action_dim(&self) -> PyResult<usize> {
+                Ok(self.env()?.action_dim())
             }
 
             /// The whole state as bytes (config, robot, integrator, episode and the
             /// random generator of every environment; a batch's pending autoresets and
             /// thread count): `set_state` or `from_state` continue from it bit for bit.
             fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-                get_state(py, &self.inner)
+                get_state(py, &*self.env()?)
             }
 
             /// Restores `get_state`'s bytes, which must come from an object of the same
             /// config (and, for a batch, size); ValueError naming `state` otherwise, and
             /// nothing changes then.
-            fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
-                self.inner.restore(state).py()
+            fn set_state(&self, state: &[u8]) -> PyResult<()> {
+                self.env()?.restore(state).py()
             }
 
             /// A new object from `get_state`'s bytes (a batch's thread pool started anew).
             #[classmethod]
             fn from_state(_cls: &Bound<'_, PyType>, state: &[u8]) -> PyResult<Self> {
-                Ok(Self { inner: <$inner>::load(state).py()? })
+                Ok(Self::wrap(<$inner>::load(state).py()?))
             }
 
             /// Pickling: rebuilt by `from_state` from the saved state.
             fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-                reduce(slf.as_any(), &slf.borrow().inner)
+                reduce(slf.as_any(), &*slf.get().env()?)
             }
 
             $($methods)*
@@ -168,42 +201,41 @@ macro_rules! env_class {
     ($(#[$doc:meta])* $py:ident, $name:literal, $env:ty, { $($extra:tt)* }) => {
         native_class!($(#[$doc])* $py, $name, $env, {
             /// Every link's (theta, x, y) (rad, m), shape (N, 3), index 0 the tail tip.
-            fn link_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-                poses_array(py, &self.inner.link_poses().py()?)
+            fn link_poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                poses_array(py, &self.env()?.link_poses().py()?)
             }
 
             /// One decision, the GIL released: `(obs, reward, terminated, truncated,
             /// info_values, failure_message)`.
             fn step<'py>(
-                &mut self,
+                &self,
                 py: Python<'py>,
                 action: PyReadonlyArray1<'_, f32>,
             ) -> PyResult<StepResult<'py>> {
                 // A copy: the caller's array may change while the GIL is released.
                 let a = action.as_slice()?.to_vec();
-                let mut obs = vec![0f32; self.inner.obs_dim()];
-                let inner = &mut self.inner;
+                let mut env = self.env()?;
+                let mut obs = vec![0f32; env.obs_dim()];
+                let inner = &mut *env;
                 let out = crate::interrupt::detach(py, || inner.step(&a, &mut obs))?;
-                let msg = self.inner.failure_message().map(str::to_string);
+                let msg = env.failure_message().map(str::to_string);
                 Ok((
                     PyArray1::from_vec(py, obs),
                     out.reward,
                     out.terminated,
                     out.truncated,
-                    PyArray1::from_slice(py, self.inner.info()),
+                    PyArray1::from_slice(py, env.info()),
                     msg,
                 ))
             }
 
             /// An independent copy, state and random generator included.
-            fn __copy__(&self) -> Self {
-                Self {
-                    inner: self.inner.clone(),
-                }
+            fn __copy__(&self) -> PyResult<Self> {
+                Ok(Self::wrap(self.env()?.clone()))
             }
 
             /// As `__copy__` (the environment holds no Python objects).
-            fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+            fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
                 self.__copy__()
             }
 
@@ -238,45 +270,43 @@ env_class!(
         /// Builds the environment; raises ValueError naming the bad field.
         #[new]
         fn new(config_json: &str) -> PyResult<Self> {
-            Ok(PySwimEnv {
-                inner: SwimEnv::new(SwimConfig::from_json(config_json).py()?).py()?,
-            })
+            Ok(PySwimEnv::wrap(SwimEnv::new(SwimConfig::from_json(config_json).py()?).py()?))
         }
 
         /// Number of links N.
         #[getter]
-        fn n_links(&self) -> usize {
-            self.inner.swimmer().n_links()
+        fn n_links(&self) -> PyResult<usize> {
+            Ok(self.env()?.swimmer().n_links())
         }
 
         /// Link lengths (m), index 0 the tail tip.
         #[getter]
-        fn link_lengths(&self) -> Vec<f64> {
-            self.inner.swimmer().links().length.clone()
+        fn link_lengths(&self) -> PyResult<Vec<f64>> {
+            Ok(self.env()?.swimmer().links().length.clone())
         }
 
         /// Decisions taken in the current episode.
         #[getter]
-        fn elapsed_steps(&self) -> u64 {
-            self.inner.elapsed_steps()
+        fn elapsed_steps(&self) -> PyResult<u64> {
+            Ok(self.env()?.elapsed_steps())
         }
 
         /// Simulated time of the episode (s).
         #[getter]
-        fn time(&self) -> f64 {
-            self.inner.time()
+        fn time(&self) -> PyResult<f64> {
+            Ok(self.env()?.time())
         }
 
         /// The torque-driven state (see `Swimmer.state_dim`).
-        fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-            PyArray1::from_slice(py, self.inner.state())
+        fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+            Ok(PyArray1::from_slice(py, self.env()?.state()))
         }
 
         /// Starts an episode (`seed=None` continues the random stream); returns
         /// `(obs, info_values)`.
         #[pyo3(signature = (seed=None))]
-        fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
-            start(py, &mut self.inner, |e, obs| e.reset(seed, obs))
+        fn reset<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<ObsInfo<'py>> {
+            start(py, &mut *self.env()?, |e, obs| e.reset(seed, obs))
         }
     }
 );
@@ -360,20 +390,20 @@ macro_rules! batch_class {
             ) -> PyResult<Self> {
                 let build: fn(&str, &str) -> PyResult<$env> = $build;
                 Ok($py {
-                    inner: new_batch(build(config_json, task)?, num_envs, threads, autoreset)?,
+                    inner: Mutex::new(new_batch(build(config_json, task)?, num_envs, threads, autoreset)?),
                 })
             }
 
             /// Number of environments M.
             #[getter]
-            fn num_envs(&self) -> usize {
-                self.inner.num_envs()
+            fn num_envs(&self) -> PyResult<usize> {
+                Ok(self.env()?.num_envs())
             }
 
             /// Info values per environment (columns of the info buffers).
             #[getter]
-            fn n_info(&self) -> usize {
-                self.inner.n_info()
+            fn n_info(&self) -> PyResult<usize> {
+                Ok(self.env()?.n_info())
             }
 
             /// Resets every environment (`seeds`: one uint64 per env, or None to
@@ -382,40 +412,42 @@ macro_rules! batch_class {
             /// final_mask)`; releases the GIL.
             #[pyo3(signature = (buffers, seeds=None))]
             fn reset(
-                &mut self,
+                &self,
                 py: Python<'_>,
                 buffers: Buffers<'_>,
                 seeds: Option<PyReadonlyArray1<'_, u64>>,
             ) -> PyResult<()> {
                 let seeds = seeds.as_ref().map(|s| s.as_slice()).transpose()?;
-                let inner = &mut self.inner;
+                let mut env = self.env()?;
+                let inner = &mut *env;
                 with_buffers!(buffers, b, crate::interrupt::detach(py, || inner.reset(seeds, &mut b)))
             }
 
             /// Steps every environment with `actions` (M, action_dim) float32,
             /// with autoreset, writing into the buffers; releases the GIL.
             fn step(
-                &mut self,
+                &self,
                 py: Python<'_>,
                 actions: PyReadonlyArray2<'_, f32>,
                 buffers: Buffers<'_>,
             ) -> PyResult<()> {
                 let a = actions.as_slice()?;
-                let inner = &mut self.inner;
+                let mut env = self.env()?;
+                let inner = &mut *env;
                 with_buffers!(buffers, b, crate::interrupt::detach(py, || inner.step(a, &mut b)))
             }
 
             /// Worker threads (1: the calling thread).
             #[getter]
-            fn threads(&self) -> usize {
-                self.inner.threads()
+            fn threads(&self) -> PyResult<usize> {
+                Ok(self.env()?.threads())
             }
 
             /// Fewest environments a parallel task steps: a batch of at most this many
             /// steps in the calling thread whatever `threads` says.
             #[getter]
-            fn min_chunk(&self) -> usize {
-                self.inner.min_chunk()
+            fn min_chunk(&self) -> PyResult<usize> {
+                Ok(self.env()?.min_chunk())
             }
 
             $($extra)*
@@ -446,7 +478,7 @@ batch_class!(
             py: Python<'py>,
             i: usize,
         ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-            poses_array(py, &batch_env(&self.inner, i)?.link_poses().py()?)
+            poses_array(py, &batch_env(&self.env()?, i)?.link_poses().py()?)
         }
     }
 );
@@ -464,22 +496,22 @@ batch_class!(
         /// Total chain length L (m), shared by every environment.
         #[getter]
         fn body_length(&self) -> PyResult<f64> {
-            Ok(batch_env(&self.inner, 0)?.body_length())
+            Ok(batch_env(&self.env()?, 0)?.body_length())
         }
 
         /// The current episode's waypoints (m) of environment `i`, the start first.
         fn waypoints(&self, i: usize) -> PyResult<Vec<[f64; 2]>> {
-            Ok(batch_env(&self.inner, i)?.waypoints())
+            Ok(batch_env(&self.env()?, i)?.waypoints())
         }
 
         /// Link poses (N, 3) (theta rad, x m, y m) of environment `i`, the tail tip first.
         fn link_poses<'py>(
-            &mut self,
+            &self,
             py: Python<'py>,
             i: usize,
         ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let env = self
-                .inner
+            let mut batch = self.env()?;
+            let env = batch
                 .env_mut(i)
                 .ok_or_else(|| PyIndexError::new_err(format!("env index {i} out of range")))?;
             poses_array(py, &env.link_poses().py()?)
@@ -498,46 +530,44 @@ env_class!(
         #[new]
         #[pyo3(signature = (config_json, task="path_following"))]
         fn new(config_json: &str, task: &str) -> PyResult<Self> {
-            Ok(PyPathEnv {
-                inner: PathEnv::new(parse_path(config_json, task)?).py()?,
-            })
+            Ok(PyPathEnv::wrap(PathEnv::new(parse_path(config_json, task)?).py()?))
         }
 
         /// The task: "path_following" or "vessel_navigation".
         #[getter]
-        fn task(&self) -> &'static str {
-            self.inner.config().task().name()
+        fn task(&self) -> PyResult<&'static str> {
+            Ok(self.env()?.config().task().name())
         }
 
         /// The full config in use, as JSON text.
-        fn config_json(&self) -> String {
-            serde_json::to_string(self.inner.config()).expect("config serializes")
+        fn config_json(&self) -> PyResult<String> {
+            Ok(serde_json::to_string(self.env()?.config()).expect("config serializes"))
         }
 
         /// Total chain length L (m).
         #[getter]
-        fn body_length(&self) -> f64 {
-            self.inner.body_length()
+        fn body_length(&self) -> PyResult<f64> {
+            Ok(self.env()?.body_length())
         }
 
         /// Largest centre-line flow speed over a beat (m/s); 0 without a vessel.
         #[getter]
-        fn peak_flow_speed(&self) -> f64 {
-            self.inner.peak_flow_speed()
+        fn peak_flow_speed(&self) -> PyResult<f64> {
+            Ok(self.env()?.peak_flow_speed())
         }
 
         /// The vessel as (axis_point, axis_direction, radius), or None.
-        fn vessel(&self) -> Option<([f64; 2], [f64; 2], f64)> {
-            self.inner.vessel().map(|v| {
+        fn vessel(&self) -> PyResult<Option<([f64; 2], [f64; 2], f64)>> {
+            Ok(self.env()?.vessel().map(|v| {
                 let e = v.direction();
                 let a = v.axis_point();
                 ([a.x, a.y], [e.x, e.y], v.radius())
-            })
+            }))
         }
 
         /// The current episode's waypoints (m), the start first.
-        fn waypoints(&self) -> Vec<[f64; 2]> {
-            self.inner.waypoints()
+        fn waypoints(&self) -> PyResult<Vec<[f64; 2]>> {
+            Ok(self.env()?.waypoints())
         }
 
         /// Starts an episode (`seed=None` continues the random stream), on
@@ -545,12 +575,12 @@ env_class!(
         /// returns `(obs, info_values)`.
         #[pyo3(signature = (seed=None, waypoints=None))]
         fn reset<'py>(
-            &mut self,
+            &self,
             py: Python<'py>,
             seed: Option<u64>,
             waypoints: Option<Vec<[f64; 2]>>,
         ) -> PyResult<ObsInfo<'py>> {
-            start(py, &mut self.inner, |e, obs| e.reset_with(seed, waypoints, obs))
+            start(py, &mut *self.env()?, |e, obs| e.reset_with(seed, waypoints, obs))
         }
     }
 );

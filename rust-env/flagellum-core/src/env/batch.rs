@@ -460,8 +460,8 @@ impl<E: BatchTask + Snapshot> BatchEnv<E> {
 
     /// The batch state of `bytes`, checked, and its thread count.
     fn checked(bytes: &[u8]) -> Result<(BatchState<E>, usize)> {
-        let body = snapshot::decode_value(&Self::kind(), bytes)?;
-        let st: BatchState<E> = snapshot::from_value(&body)?;
+        let got = snapshot::decode_value(&Self::kind(), bytes)?;
+        let st: BatchState<E> = snapshot::read_decoded(&got)?;
         if st.slots.is_empty() || st.slots.len() > MAX_ENVS || st.threads == 0 || st.threads > 1024
         {
             return Err(Error::input(
@@ -479,7 +479,7 @@ impl<E: BatchTask + Snapshot> BatchEnv<E> {
             .reference()
             .map_err(snapshot::invalid_config_in_state)?;
         let n_info = fresh.n_info();
-        let want = snapshot::to_value(&Slot {
+        let want = snapshot::to_value_with_tables(&Slot {
             env: fresh,
             pending_reset: false,
             reward: 0.0,
@@ -489,7 +489,9 @@ impl<E: BatchTask + Snapshot> BatchEnv<E> {
             final_info: vec![0.0; n_info],
             error: None,
         })?;
-        let slots = match &body {
+        snapshot::check_tables(&got.tables, &want.tables)?;
+        let want = want.body;
+        let slots = match &got.body {
             ciborium::Value::Map(m) => m
                 .iter()
                 .find(|(k, _)| k.as_text() == Some("slots"))

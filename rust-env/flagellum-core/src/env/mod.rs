@@ -20,7 +20,7 @@ mod info;
 mod nav_config;
 mod obs_table;
 mod path;
-mod snapshot;
+pub(crate) mod snapshot;
 mod swim;
 mod task;
 mod task_id;

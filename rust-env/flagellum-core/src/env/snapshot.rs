@@ -9,9 +9,16 @@
 //! numbers the original would have produced. Nothing is re-created from a
 //! seed.
 //!
-//! The format is CBOR (RFC 8949, [`ciborium`]): a header map (magic, format
-//! version, kind, a 64-bit FNV-1a checksum of the body) and the body, the
-//! environment's own CBOR, as a byte string. Binary, so every `f64` (NaN and
+//! The format (3) is CBOR (RFC 8949, [`ciborium`]): a header map (magic,
+//! format version, kind, a 64-bit FNV-1a checksum of the tables and the
+//! body), the shared tables (a CBOR list as a byte string) and the body, the
+//! environment's own CBOR, as a byte string. A shared table is a large
+//! immutable `Arc` many environments hold (a vessel's flow table, a gait's
+//! fitted table; fields marked [`shared`]): it is stored once and the body
+//! holds its index, and loading builds it once and hands every reference the
+//! same `Arc`, so a batch of N environments saves one table, not 2N, and a
+//! restored batch shares it as a freshly built one does. Format 2 (one copy per
+//! reference) is refused naming both formats. Binary, so every `f64` (NaN and
 //! infinities included) keeps its bits, and self-describing, which the
 //! configs' tagged and untagged enums need. A snapshot is meant to be read by
 //! the build that wrote it; another build refuses it with a decoding error
@@ -23,8 +30,9 @@
 //! from anywhere, and bytes that decode must still never make an environment
 //! panic or carry a NaN on. Loading therefore checks, before anything is
 //! replaced: the header, the checksum (accidental corruption: a flipped bit
-//! is refused), that no byte trails the snapshot, and then the body as
-//! data: its config goes through the normal config checks (by building a
+//! is refused), that no byte trails the snapshot, that every table index
+//! exists, and then the tables and the body as data (each table against the
+//! fresh environment's, `tables[i]` naming it): its config goes through the normal config checks (by building a
 //! fresh environment of that config, reset), and the body must have that
 //! environment's shape ([`check_shape`]): the same fields and enum variants,
 //! the same array lengths (but the episode's waypoints), the same integers
@@ -35,6 +43,11 @@
 //! waypoint list that is a valid path. The checksum is not a signature: it
 //! catches corruption, the checks catch the rest.
 
+use std::any::Any;
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::sync::Arc;
+
 use ciborium::Value;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -43,14 +56,236 @@ use crate::error::{Error, Result};
 
 /// First field of every snapshot.
 const MAGIC: &str = "flagellum-state";
-/// Layout of the header; raised when it changes (2: checksum, body as bytes).
-const FORMAT_VERSION: u32 = 2;
+/// Layout of the header; raised when it changes (2: checksum, body as bytes;
+/// 3: shared tables stored once, the body referring to them by index).
+const FORMAT_VERSION: u32 = 3;
+
+/// FNV-1a's offset basis.
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// 64-bit FNV-1a of `bytes`: any one flipped bit changes it.
 pub fn checksum(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    fnv_extend(FNV_OFFSET, bytes)
+}
+
+/// FNV-1a of `h`'s input followed by `bytes`.
+fn fnv_extend(h: u64, bytes: &[u8]) -> u64 {
+    bytes
+        .iter()
+        .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// The checksum of a format-3 snapshot: FNV-1a of the tables' bytes followed
+/// by the body's.
+fn sealed_checksum(tables: &[u8], body: &[u8]) -> u64 {
+    fnv_extend(fnv_extend(FNV_OFFSET, tables), body)
+}
+
+/// The shared tables of the snapshot being written or read on this thread
+/// (serde passes no context to a field's serializer, so [`shared`] finds the
+/// table list here; [`with_tables_written`] and [`with_tables_read`] set it
+/// for one call).
+enum Tables {
+    /// Writing: each distinct table's tree, found by its allocation (one
+    /// `Arc` shared by a whole batch is serialized once) and then by its
+    /// content (equal tables in distinct allocations are stored once too).
+    Writing {
+        by_ptr: HashMap<usize, u64>,
+        by_bytes: HashMap<Vec<u8>, u64>,
+        trees: Vec<Value>,
+    },
+    /// Reading: the trees, and each table once built (every reference to it
+    /// gets a clone of one `Arc`).
+    Reading {
+        trees: Vec<Value>,
+        built: Vec<Option<Arc<dyn Any + Send + Sync>>>,
+    },
+}
+
+thread_local! {
+    static TABLES: RefCell<Option<Tables>> = const { RefCell::new(None) };
+}
+
+/// Clears this thread's table context when dropped (also on a panic).
+struct TablesScope(Option<Tables>);
+
+impl TablesScope {
+    fn enter(t: Tables) -> TablesScope {
+        TablesScope(TABLES.with(|c| c.replace(Some(t))))
+    }
+    /// Ends the scope early, returning the context it set.
+    fn take(mut self) -> Option<Tables> {
+        let cur = TABLES.with(|c| c.replace(self.0.take()));
+        std::mem::forget(self);
+        cur
+    }
+}
+
+impl Drop for TablesScope {
+    fn drop(&mut self) {
+        TABLES.with(|c| c.replace(self.0.take()));
+    }
+}
+
+/// `f` with shared tables collected: its result and the tables' trees.
+pub(crate) fn with_tables_written<R>(f: impl FnOnce() -> R) -> (R, Vec<Value>) {
+    let scope = TablesScope::enter(Tables::Writing {
+        by_ptr: HashMap::new(),
+        by_bytes: HashMap::new(),
+        trees: Vec::new(),
+    });
+    let out = f();
+    match scope.take() {
+        Some(Tables::Writing { trees, .. }) => (out, trees),
+        _ => (out, Vec::new()),
+    }
+}
+
+/// `f` with table references resolved against `trees`.
+pub(crate) fn with_tables_read<R>(trees: Vec<Value>, f: impl FnOnce() -> R) -> R {
+    let built = vec![None; trees.len()];
+    let scope = TablesScope::enter(Tables::Reading { trees, built });
+    let out = f();
+    drop(scope);
+    out
+}
+
+/// `serde(with = ...)` for an `Arc` of a large immutable table that many
+/// environments share (a vessel's flow table, a gait's fitted table): inside
+/// a snapshot the table is stored once in the snapshot's table list and the
+/// field holds its index; on loading every reference to one index gets the
+/// same `Arc`, so a restored batch shares its tables as a freshly built one
+/// does. Outside a snapshot (config keys, other formats) the table is
+/// serialized in place.
+pub(crate) mod shared {
+    use super::{Any, Arc, TABLES, Tables, Value};
+    use serde::de::{DeserializeOwned, Error as _};
+    use serde::ser::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// The field as its table index (in a snapshot) or in place.
+    pub fn serialize<T: Serialize, S: Serializer>(
+        table: &Arc<T>,
+        s: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        let writing = TABLES.with(|c| matches!(*c.borrow(), Some(Tables::Writing { .. })));
+        if !writing {
+            return table.as_ref().serialize(s);
+        }
+        let ptr = Arc::as_ptr(table) as *const () as usize;
+        let known = TABLES.with(|c| match &*c.borrow() {
+            Some(Tables::Writing { by_ptr, .. }) => by_ptr.get(&ptr).copied(),
+            _ => None,
+        });
+        let index = match known {
+            Some(i) => i,
+            None => {
+                let tree = Value::serialized(table.as_ref()).map_err(S::Error::custom)?;
+                let mut bytes = Vec::new();
+                ciborium::into_writer(&tree, &mut bytes).map_err(S::Error::custom)?;
+                TABLES.with(|c| match &mut *c.borrow_mut() {
+                    Some(Tables::Writing {
+                        by_ptr,
+                        by_bytes,
+                        trees,
+                    }) => {
+                        let next = trees.len() as u64;
+                        let i = *by_bytes.entry(bytes).or_insert(next);
+                        if i == next {
+                            trees.push(tree);
+                        }
+                        by_ptr.insert(ptr, i);
+                        i
+                    }
+                    _ => unreachable!("the writing context is set"),
+                })
+            }
+        };
+        s.serialize_u64(index)
+    }
+
+    /// The field from its table index (in a snapshot) or in place.
+    pub fn deserialize<'de, T, D>(d: D) -> std::result::Result<Arc<T>, D::Error>
+    where
+        T: DeserializeOwned + Send + Sync + 'static,
+        D: Deserializer<'de>,
+    {
+        let reading = TABLES.with(|c| matches!(*c.borrow(), Some(Tables::Reading { .. })));
+        if !reading {
+            return T::deserialize(d).map(Arc::new);
+        }
+        let i = u64::deserialize(d)?;
+        let found = TABLES.with(|c| match &*c.borrow() {
+            Some(Tables::Reading { trees, built }) => match usize::try_from(i) {
+                Ok(k) if k < trees.len() => Ok(built[k].clone()),
+                _ => Err(trees.len()),
+            },
+            _ => Err(0),
+        });
+        let built = found.map_err(|n| {
+            D::Error::custom(format!(
+                "shared table {i} does not exist (the snapshot holds {n})"
+            ))
+        })?;
+        let any = match built {
+            Some(a) => a,
+            None => {
+                let tree = TABLES.with(|c| match &*c.borrow() {
+                    Some(Tables::Reading { trees, .. }) => trees[i as usize].clone(),
+                    _ => Value::Null,
+                });
+                let table: T = tree.deserialized().map_err(|e| {
+                    D::Error::custom(format!("shared table {i} cannot be read: {e}"))
+                })?;
+                let a: Arc<dyn Any + Send + Sync> = Arc::new(table);
+                TABLES.with(|c| {
+                    if let Some(Tables::Reading { built, .. }) = &mut *c.borrow_mut() {
+                        built[i as usize] = Some(a.clone());
+                    }
+                });
+                a
+            }
+        };
+        any.downcast::<T>().map_err(|_| {
+            D::Error::custom(format!(
+                "shared table {i} is referred to as two different kinds of table"
+            ))
+        })
+    }
+
+    /// [`serialize`] for an optional table.
+    pub fn serialize_opt<T: Serialize, S: Serializer>(
+        table: &Option<Arc<T>>,
+        s: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        /// The table of `Some`, through [`serialize`].
+        struct Ref<'a, T>(&'a Arc<T>);
+        impl<T: Serialize> Serialize for Ref<'_, T> {
+            fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+                super::shared::serialize(self.0, s)
+            }
+        }
+        match table {
+            Some(t) => s.serialize_some(&Ref(t)),
+            None => s.serialize_none(),
+        }
+    }
+
+    /// [`deserialize`] for an optional table.
+    pub fn deserialize_opt<'de, T, D>(d: D) -> std::result::Result<Option<Arc<T>>, D::Error>
+    where
+        T: DeserializeOwned + Send + Sync + 'static,
+        D: Deserializer<'de>,
+    {
+        /// A table through [`deserialize`].
+        struct Ref<T>(Arc<T>);
+        impl<'de, T: DeserializeOwned + Send + Sync + 'static> Deserialize<'de> for Ref<T> {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+                super::shared::deserialize(d).map(Ref)
+            }
+        }
+        Ok(Option::<Ref<T>>::deserialize(d)?.map(|r| r.0))
+    }
 }
 
 fn bad(what: impl Into<String>) -> Error {
@@ -81,22 +316,37 @@ fn read_exact_value(bytes: &[u8], what: &str) -> Result<Value> {
     Ok(v)
 }
 
-/// `value` as a snapshot of kind `kind`.
+/// `value` as a snapshot of kind `kind`: its shared tables ([`shared`])
+/// stored once, before the body.
 pub(crate) fn encode<T: Serialize>(kind: &str, value: &T) -> Result<Vec<u8>> {
-    let body = to_cbor(value)?;
+    let (body, tables) = with_tables_written(|| to_cbor(value));
+    let body = body?;
+    let tables = to_cbor(&Value::Array(tables))?;
     let header = Value::Map(vec![
         (Value::from("magic"), Value::from(MAGIC)),
         (Value::from("version"), Value::from(FORMAT_VERSION)),
         (Value::from("kind"), Value::from(kind)),
-        (Value::from("checksum"), Value::from(checksum(&body))),
+        (
+            Value::from("checksum"),
+            Value::from(sealed_checksum(&tables, &body)),
+        ),
+        (Value::from("tables"), Value::Bytes(tables)),
         (Value::from("body"), Value::Bytes(body)),
     ]);
     to_cbor(&header)
 }
 
-/// The body of a snapshot of kind `kind` as a CBOR tree, header and
-/// checksum checked; names what is wrong otherwise.
-pub(crate) fn decode_value(kind: &str, bytes: &[u8]) -> Result<Value> {
+/// A snapshot's contents: the body and the shared tables it refers to.
+pub(crate) struct Decoded {
+    /// The environment's tree, tables as indices.
+    pub body: Value,
+    /// The shared tables' trees.
+    pub tables: Vec<Value>,
+}
+
+/// The body and tables of a snapshot of kind `kind` as CBOR trees, header
+/// and checksum checked; names what is wrong otherwise.
+pub(crate) fn decode_value(kind: &str, bytes: &[u8]) -> Result<Decoded> {
     let header = read_exact_value(bytes, "header")?;
     let Value::Map(fields) = header else {
         return Err(bad("is not a flagellum environment snapshot (no header)"));
@@ -116,7 +366,8 @@ pub(crate) fn decode_value(kind: &str, bytes: &[u8]) -> Result<Value> {
     if version != Some(FORMAT_VERSION.into()) {
         let shown = version.map_or("none".to_string(), |v| i128::from(v).to_string());
         return Err(bad(format!(
-            "has snapshot format {shown}, this build reads format {FORMAT_VERSION}"
+            "has snapshot format {shown}, this build reads format {FORMAT_VERSION} only \
+             (format 2, before shared tables, is not read: load it with the build that wrote it)"
         )));
     }
     let got_kind = field("kind").and_then(Value::as_text).unwrap_or("?");
@@ -124,16 +375,55 @@ pub(crate) fn decode_value(kind: &str, bytes: &[u8]) -> Result<Value> {
         let shown: String = got_kind.chars().take(60).collect();
         return Err(bad(format!("is a snapshot of a {shown}, not of a {kind}")));
     }
-    let (Some(sum), Some(body)) = (
+    let (Some(sum), Some(tables), Some(body)) = (
         field("checksum").and_then(Value::as_integer),
+        field("tables").and_then(Value::as_bytes),
         field("body").and_then(Value::as_bytes),
     ) else {
-        return Err(bad("has no checksum or no body"));
+        return Err(bad("has no checksum, no tables or no body"));
     };
-    if u64::try_from(sum).ok() != Some(checksum(body)) || fields.len() != 5 {
+    if u64::try_from(sum).ok() != Some(sealed_checksum(tables, body)) || fields.len() != 6 {
         return Err(bad("is corrupt: its checksum does not match its contents"));
     }
-    read_exact_value(body, "body")
+    let Value::Array(tables) = read_exact_value(tables, "tables")? else {
+        return Err(bad("has tables that are not a list"));
+    };
+    Ok(Decoded {
+        body: read_exact_value(body, "body")?,
+        tables,
+    })
+}
+
+/// The snapshot `d` as `T`, table references resolved (each table built
+/// once and shared); names the failing field.
+pub(crate) fn read_decoded<T: DeserializeOwned>(d: &Decoded) -> Result<T> {
+    with_tables_read(d.tables.clone(), || from_value(&d.body))
+}
+
+/// `value` as it is written in a snapshot: its tree (tables as indices)
+/// and the tables' trees.
+pub(crate) fn to_value_with_tables<T: Serialize + ?Sized>(value: &T) -> Result<Decoded> {
+    let (body, tables) = with_tables_written(|| to_value(value));
+    Ok(Decoded {
+        body: body?,
+        tables,
+    })
+}
+
+/// Checks a loaded snapshot's tables against those of the fresh
+/// environment `want` ([`check_shape`] on each, `tables[i]` naming it).
+pub(crate) fn check_tables(got: &[Value], want: &[Value]) -> Result<()> {
+    if got.len() != want.len() {
+        return Err(bad(format!(
+            "holds {} shared tables, this config has {}",
+            got.len(),
+            want.len()
+        )));
+    }
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        check_shape(&format!("tables[{i}]"), "", g, w)?;
+    }
+    Ok(())
 }
 
 /// The body tree as `T`; names the failing field.
@@ -359,10 +649,12 @@ pub trait Snapshot: Serialize + DeserializeOwned + Sized {
     /// untrusted input (module docs); `InvalidInput` on `state` (or the
     /// config's field) naming what is wrong.
     fn load_state(bytes: &[u8]) -> Result<Self> {
-        let body = decode_value(Self::KIND, bytes)?;
-        let env: Self = from_value(&body)?;
+        let got = decode_value(Self::KIND, bytes)?;
+        let env: Self = read_decoded(&got)?;
         let fresh = env.reference().map_err(invalid_config_in_state)?;
-        check_shape("", "", &body, &to_value(&fresh)?)?;
+        let want = to_value_with_tables(&fresh)?;
+        check_tables(&got.tables, &want.tables)?;
+        check_shape("", "", &got.body, &want.body)?;
         Ok(env)
     }
 

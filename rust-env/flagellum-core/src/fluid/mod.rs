@@ -402,8 +402,9 @@ pub enum Flow {
     },
     /// Simple shear v = (rate * y, 0).
     Shear(f64),
-    /// A straight vessel with a wall.
-    Vessel(Arc<Vessel>),
+    /// A straight vessel with a wall (its flow table stored once per
+    /// snapshot, shared by every environment of a batch).
+    Vessel(#[serde(with = "crate::env::snapshot::shared")] Arc<Vessel>),
     /// Any other field (a Rust caller's own; an environment snapshot
     /// refuses it, as a trait object has no serialized form).
     #[serde(skip)]

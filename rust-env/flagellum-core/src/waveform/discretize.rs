@@ -59,6 +59,10 @@ pub struct WaveformReference {
     /// sine and cosine of k x_j (so an evaluation needs one `sin_cos`).
     knots: Vec<Knot>,
     /// The fitting method tabulated over one beat ([`WaveformReference::tabulated`]).
+    #[serde(
+        serialize_with = "crate::env::snapshot::shared::serialize_opt",
+        deserialize_with = "crate::env::snapshot::shared::deserialize_opt"
+    )]
     table: Option<Arc<FitTable>>,
     /// The table's Fourier coefficients at the current alpha_w.
     coef: Vec<f64>,

@@ -145,6 +145,11 @@ pub struct PathEnv {
     cfg: PathFollowingConfig,
     rng: Xoshiro256PlusPlus,
     drive: Drive,
+    /// The vessel (the swimmer's flow field's own `Arc`), stored once per snapshot.
+    #[serde(
+        serialize_with = "super::snapshot::shared::serialize_opt",
+        deserialize_with = "super::snapshot::shared::deserialize_opt"
+    )]
     vessel: Option<Arc<Vessel>>,
     /// Period of the flow's beat (s), vessel task with a pulsatile flow.
     cardiac_period: Option<f64>,
@@ -318,6 +323,13 @@ impl PathEnv {
     /// The vessel (VesselNavigation), with its scaled flow.
     pub fn vessel(&self) -> Option<&Vessel> {
         self.vessel.as_deref()
+    }
+
+    /// The vessel's shared handle: one allocation for the env and its
+    /// swimmer's flow field, and for every env of a batch (also after loading
+    /// a snapshot, which stores the vessel's flow table once).
+    pub fn vessel_handle(&self) -> Option<&Arc<Vessel>> {
+        self.vessel.as_ref()
     }
 
     /// Largest |centre-line speed| of the (scaled) flow over a beat (m/s),
