@@ -1,0 +1,322 @@
+"""``planner``: a sampling-based model-predictive controller, the bound of an action mode.
+
+Not a deployable policy: at every decision it reads the real robot's whole state
+(``get_state``), rolls ``samples`` copies of the env forward over ``horizon`` decisions
+for each of ``iterations`` rounds of the cross-entropy method (CEM), and applies the
+first action of the best action sequence found. Any success it records is a real episode
+of the real env in that action mode, so its success count is a constructive lower bound on
+what any policy of the mode can solve on those paths (its failures prove nothing).
+
+* **Method**: CEM over the flat sequence of ``horizon`` actions of the mode (Gaussian
+  samples clipped to the action box, the ``elites`` best refit mean and spread, spread
+  floored at ``sigma_min``). Deterministic physics makes every rollout's return exact, so
+  the best sequence ever evaluated at this decision is kept (elitism) and its first action
+  is applied. Receding horizon with a warm start: the next decision's mean is the best
+  sequence shifted by one decision, the tail filled with the action one beat earlier (the
+  gait is periodic over ``cycle`` decisions); the spread restarts at ``sigma``.
+* **Objective**: the env's own reward summed over the horizon (progress along the current
+  segment, cross-track cost, waypoint bonuses, the corridor penalty; nothing after the
+  rollout ends), plus a terminal term: ``-terminal_weight * max(0, |e_end| - corridor) / L``
+  with ``e_end = e + sign(psi) R (1 - cos psi)``, the cross-track error (m) at which a
+  robot turning on a circle of radius R = ``turn_radius`` from the horizon's last state
+  (cross-track e, beat-averaged heading error psi) would be aligned with its segment: a
+  state that must leave the corridor to straighten out is charged for it before the
+  horizon reaches the exit. ``terminal_weight = 0`` gives the pure reward objective.
+* **Copies**: ``samples`` single native envs (``_core.PathEnv.from_state``), each
+  restored from the real env's state bytes (``set_state``) before each rollout; the real
+  env is never stepped by planning (tested).
+
+:func:`run_planner` steps the real episodes itself (one single env per path seed, the
+suite's time limit) and returns the same :class:`~.metrics.EpisodeMetrics` as
+:func:`~.runner.run_policy`; :func:`planner_spec` gives the budget and parameters to store
+with the results. :class:`PlannerPolicy` has SB3's ``predict`` for callers that bind it to
+the real envs (it cannot act from observations alone).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ..envs.path import INFO_KEYS
+from .metrics import EpisodeMetrics, EpisodeRecorder
+from .runner import _KEYS
+from .suites import Suite
+
+_I = {k: i for i, k in enumerate(INFO_KEYS)}
+#: Observation indices (``_core.obs_table("path")``): cross-track (L), sin/cos heading error.
+_OBS_E, _OBS_SIN, _OBS_COS = 0, 2, 3
+
+
+@dataclass(frozen=True)
+class PlannerBudget:
+    """The planner's compute per decision and its CEM parameters.
+
+    ``samples`` x ``horizon`` x ``iterations`` env decisions are simulated per real
+    decision. ``turn_radius`` (m) and ``terminal_weight`` set the terminal term (module
+    docstring); ``cycle`` is the gait period in decisions (the warm start's tail)."""
+
+    samples: int = 24
+    horizon: int = 32
+    iterations: int = 2
+    elites: int = 5
+    sigma: float = 0.5
+    sigma_min: float = 0.05
+    turn_radius: float = 0.92
+    terminal_weight: float = 10.0
+    cycle: int = 4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        def bad(name: str, need: str, got: Any) -> ValueError:
+            return ValueError(f"invalid planner budget `{name}`: {need}, got {got!r}")
+
+        ints = {"samples": 2, "horizon": 1, "iterations": 1, "elites": 1, "cycle": 1, "seed": 0}
+        for name, lo in ints.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise bad(name, f"must be an int >= {lo}", v)
+        if self.elites > self.samples:
+            raise bad("elites", f"must be <= samples ({self.samples})", self.elites)
+        for name in ("sigma", "sigma_min", "turn_radius", "terminal_weight"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise bad(name, "must be a finite number", v)
+        if self.sigma <= 0 or self.sigma_min < 0 or self.sigma_min > self.sigma:
+            raise bad("sigma", "need 0 <= sigma_min <= sigma and sigma > 0", self.sigma)
+        if self.turn_radius <= 0 or self.terminal_weight < 0:
+            raise bad(
+                "turn_radius", "need turn_radius > 0 and terminal_weight >= 0", self.turn_radius
+            )
+
+    @property
+    def env_decisions(self) -> int:
+        """Simulated env decisions per real decision (samples x horizon x iterations)."""
+        return self.samples * self.horizon * self.iterations
+
+
+def cem_maximize(
+    objective: Callable[[np.ndarray], np.ndarray],
+    mean: np.ndarray,
+    budget: PlannerBudget,
+    rng: np.random.Generator,
+    low: float = -1.0,
+    high: float = 1.0,
+    candidates: np.ndarray | None = None,
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """CEM on ``objective`` (a batch of points, shape (samples, *mean.shape), to their
+    values) from ``mean``: returns the best point evaluated, its value and the final mean.
+    ``candidates`` (rows like ``mean``) are evaluated among the first round's samples."""
+    mean = np.clip(np.asarray(mean, dtype=np.float64), low, high)
+    sigma = np.full_like(mean, budget.sigma)
+    best_x, best_v = mean.copy(), -np.inf
+    for it in range(budget.iterations):
+        x = mean + sigma * rng.standard_normal((budget.samples, *mean.shape))
+        x[0] = mean  # the current mean (the warm start in the first round)
+        if it == 0 and candidates is not None:
+            c = np.asarray(candidates, dtype=np.float64)[: budget.samples - 1]
+            x[1 : 1 + len(c)] = c
+        x = np.clip(x, low, high)
+        v = np.asarray(objective(x), dtype=np.float64)
+        v = np.where(np.isfinite(v), v, -np.inf)
+        order = np.argsort(-v, kind="stable")
+        if v[order[0]] > best_v:
+            best_v, best_x = float(v[order[0]]), x[order[0]].copy()
+        elite = x[order[: budget.elites]]
+        mean = elite.mean(axis=0)
+        sigma = np.maximum(elite.std(axis=0), budget.sigma_min)
+    return best_x, best_v, mean
+
+
+class Planner:
+    """CEM-MPC for one robot of a path task: :meth:`act` plans from the real env's state
+    (a ``_core.PathEnv``, or any env whose ``unwrapped._env`` is one) and returns the
+    action to apply; :meth:`reset` forgets the warm start (a new episode)."""
+
+    def __init__(self, env: Any, budget: PlannerBudget | None = None) -> None:
+        self.budget = budget if budget is not None else PlannerBudget()
+        native = _native(env)
+        cfg = _task_config(env)
+        self.action_dim = int(native.action_dim)
+        self.body_length = float(native.body_length)
+        self.corridor = float(cfg["corridor"])
+        state = native.get_state()
+        self.copies = [_core.PathEnv.from_state(state) for _ in range(self.budget.samples)]
+        self.rng = np.random.default_rng(self.budget.seed)
+        self.plan: np.ndarray | None = None
+        self.stats = {"decisions": 0, "env_decisions": 0, "seconds": 0.0}
+
+    def reset(self) -> None:
+        """Forgets the previous plan (call at an episode start)."""
+        self.plan = None
+
+    def _terminal(self, obs: np.ndarray) -> float:
+        e = float(obs[_OBS_E]) * self.body_length
+        psi = float(np.arctan2(obs[_OBS_SIN], obs[_OBS_COS]))
+        e_end = e + np.sign(psi) * self.budget.turn_radius * (1.0 - np.cos(psi))
+        excess = max(0.0, abs(e_end) - self.corridor)
+        return -self.budget.terminal_weight * excess / self.body_length
+
+    def rollout_returns(self, state: bytes, seqs: np.ndarray) -> np.ndarray:
+        """The objective of each action sequence (shape (n, horizon, action_dim), n <=
+        samples) from the native state bytes ``state``."""
+        out = np.empty(len(seqs))
+        acts = seqs.astype(np.float32)
+        for k, seq in enumerate(acts):
+            c = self.copies[k]
+            c.set_state(state)
+            total, obs, ended = 0.0, None, False
+            for a in seq:
+                obs, r, term, trunc, values, msg = c.step(a)
+                self.stats["env_decisions"] += 1
+                total += float(r)
+                if msg is not None or values[_I["failure"]] != 0:
+                    total = -np.inf
+                    ended = True
+                    break
+                if term or trunc:
+                    ended = True
+                    break
+            if not ended and obs is not None and self.budget.terminal_weight > 0:
+                total += self._terminal(obs)
+            out[k] = total
+        return out
+
+    def act(self, env: Any) -> np.ndarray:
+        """The action to apply now (float32, shape (action_dim,)); the real env is not
+        advanced (its state is only read)."""
+        t0 = time.perf_counter()
+        b = self.budget
+        state = _native(env).get_state()
+        if self.plan is None:
+            mean = np.zeros((b.horizon, self.action_dim))
+        else:
+            tail = self.plan[-b.cycle] if b.cycle <= b.horizon else self.plan[-1]
+            mean = np.concatenate([self.plan[1:], tail[None]], axis=0)
+        best, _, _ = cem_maximize(lambda x: self.rollout_returns(state, x), mean, b, self.rng)
+        self.plan = best
+        self.stats["decisions"] += 1
+        self.stats["seconds"] += time.perf_counter() - t0
+        return best[0].astype(np.float32)
+
+
+def _native(env: Any) -> Any:
+    if isinstance(env, _core.PathEnv):
+        return env
+    base = getattr(env, "unwrapped", env)
+    native = getattr(base, "_env", None)
+    if not isinstance(native, _core.PathEnv):
+        raise ValueError(
+            "invalid input `env`: the planner needs a path-task env (PathFollowing or "
+            f"VesselNavigation), got {type(env).__name__}"
+        )
+    return native
+
+
+def _task_config(env: Any) -> dict[str, Any]:
+    import json
+
+    return json.loads(_native(env).config_json())
+
+
+class PlannerPolicy:
+    """SB3's ``predict`` over real envs bound with :meth:`bind` (one :class:`Planner`
+    each): the observations are ignored, the planner reads each env's true state."""
+
+    def __init__(self, budget: PlannerBudget | None = None) -> None:
+        self.budget = budget if budget is not None else PlannerBudget()
+        self.envs: list[Any] = []
+        self.planners: list[Planner] = []
+
+    def bind(self, envs: Sequence[Any]) -> PlannerPolicy:
+        """Binds the real envs, in the order of the observation batch."""
+        self.envs = list(envs)
+        self.planners = [Planner(e, self.budget) for e in self.envs]
+        return self
+
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """One planned action per bound env (``episode_start`` resets its warm start)."""
+        n = len(np.atleast_2d(obs))
+        if n != len(self.envs):
+            raise ValueError(
+                f"invalid input `obs`: {n} observations for {len(self.envs)} bound envs"
+            )
+        out = []
+        for i, (env, p) in enumerate(zip(self.envs, self.planners, strict=True)):
+            if episode_start is not None and bool(np.asarray(episode_start)[i]):
+                p.reset()
+            out.append(p.act(env))
+        return np.stack(out), None
+
+
+def planner_spec(budget: PlannerBudget | None = None, mode: str = "waveform") -> dict[str, Any]:
+    """The planner's description to store with results: name, mode, budget fields and the
+    simulated env decisions per decision."""
+    b = budget if budget is not None else PlannerBudget()
+    return {
+        "name": "planner",
+        "mode": mode,
+        "method": "CEM-MPC (elitist, warm-started), env reward + terminal term",
+        **asdict(b),
+        "env_decisions_per_decision": b.env_decisions,
+    }
+
+
+def run_planner(
+    suite: Suite,
+    seeds: Sequence[int] | None = None,
+    budget: PlannerBudget | None = None,
+    mode: str = "waveform",
+    keep_track: bool = False,
+    on_episode: Callable[[EpisodeMetrics, dict[str, Any]], None] | None = None,
+) -> list[EpisodeMetrics]:
+    """One planned episode per seed (default the suite's evaluation seeds) in ``mode``,
+    on the suite's env and time limit. ``on_episode(metrics, cost)`` is called after each
+    with its measured cost (``decisions``, ``env_decisions``, ``seconds``, and per decision
+    ``seconds_per_decision``, ``env_decisions_per_decision``)."""
+    budget = budget if budget is not None else PlannerBudget()
+    seeds = list(suite.eval_seeds if seeds is None else seeds)
+    env = suite.make_env(action_mode=mode)
+    dt = float(env.unwrapped.task_config["control_dt"])
+    out = []
+    for seed in seeds:
+        _, info = env.reset(seed=int(seed))
+        planner = Planner(env, budget)
+        rec = EpisodeRecorder(
+            int(seed),
+            {k: info[k] for k in ("x_position", "y_position")},
+            env.unwrapped.waypoints,
+            suite.time_limit,
+            keep_track,
+            dt,
+        )
+        while True:
+            action = planner.act(env)
+            _, reward, term, trunc, info = env.step(action)
+            row = {k: info[k] for k in (*_KEYS, "energy") if k in info}
+            rec.step(float(reward), bool(term), bool(trunc), row)
+            if term or trunc:
+                break
+        m = rec.finish()
+        st = planner.stats
+        cost = {
+            **st,
+            "seconds_per_decision": st["seconds"] / max(st["decisions"], 1),
+            "env_decisions_per_decision": st["env_decisions"] / max(st["decisions"], 1),
+        }
+        out.append(m)
+        if on_episode is not None:
+            on_episode(m, cost)
+    env.close()
+    return out
