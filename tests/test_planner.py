@@ -10,6 +10,7 @@ from flagellum.benchmark.planner import (
     Planner,
     PlannerBudget,
     PlannerPolicy,
+    car_excess,
     cem_maximize,
     planner_spec,
     run_planner,
@@ -44,6 +45,9 @@ def _suite(waypoints, time_limit=60.0) -> Suite:
         ("sigma", {"sigma": 0.0}),
         ("sigma", {"sigma": 0.1, "sigma_min": 0.2}),
         ("turn_radius", {"turn_radius": -1.0}),
+        ("replan", {"horizon": 3, "replan": 4}),
+        ("replan", {"replan": 0}),
+        ("primitives", {"primitives": 1}),
         ("sigma", {"sigma": float("nan")}),
     ],
 )
@@ -53,16 +57,19 @@ def test_budget_is_validated(field, kw):
 
 
 def test_budget_counts_env_decisions():
-    b = PlannerBudget(samples=5, horizon=7, iterations=3, elites=2)
+    b = PlannerBudget(samples=5, horizon=7, iterations=3, elites=2, replan=2)
     assert b.env_decisions == 105
     spec = planner_spec(b)
-    assert spec["env_decisions_per_decision"] == 105
+    assert spec["env_decisions_per_plan"] == 105
+    assert spec["env_decisions_per_decision"] == 52.5
     assert (spec["samples"], spec["horizon"], spec["iterations"]) == (5, 7, 3)
 
 
 def test_cem_finds_a_known_optimum():
     """A 1-D concave objective with its maximum at 0.37 (not at a sample of the start)."""
-    b = PlannerBudget(samples=32, horizon=1, iterations=12, elites=6, sigma=0.5, sigma_min=0.0)
+    b = PlannerBudget(
+        samples=32, horizon=1, iterations=12, elites=6, sigma=0.5, sigma_min=0.0, replan=1
+    )
     rng = np.random.default_rng(3)
     best, value, mean = cem_maximize(lambda x: -((x[:, 0] - 0.37) ** 2), np.zeros(1), b, rng)
     assert abs(best[0] - 0.37) < 1e-3
@@ -76,7 +83,7 @@ def test_cem_respects_the_box_and_keeps_the_best():
     obj = lambda x: x[:, 0] + x[:, 1]  # noqa: E731
     values = []
     for it in (1, 3, 6):
-        b = PlannerBudget(samples=16, horizon=1, iterations=it, elites=4)
+        b = PlannerBudget(samples=16, horizon=1, iterations=it, elites=4, replan=1)
         best, v, _ = cem_maximize(obj, np.zeros(2), b, np.random.default_rng(0))
         assert np.all(np.abs(best) <= 1.0)
         values.append(v)
@@ -92,7 +99,7 @@ def test_planning_leaves_the_real_env_unchanged():
         env.step(np.array([0.0, 0.2], np.float32))
     native = env.unwrapped._env
     before = native.get_state()
-    planner = Planner(env, PlannerBudget(samples=4, horizon=3, iterations=2, elites=2))
+    planner = Planner(env, PlannerBudget(samples=4, horizon=3, iterations=2, elites=2, replan=1))
     action = planner.act(env)
     assert native.get_state() == before
     # The chosen action from here gives what a copy from the saved state gives.
@@ -127,17 +134,35 @@ def test_planner_follows_a_straight_path_symmetrically():
     costs = []
     (m,) = run_planner(suite, [0], budget, on_episode=lambda m, c: costs.append(c))
     assert m.success and m.decisions == len(phis)
-    assert costs[0]["env_decisions_per_decision"] <= budget.env_decisions
+    # One plan every `replan` decisions, each of at most samples x horizon x iterations.
+    assert costs[0]["plans"] == -(-m.decisions // budget.replan)
+    assert costs[0]["env_decisions"] <= costs[0]["plans"] * budget.env_decisions
 
 
 def test_policy_protocol_needs_bound_envs():
     suite = _suite(STRAIGHT)
     envs = [suite.make_env(), suite.make_env()]
     obs = np.stack([e.reset(seed=i)[0] for i, e in enumerate(envs)])
-    pol = PlannerPolicy(PlannerBudget(samples=3, horizon=2, iterations=1, elites=1)).bind(envs)
+    budget = PlannerBudget(samples=3, horizon=2, iterations=1, elites=1, replan=1)
+    pol = PlannerPolicy(budget).bind(envs)
     actions, state = pol.predict(obs, None, np.ones(2, bool), deterministic=True)
     assert actions.shape == (2, 2) and state is None
     with raises_named("obs"):
         pol.predict(obs[:1])
     with raises_named("env"):
         Planner(object())
+
+
+@pytest.mark.parametrize(("radius", "d"), [(0.92, 0.2), (0.92, 0.05), (1.3, 0.5), (2.0, 1.0)])
+def test_car_term_matches_the_single_turn_geometry(radius, d):
+    """On the axis, heading along the first leg, d before a 90 deg left turn (half-plane
+    switching): the best straight-then-turn manoeuvre turns at once and swings radius - d
+    past the new leg's line after the switch (charged beyond the 0.5 m corridor); with
+    room to spare (1 m of leg, a small radius) it costs nothing."""
+    w = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    one = np.array([1.0 - d]), np.array([0.0]), np.array([0.0]), np.array([0])
+    got = car_excess(*one, w, radius, 0.5, 0.1, ds=0.002)[0]
+    assert got == pytest.approx(max(radius - d - 0.5, 0.0), abs=5e-3)
+    assert car_excess(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1, int), w, 0.5, 0.5, 0.1)[
+        0
+    ] == pytest.approx(0.0)

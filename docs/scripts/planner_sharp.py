@@ -33,8 +33,8 @@ def _commit() -> str:
 
 
 def _seeds(text: str) -> list[int]:
-    a, b = (int(v) for v in text.split(":"))
-    return list(range(a, b))
+    """``A:B`` or ``A:B:STEP``: the seeds of ``range(A, B, STEP)``."""
+    return list(range(*(int(v) for v in text.split(":"))))
 
 
 def _record(m, policy: str, training_seed, extra: dict) -> dict:

@@ -11,17 +11,29 @@ what any policy of the mode can solve on those paths (its failures prove nothing
   samples clipped to the action box, the ``elites`` best refit mean and spread, spread
   floored at ``sigma_min``). Deterministic physics makes every rollout's return exact, so
   the best sequence ever evaluated at this decision is kept (elitism) and its first action
-  is applied. Receding horizon with a warm start: the next decision's mean is the best
-  sequence shifted by one decision, the tail filled with the action one beat earlier (the
-  gait is periodic over ``cycle`` decisions); the spread restarts at ``sigma``.
+  is applied. Receding horizon with a warm start: the next plan's mean is the best
+  sequence shifted by the decisions since, the tail filled with the actions one beat
+  earlier (the gait is periodic over ``cycle`` decisions); the spread restarts at
+  ``sigma``. The planner replans every ``replan`` decisions and applies the best sequence
+  open-loop in between: the rollouts are exact copies of the deterministic env, so the
+  applied actions do what the plan predicted.
 * **Objective**: the env's own reward summed over the horizon (progress along the current
   segment, cross-track cost, waypoint bonuses, the corridor penalty; nothing after the
-  rollout ends), plus a terminal term: ``-terminal_weight * max(0, |e_end| - corridor) / L``
-  with ``e_end = e + sign(psi) R (1 - cos psi)``, the cross-track error (m) at which a
-  robot turning on a circle of radius R = ``turn_radius`` from the horizon's last state
-  (cross-track e, beat-averaged heading error psi) would be aligned with its segment: a
-  state that must leave the corridor to straighten out is charged for it before the
-  horizon reaches the exit. ``terminal_weight = 0`` gives the pure reward objective.
+  rollout ends), plus a terminal cost-to-go from an ideal car (the model of
+  :mod:`.feasibility`) of turning radius R = ``turn_radius``: from the horizon's last
+  state (head position, beat-averaged heading, current segment) the car goes straight
+  for some distance s >= 0, then turns at R onto the next segment's direction (the
+  current one's on the last segment) and goes straight on; the term is
+  ``-terminal_weight * min_s max(0, max |e| - corridor) / L`` over that manoeuvre, e the
+  cross-track error under the env's switching rules. A state from which even the ideal
+  car must leave the corridor is charged before the horizon reaches the exit (the legs
+  take ~100 decisions, the horizon a few tens). ``terminal_weight = 0`` gives the pure
+  reward objective.
+* **Candidates**: the first round also evaluates gait primitives laid on the beat phase
+  (the decisions since :meth:`Planner.reset` modulo ``cycle``): the 4-decision turning
+  cycle of issue 20 (0.92 m radius, ``docs/data/turning_cycle.txt``), its mirror (half a
+  beat later, phi_t negated) and the straight fast gait (alpha_w 0, phi_t 0), each from
+  now and after half the horizon of the warm start (``primitives=False``: none).
 * **Copies**: ``samples`` single native envs (``_core.PathEnv.from_state``), each
   restored from the real env's state bytes (``set_state``) before each rollout; the real
   env is never stepped by planning (tested).
@@ -49,6 +61,8 @@ from .runner import _KEYS
 from .suites import Suite
 
 _I = {k: i for i, k in enumerate(INFO_KEYS)}
+#: The turning cycle of issue 20 (waveform mode, one beat of 4 decisions from phase 0).
+TURN_CYCLE = np.array([[-1.0, 0.88], [0.6, 0.04], [-0.98, 0.97], [-0.83, 1.0]])
 #: Observation indices (``_core.obs_table("path")``): cross-track (L), sin/cos heading error.
 _OBS_E, _OBS_SIN, _OBS_COS = 0, 2, 3
 
@@ -57,8 +71,8 @@ _OBS_E, _OBS_SIN, _OBS_COS = 0, 2, 3
 class PlannerBudget:
     """The planner's compute per decision and its CEM parameters.
 
-    ``samples`` x ``horizon`` x ``iterations`` env decisions are simulated per real
-    decision. ``turn_radius`` (m) and ``terminal_weight`` set the terminal term (module
+    ``samples`` x ``horizon`` x ``iterations`` env decisions are simulated per plan, one
+    plan every ``replan`` decisions. ``turn_radius`` (m) and ``terminal_weight`` set the terminal term (module
     docstring); ``cycle`` is the gait period in decisions (the warm start's tail)."""
 
     samples: int = 24
@@ -67,22 +81,36 @@ class PlannerBudget:
     elites: int = 5
     sigma: float = 0.5
     sigma_min: float = 0.05
-    turn_radius: float = 0.92
+    turn_radius: float = 1.0
     terminal_weight: float = 10.0
     cycle: int = 4
+    replan: int = 4
+    primitives: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
         def bad(name: str, need: str, got: Any) -> ValueError:
             return ValueError(f"invalid planner budget `{name}`: {need}, got {got!r}")
 
-        ints = {"samples": 2, "horizon": 1, "iterations": 1, "elites": 1, "cycle": 1, "seed": 0}
+        ints = {
+            "samples": 2,
+            "horizon": 1,
+            "iterations": 1,
+            "elites": 1,
+            "cycle": 1,
+            "replan": 1,
+            "seed": 0,
+        }
         for name, lo in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise bad(name, f"must be an int >= {lo}", v)
+        if self.replan > self.horizon:
+            raise bad("replan", f"must be <= horizon ({self.horizon})", self.replan)
         if self.elites > self.samples:
             raise bad("elites", f"must be <= samples ({self.samples})", self.elites)
+        if not isinstance(self.primitives, (bool, np.bool_)):
+            raise bad("primitives", "must be a bool", self.primitives)
         for name in ("sigma", "sigma_min", "turn_radius", "terminal_weight"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
@@ -96,8 +124,13 @@ class PlannerBudget:
 
     @property
     def env_decisions(self) -> int:
-        """Simulated env decisions per real decision (samples x horizon x iterations)."""
+        """Simulated env decisions per plan (samples x horizon x iterations)."""
         return self.samples * self.horizon * self.iterations
+
+    @property
+    def env_decisions_per_decision(self) -> float:
+        """Simulated env decisions per real decision (one plan every ``replan``)."""
+        return self.env_decisions / self.replan
 
 
 def cem_maximize(
@@ -147,34 +180,56 @@ class Planner:
         self.corridor = float(cfg["corridor"])
         state = native.get_state()
         self.copies = [_core.PathEnv.from_state(state) for _ in range(self.budget.samples)]
+        self.r_accept = float(cfg["acceptance_radius"])
         self.rng = np.random.default_rng(self.budget.seed)
         self.plan: np.ndarray | None = None
-        self.stats = {"decisions": 0, "env_decisions": 0, "seconds": 0.0}
+        self.t = 0
+        self.planned_at = 0
+        self.waypoints: np.ndarray | None = None
+        self.stats = {"decisions": 0, "plans": 0, "env_decisions": 0, "seconds": 0.0}
 
     def reset(self) -> None:
-        """Forgets the previous plan (call at an episode start)."""
+        """Forgets the previous plan and restarts the beat count (call at an episode start)."""
         self.plan = None
+        self.t = 0
+        self.planned_at = 0
 
-    def _terminal(self, obs: np.ndarray) -> float:
-        e = float(obs[_OBS_E]) * self.body_length
-        psi = float(np.arctan2(obs[_OBS_SIN], obs[_OBS_COS]))
-        e_end = e + np.sign(psi) * self.budget.turn_radius * (1.0 - np.cos(psi))
-        excess = max(0.0, abs(e_end) - self.corridor)
-        return -self.budget.terminal_weight * excess / self.body_length
+    def _terminal(self, ends: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+        """The terminal term of each (obs, info values) (module docstring)."""
+        if not ends:
+            return np.zeros(0)
+        obs = np.array([o for o, _ in ends], dtype=np.float64)
+        vals = np.array([v for _, v in ends], dtype=np.float64)
+        k = np.clip(vals[:, _I["waypoint"]].astype(int) - 1, 0, len(self.dirs) - 1)
+        beta = self.beta[k]
+        theta = beta + np.arctan2(obs[:, _OBS_SIN], obs[:, _OBS_COS])
+        cost = car_excess(
+            vals[:, _I["x_position"]],
+            vals[:, _I["y_position"]],
+            theta,
+            k,
+            self.waypoints,
+            self.budget.turn_radius,
+            self.corridor,
+            self.r_accept,
+        )
+        return -self.budget.terminal_weight * cost / self.body_length
 
     def rollout_returns(self, state: bytes, seqs: np.ndarray) -> np.ndarray:
         """The objective of each action sequence (shape (n, horizon, action_dim), n <=
         samples) from the native state bytes ``state``."""
         out = np.empty(len(seqs))
         acts = seqs.astype(np.float32)
+        ends, alive = [], []
         for k, seq in enumerate(acts):
             c = self.copies[k]
             c.set_state(state)
-            total, obs, ended = 0.0, None, False
+            total, last, ended = 0.0, None, False
             for a in seq:
                 obs, r, term, trunc, values, msg = c.step(a)
                 self.stats["env_decisions"] += 1
                 total += float(r)
+                last = (obs, values)
                 if msg is not None or values[_I["failure"]] != 0:
                     total = -np.inf
                     ended = True
@@ -182,27 +237,138 @@ class Planner:
                 if term or trunc:
                     ended = True
                     break
-            if not ended and obs is not None and self.budget.terminal_weight > 0:
-                total += self._terminal(obs)
             out[k] = total
+            if not ended and last is not None:
+                ends.append(last)
+                alive.append(k)
+        if self.budget.terminal_weight > 0 and ends:
+            out[alive] += self._terminal(ends)
         return out
+
+    def _candidates(self, mean: np.ndarray) -> np.ndarray | None:
+        b = self.budget
+        if not b.primitives or self.action_dim != 2:
+            return None
+        left = TURN_CYCLE
+        right = np.roll(TURN_CYCLE * [1.0, -1.0], 2, axis=0)
+        straight = np.array([[-1.0, 0.0]] * 4)
+        phase = (self.t + np.arange(b.horizon)) % len(left)
+        half = b.horizon // 2
+        out = []
+        for gait in (left, right, straight):
+            seq = gait[phase % len(gait)]
+            out.append(seq)
+            if half > 0:
+                out.append(np.concatenate([mean[:half], seq[half:]]))
+        return np.array(out)
 
     def act(self, env: Any) -> np.ndarray:
         """The action to apply now (float32, shape (action_dim,)); the real env is not
         advanced (its state is only read)."""
         t0 = time.perf_counter()
         b = self.budget
-        state = _native(env).get_state()
+        j = self.t - self.planned_at
+        if self.plan is not None and j < b.replan:
+            self.t += 1
+            self.stats["decisions"] += 1
+            self.stats["seconds"] += time.perf_counter() - t0
+            return self.plan[j].astype(np.float32)
+        native = _native(env)
+        state = native.get_state()
+        self._set_path(np.asarray(native.waypoints(), dtype=np.float64))
         if self.plan is None:
             mean = np.zeros((b.horizon, self.action_dim))
+            if self.action_dim == 2 and b.primitives:
+                mean[:, 0] = -1.0  # alpha_w = 0, the fast gait
         else:
-            tail = self.plan[-b.cycle] if b.cycle <= b.horizon else self.plan[-1]
-            mean = np.concatenate([self.plan[1:], tail[None]], axis=0)
-        best, _, _ = cem_maximize(lambda x: self.rollout_returns(state, x), mean, b, self.rng)
+            mean = np.concatenate([self.plan[j:], np.zeros((j, self.action_dim))], axis=0)
+            for i in range(b.horizon - j, b.horizon):  # the tail: one beat earlier
+                mean[i] = mean[i - b.cycle] if i >= b.cycle else mean[i - 1]
+        best, _, _ = cem_maximize(
+            lambda x: self.rollout_returns(state, x),
+            mean,
+            b,
+            self.rng,
+            candidates=self._candidates(mean),
+        )
         self.plan = best
+        self.planned_at = self.t
+        self.t += 1
         self.stats["decisions"] += 1
+        self.stats["plans"] += 1
         self.stats["seconds"] += time.perf_counter() - t0
         return best[0].astype(np.float32)
+
+    def _set_path(self, waypoints: np.ndarray) -> None:
+        if self.waypoints is not None and np.array_equal(waypoints, self.waypoints):
+            return
+        self.waypoints = waypoints
+        seg = np.diff(waypoints, axis=0)
+        self.dirs = seg / np.linalg.norm(seg, axis=1)[:, None]
+        self.beta = np.arctan2(self.dirs[:, 1], self.dirs[:, 0])
+
+
+def car_excess(
+    x: np.ndarray,
+    y: np.ndarray,
+    theta: np.ndarray,
+    seg: np.ndarray,
+    waypoints: np.ndarray,
+    radius: float,
+    corridor: float,
+    r_accept: float,
+    ds: float = 0.02,
+    tail: float = 0.5,
+) -> np.ndarray:
+    """For ideal cars at (``x``, ``y``) (m) heading ``theta`` (rad) on segment ``seg`` of
+    ``waypoints``: the least, over a straight run s >= 0 before a turn of radius
+    ``radius`` onto the next segment's direction (then ``tail`` m straight), of the largest
+    excess of |cross-track| over ``corridor`` (m) under the switching rules (the
+    half-plane past the waypoint or the acceptance circle ``r_accept``). 0: the car gets
+    onto the next segment inside the corridor."""
+    w = np.asarray(waypoints, dtype=np.float64)
+    d = np.diff(w, axis=0)
+    dirs = d / np.linalg.norm(d, axis=1)[:, None]
+    n_seg = len(dirs)
+    k = np.asarray(seg, dtype=int)
+    k1 = np.minimum(k + 1, n_seg - 1)
+    target = np.arctan2(dirs[k1, 1], dirs[k1, 0])
+    turn = np.mod(target - theta + np.pi, 2 * np.pi) - np.pi
+    sign = np.where(turn >= 0, 1.0, -1.0)
+    arc = radius * np.abs(turn)
+    # Straight runs up to the distance to the next waypoint's half-plane (+ a margin).
+    to_go = (w[k + 1, 0] - x) * dirs[k, 0] + (w[k + 1, 1] - y) * dirs[k, 1]
+    s_max = np.clip(to_go, 0.0, 2.0) + 0.1
+    n_s = 16
+    s = np.linspace(0.0, 1.0, n_s)[None, :] * s_max[:, None]  # (n, n_s)
+    n_u = int(np.ceil((2.0 + np.pi * radius + tail + 0.1) / ds))
+    u = np.arange(n_u) * ds  # arc length along the manoeuvre
+    # Positions along the manoeuvre, shape (n, n_s, n_u).
+    uu = u[None, None, :] - s[:, :, None]  # length past the straight run
+    in_arc = np.clip(uu, 0.0, arc[:, None, None])
+    past = np.clip(uu - arc[:, None, None], 0.0, None)
+    pre = np.minimum(u[None, None, :], s[:, :, None])
+    th, sg = theta[:, None, None], sign[:, None, None]
+    th_arc = th + sg * in_arc / radius
+    px = x[:, None, None] + pre * np.cos(th)
+    py = y[:, None, None] + pre * np.sin(th)
+    px = px + sg * radius * (np.sin(th_arc) - np.sin(th)) + past * np.cos(th_arc)
+    py = py + sg * radius * (np.cos(th) - np.cos(th_arc)) + past * np.sin(th_arc)
+    end = s[:, :, None] + arc[:, None, None] + tail
+    valid = u[None, None, :] <= end
+    # Switching onto segment k + 1 (once, then it holds).
+    kx, ky = w[k + 1, 0][:, None, None], w[k + 1, 1][:, None, None]
+    dx, dy = px - kx, py - ky
+    cross_plane = dx * dirs[k, 0][:, None, None] + dy * dirs[k, 1][:, None, None] >= 0.0
+    inside = dx * dx + dy * dy <= r_accept * r_accept
+    crossed = np.logical_or.accumulate(cross_plane | inside, axis=2)
+    last = (k + 1 >= n_seg)[:, None, None]
+    # On the last segment crossing is success: nothing after it counts.
+    valid &= ~(crossed & last)
+    a = np.where(crossed & ~last, k1[:, None, None], k[:, None, None])
+    e = (px - w[a, 0]) * dirs[a, 1] - (py - w[a, 1]) * dirs[a, 0]
+    excess = np.where(valid, np.maximum(np.abs(e) - corridor, 0.0), 0.0).max(axis=2)
+    return excess.min(axis=1)
 
 
 def _native(env: Any) -> Any:
@@ -269,7 +435,8 @@ def planner_spec(budget: PlannerBudget | None = None, mode: str = "waveform") ->
         "mode": mode,
         "method": "CEM-MPC (elitist, warm-started), env reward + terminal term",
         **asdict(b),
-        "env_decisions_per_decision": b.env_decisions,
+        "env_decisions_per_plan": b.env_decisions,
+        "env_decisions_per_decision": b.env_decisions_per_decision,
     }
 
 

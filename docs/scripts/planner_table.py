@@ -1,0 +1,109 @@
+"""The tables of docs/planner.md, from docs/data/planner_sharp_waveform.json (and the
+reachability verdicts of docs/data/sharp_feasibility.txt).
+
+    .venv/bin/python docs/scripts/planner_table.py [DATA.json]
+
+Every policy is counted on the path seeds the planner ran (the same paths for all);
+`tests/test_planner.py` checks that docs/planner.md holds exactly these tables.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "docs" / "data" / "planner_sharp_waveform.json"
+FEASIBILITY = ROOT / "docs" / "data" / "sharp_feasibility.txt"
+
+
+def feasibility_verdicts(path: Path = FEASIBILITY) -> dict[int, bool]:
+    """Path seed -> feasible for the R_min 1.23 m ideal car (``sharp_feasibility.py``)."""
+    out = {}
+    for line in path.read_text().splitlines():
+        m = re.match(r"seed (\d+): (\w+)", line)
+        if m:
+            out[int(m.group(1))] = m.group(2) == "feasible"
+    return out
+
+
+def _median(values: list[float]) -> str:
+    return f"{np.median(values):.0f}" if values else "-"
+
+
+def tables(data: dict, feas: dict[int, bool]) -> str:
+    """The Markdown tables (results, and by the reachability verdict)."""
+    eps = data["episodes"]
+    plan = [e for e in eps if e["policy"] == "planner"]
+    seeds = sorted(e["path_seed"] for e in plan)
+    on = set(seeds)
+    groups: dict[str, dict] = {}
+    for e in eps:
+        if e["path_seed"] in on:
+            g = groups.setdefault(e["policy"], {})
+            g.setdefault(e["training_seed"], []).append(e)
+    order = ["planner", "los-thesis"] + sorted(set(groups) - {"planner", "los-thesis"})
+    n = len(seeds)
+    lines = [
+        f"On the {n} path seeds the planner ran ({_ranges(seeds)}):",
+        "",
+        "| policy | training seeds | successes (per training seed) | paths solved by any seed "
+        "| median time (s) | median energy (mJ) |",
+        "| --- | ---: | --- | ---: | ---: | ---: |",
+    ]
+    solved: dict[str, set[int]] = {}
+    for name in order:
+        if name not in groups:
+            continue
+        runs = groups[name]
+        counts = [sum(e["success"] for e in runs[k]) for k in sorted(runs, key=lambda k: k or 0)]
+        ok = [e for r in runs.values() for e in r if e["success"]]
+        solved[name] = {e["path_seed"] for e in ok}
+        per = " + ".join(f"{c}/{n}" for c in counts)
+        lines.append(
+            f"| {name} | {len(runs)} | {per} | {len(solved[name])}/{n} | "
+            f"{_median([e['time'] for e in ok])} | "
+            f"{_median([1000 * e['energy'] for e in ok])} |"
+        )
+    lines += ["", "Split by the reachability verdict of `feasibility.py` (R_min 1.23 m):", ""]
+    n_f = sum(feas[s] for s in seeds)
+    lines += [
+        f"| policy | solved of the {n_f} paths it calls feasible | "
+        f"of the {n - n_f} it calls infeasible |",
+        "| --- | ---: | ---: |",
+    ]
+    for name in solved:
+        a = sum(feas[s] for s in solved[name])
+        lines.append(f"| {name} | {a}/{n_f} | {len(solved[name]) - a}/{n - n_f} |")
+    if "planner" in solved:
+        others = set().union(*(v for k, v in solved.items() if k != "planner"))
+        lines += [
+            "",
+            f"Paths the planner solves and no other row does: {len(solved['planner'] - others)}; "
+            f"paths another row solves and the planner does not: {len(others - solved['planner'])}.",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def _ranges(seeds: list[int]) -> str:
+    out, start = [], None
+    for i, s in enumerate(seeds):
+        if start is None:
+            start = s
+        if i + 1 == len(seeds) or seeds[i + 1] != s + 1:
+            out.append(f"{start}" if start == s else f"{start}-{s}")
+            start = None
+    return ", ".join(out)
+
+
+def main() -> None:
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else DATA
+    sys.stdout.write(tables(json.loads(path.read_text()), feasibility_verdicts()))
+
+
+if __name__ == "__main__":
+    main()
