@@ -3,6 +3,10 @@ planning leaves the real env untouched, and the planner on a straight path."""
 
 from __future__ import annotations
 
+import importlib.util
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -166,3 +170,18 @@ def test_car_term_matches_the_single_turn_geometry(radius, d):
     assert car_excess(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1, int), w, 0.5, 0.5, 0.1)[
         0
     ] == pytest.approx(0.0)
+
+
+def test_docs_tables_are_generated_from_the_data():
+    """docs/planner.md holds exactly what docs/scripts/planner_table.py makes of the
+    committed data file."""
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location(
+        "planner_table", root / "docs" / "scripts" / "planner_table.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    data = json.loads((root / "docs" / "data" / "planner_sharp_waveform.json").read_text())
+    assert (
+        mod.tables(data, mod.feasibility_verdicts()) in (root / "docs" / "planner.md").read_text()
+    )

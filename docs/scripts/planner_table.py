@@ -46,9 +46,12 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
         if e["path_seed"] in on:
             g = groups.setdefault(e["policy"], {})
             g.setdefault(e["training_seed"], []).append(e)
-    order = ["planner", "los-thesis"] + sorted(set(groups) - {"planner", "los-thesis"})
+    budget = [_budget_line(plan)] if plan else []
+    order = ["planner", "los-thesis", *sorted(set(groups) - {"planner", "los-thesis"})]
     n = len(seeds)
     lines = [
+        *budget,
+        "",
         f"On the {n} path seeds the planner ran ({_ranges(seeds)}):",
         "",
         "| policy | training seeds | successes (per training seed) | paths solved by any seed "
@@ -87,6 +90,24 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
             f"paths another row solves and the planner does not: {len(others - solved['planner'])}.",
         ]
     return "\n".join(lines) + "\n"
+
+
+def _budget_line(plan: list[dict]) -> str:
+    b = plan[0]["budget"]
+    if any(e["budget"] != b for e in plan):
+        raise ValueError("invalid data: the planner's episodes have different budgets")
+    cost = [e["cost"] for e in plan]
+    dec = sum(c["decisions"] for c in cost)
+    env = sum(c["env_decisions"] for c in cost) / dec
+    sec = sum(c["seconds"] for c in cost) / dec
+    return (
+        f"Budget: {b['samples']} samples x {b['horizon']} decisions x {b['iterations']} "
+        f"CEM iterations = {b['env_decisions_per_plan']} simulated env decisions per plan, "
+        f"one plan every {b['replan']} decisions ({b['env_decisions_per_decision']:g} per "
+        f"decision). Measured over the {len(plan)} episodes ({dec} decisions): {env:.0f} "
+        f"simulated env decisions and {sec:.2f} s of wall time per decision (one process on "
+        f"the shared 2-core machine, nice 10)."
+    )
 
 
 def _ranges(seeds: list[int]) -> str:
