@@ -55,8 +55,8 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
         f"On the {n} path seeds the planner ran ({_ranges(seeds)}):",
         "",
         "| policy | training seeds | successes (per training seed) | paths solved by any seed "
-        "| median time (s) | median energy (mJ) |",
-        "| --- | ---: | --- | ---: | ---: | ---: |",
+        "| mean waypoints reached | median time (s) | median energy (mJ) |",
+        "| --- | ---: | --- | ---: | ---: | ---: | ---: |",
     ]
     solved: dict[str, set[int]] = {}
     for name in order:
@@ -67,8 +67,10 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
         ok = [e for r in runs.values() for e in r if e["success"]]
         solved[name] = {e["path_seed"] for e in ok}
         per = " + ".join(f"{c}/{n}" for c in counts)
+        wp = np.mean([e["waypoints_reached"] for r in runs.values() for e in r])
+        n_wp = runs[next(iter(runs))][0]["n_waypoints"]
         lines.append(
-            f"| {name} | {len(runs)} | {per} | {len(solved[name])}/{n} | "
+            f"| {name} | {len(runs)} | {per} | {len(solved[name])}/{n} | {wp:.1f} of {n_wp} | "
             f"{_median([e['time'] for e in ok])} | "
             f"{_median([1000 * e['energy'] for e in ok])} |"
         )

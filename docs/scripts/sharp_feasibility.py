@@ -1,14 +1,15 @@
-"""Which `sharp` paths can any waveform-mode controller follow? A reachability bound
-(`flagellum.benchmark.feasibility`, whose docstring has the method): an ideal car of
-turning radius >= R_min (1.23 m, `docs/scripts/turning_radius.py`) under the env's
-switching and corridor rules.
+"""Which `sharp` paths can an ideal car of turning radius R_min follow?
+(`flagellum.benchmark.feasibility`, whose docstring has the method and what it bounds):
+the car under the env's switching and corridor rules.
 
     .venv/bin/python docs/scripts/sharp_feasibility.py [--seeds 10000:10050] [--radius 1.23]
 
 Prints, per evaluation path, whether the ideal car gets through and the largest turn,
-and the share of feasible paths: an upper bound on any waveform-mode success rate
-(~3 minutes for the 50 evaluation paths; `--generous`, a more agile car with R_min 1.1 m
-in a 0.55 m corridor, takes far longer: its reachable sets are larger).
+and the share of feasible paths (~3 minutes for the 50 evaluation paths at 1.23 m;
+`--generous`, R_min 1.1 m in a 0.55 m corridor, takes far longer: its reachable sets
+are larger). With R_min 1.23 m, the tightest *constant* action's turn, this is not an
+upper bound on waveform-mode success: an action cycle turns on 0.92 m
+(`docs/scripts/turning_cycle.py`; docs/planner.md).
 """
 
 from __future__ import annotations

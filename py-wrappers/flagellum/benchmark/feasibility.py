@@ -1,21 +1,26 @@
-"""Reachability of a path for an ideal car: an upper bound on any waveform-mode policy.
+"""Reachability of a path for an ideal car of minimum turning radius ``r_min``.
 
-The robot's tightest beat-averaged turn is a circle of radius R_min (1.23 m for the 6-link
-robot at alpha_w = 0, phi_t = phi_max: `docs/scripts/turning_radius.py`), whatever the
-controller. :func:`feasible` replaces the robot by an *ideal* car that is strictly more
-agile: it moves along a curve of curvature |kappa| <= 1 / R_min that it may change
-instantly, has no beat wiggle and starts exactly on the first segment's heading. Under the
-path tasks' own rules (switch to the next segment inside the acceptance circle or past the
-waypoint's half-plane; fail when the head is more than ``corridor`` from the current
-segment's line) it searches every curvature sequence (5 levels, re-chosen every
-``hold * ds``, states merged on a grid of ``grid`` = (metres, radians) cells) for one that
-reaches the last waypoint. A path the ideal car cannot follow is out of reach of every
-waveform-mode policy, learned or classical.
+:func:`feasible` replaces the robot by an *ideal* car: it moves along a curve of curvature
+|kappa| <= 1 / ``r_min`` that it may change instantly, has no beat wiggle and starts
+exactly on the first segment's heading. Under the path tasks' own rules (switch to the
+next segment inside the acceptance circle or past the waypoint's half-plane; fail when the
+head is more than ``corridor`` from the current segment's line) it searches every
+curvature sequence (5 levels, re-chosen every ``hold * ds``, states merged on a grid of
+``grid`` = (metres, radians) cells) for one that reaches the last waypoint.
+
+What it bounds: the paths such a car can follow. It bounds a waveform-mode policy only if
+no waveform-mode gait turns tighter than ``r_min``, and that is not so for the 1.23 m
+used in docs/benchmark.md (``docs/scripts/sharp_feasibility.py``): 1.23 m is the tightest
+*constant* action (alpha_w = 0, phi_t = phi_max; ``docs/scripts/turning_radius.py``),
+while a 4-decision action cycle turns steadily on 0.92 m (``docs/scripts/turning_cycle.py``,
+``docs/data/turning_cycle.txt``). No radius is proven minimal either (the cycle was found
+by a search) and the head's wiggle is ignored, so the verdict is a heuristic, not a bound
+on what the mode can do; what a waveform-mode controller demonstrably solves is measured
+by the planner (:mod:`.planner`, ``docs/planner.md``).
 
 The merging keeps one state per cell and can lose a trajectory through a window narrower
 than a cell (a single 90 deg turn at R_min = 1.6 m, feasible by one arc through a 6 cm
 window, is missed); tested against the single-turn limits (``tests/test_feasibility.py``).
-Used by ``docs/scripts/sharp_feasibility.py`` (docs/benchmark.md, "Why sharp ties").
 """
 
 from __future__ import annotations
