@@ -33,7 +33,9 @@ def _commit() -> str:
 
 
 def _seeds(text: str) -> list[int]:
-    """``A:B`` or ``A:B:STEP``: the seeds of ``range(A, B, STEP)``."""
+    """``A:B`` or ``A:B:STEP`` (the seeds of ``range(A, B, STEP)``) or ``S,S,...``."""
+    if "," in text:
+        return [int(v) for v in text.split(",")]
     return list(range(*(int(v) for v in text.split(":"))))
 
 
@@ -75,7 +77,7 @@ def run_planner_cmd(args: argparse.Namespace) -> None:
     commit = _commit()
 
     def on_episode(m, cost) -> None:
-        rec = _record(m, "planner", None, {"budget": spec, "cost": cost, "commit": commit})
+        rec = _record(m, args.name, None, {"budget": spec, "cost": cost, "commit": commit})
         _append(out, rec)
         print(
             f"seed {m.seed}: {m.end:10s} {m.waypoints_reached}/{m.n_waypoints} wp, "
@@ -139,6 +141,7 @@ def main(argv: list[str] | None = None) -> None:
     a.add_argument("--seeds", default="10000:10050")
     a.add_argument("--out", required=True)
     a.add_argument("--budget", default="{}", help="PlannerBudget fields as JSON")
+    a.add_argument("--name", default="planner", help="the policy name of the records")
     b = sub.add_parser("baselines")
     b.add_argument("--seeds", default="10000:10050")
     b.add_argument("--out", required=True)
