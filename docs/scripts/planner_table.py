@@ -1,7 +1,10 @@
 """The tables of docs/planner.md, from docs/data/planner_sharp_waveform.json (and the
 reachability verdicts of docs/data/sharp_feasibility.txt).
 
-    .venv/bin/python docs/scripts/planner_table.py [DATA.json]
+    .venv/bin/python docs/scripts/planner_table.py [DATA.json] [--write]
+
+`--write` puts them into docs/planner.md between its `<!-- tables:start -->` and
+`<!-- tables:end -->` markers.
 
 Every policy is counted on the path seeds the planner ran (the same paths for all);
 `tests/test_planner.py` checks that docs/planner.md holds exactly these tables.
@@ -15,6 +18,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import binomtest
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "data" / "planner_sharp_waveform.json"
@@ -47,6 +51,9 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
             g = groups.setdefault(e["policy"], {})
             g.setdefault(e["training_seed"], []).append(e)
     budget = [_budget_line(plan)] if plan else []
+    # Rows that ran every one of the planner's seeds (per training seed); probes apart.
+    probes = {k: v for k, v in groups.items() if any(len(r) < len(on) for r in v.values())}
+    groups = {k: v for k, v in groups.items() if k not in probes}
     order = ["planner", "los-thesis", *sorted(set(groups) - {"planner", "los-thesis"})]
     n = len(seeds)
     lines = [
@@ -90,7 +97,39 @@ def tables(data: dict, feas: dict[int, bool]) -> str:
             "",
             f"Paths the planner solves and no other row does: {len(solved['planner'] - others)}; "
             f"paths another row solves and the planner does not: {len(others - solved['planner'])}.",
+            "",
+            "Paired by path against the planner (exact two-sided sign test on the paths only "
+            "one side solves):",
+            "",
+            "| policy | training seed | both | planner only | policy only | p |",
+            "| --- | ---: | ---: | ---: | ---: | ---: |",
         ]
+        mine = solved["planner"]
+        for name in order:
+            if name == "planner" or name not in groups:
+                continue
+            for ts in sorted(groups[name], key=lambda k: k or 0):
+                theirs = {e["path_seed"] for e in groups[name][ts] if e["success"]}
+                b, c = len(mine - theirs), len(theirs - mine)
+                pv = binomtest(b, b + c, 0.5).pvalue if b + c else 1.0
+                ts_cell = "-" if ts is None else ts
+                lines.append(
+                    f"| {name} | {ts_cell} | {len(mine & theirs)} | {b} | {c} | {pv:.2g} |"
+                )
+    for name, runs in probes.items():
+        for r in runs.values():
+            b = r[0].get("budget", {})
+            cells = ", ".join(
+                f"{e['path_seed']} {'solved' if e['success'] else e['end']} "
+                f"({e['waypoints_reached']}/{e['n_waypoints']} wp)"
+                for e in sorted(r, key=lambda e: e["path_seed"])
+            )
+            lines += [
+                "",
+                f"Probe `{name}` ({b.get('samples')} samples x {b.get('horizon')} decisions x "
+                f"{b.get('iterations')} iterations, turn_radius {b.get('turn_radius')} m) on "
+                f"{len(r)} paths: {cells}.",
+            ]
     return "\n".join(lines) + "\n"
 
 
@@ -123,9 +162,20 @@ def _ranges(seeds: list[int]) -> str:
     return ", ".join(out)
 
 
+PAGE = ROOT / "docs" / "planner.md"
+START, END = "<!-- tables:start -->\n", "<!-- tables:end -->"
+
+
 def main() -> None:
-    path = Path(sys.argv[1]) if len(sys.argv) > 1 else DATA
-    sys.stdout.write(tables(json.loads(path.read_text()), feasibility_verdicts()))
+    args = [a for a in sys.argv[1:] if a != "--write"]
+    path = Path(args[0]) if args else DATA
+    text = tables(json.loads(path.read_text()), feasibility_verdicts())
+    if "--write" not in sys.argv:
+        sys.stdout.write(text)
+        return
+    page = PAGE.read_text()
+    a, b = page.index(START) + len(START), page.index(END)
+    PAGE.write_text(page[:a] + "\n" + text + "\n" + page[b:])
 
 
 if __name__ == "__main__":
