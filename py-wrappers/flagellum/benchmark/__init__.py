@@ -8,6 +8,8 @@
   waveform and heading modes;
 * :mod:`.runner`: policies on a suite's seeds through the native batch;
 * :mod:`.shipped`: ``agents/policies/index.toml``;
+* :mod:`.planner`: the CEM-MPC planner bound on env copies (``docs/planner.md``);
+* :mod:`.feasibility`: which paths an ideal car of a given turning radius can follow;
 * :mod:`.bench`: the run behind ``flagellum benchmark`` (table, JSON, figure, frontier).
 """
 

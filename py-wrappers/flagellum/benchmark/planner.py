@@ -1,9 +1,9 @@
-"""``planner``: a sampling-based model-predictive controller, the bound of an action mode.
+"""``planner``: a sampling-based model-predictive controller, a bound of an action mode.
 
-Not a deployable policy: at every decision it reads the real robot's whole state
-(``get_state``), rolls ``samples`` copies of the env forward over ``horizon`` decisions
-for each of ``iterations`` rounds of the cross-entropy method (CEM), and applies the
-first action of the best action sequence found. Any success it records is a real episode
+Not a deployable policy: at every plan (every ``replan`` decisions) it reads the real
+robot's whole state (``get_state``), rolls ``samples`` copies of the env forward over
+``horizon`` decisions for each of ``iterations`` rounds of the cross-entropy method (CEM),
+and applies the best action sequence found until the next plan. Any success it records is a real episode
 of the real env in that action mode, so its success count is a constructive lower bound on
 what any policy of the mode can solve on those paths (its failures prove nothing).
 
