@@ -39,10 +39,10 @@ def _seeds(text: str) -> list[int]:
     return list(range(*(int(v) for v in text.split(":"))))
 
 
-def _record(m, policy: str, training_seed, extra: dict) -> dict:
+def _record(m, policy: str, training_seed, extra: dict, mode: str = MODE) -> dict:
     return {
         "suite": SUITE,
-        "mode": MODE,
+        "mode": mode,
         "policy": policy,
         "training_seed": training_seed,
         "path_seed": m.seed,
@@ -73,11 +73,12 @@ def run_planner_cmd(args: argparse.Namespace) -> None:
         done = {json.loads(line)["path_seed"] for line in out.read_text().splitlines() if line}
     seeds = [s for s in _seeds(args.seeds) if s not in done]
     budget = PlannerBudget(**json.loads(args.budget))
-    spec = planner_spec(budget, MODE)
+    spec = planner_spec(budget, args.mode)
     commit = _commit()
 
     def on_episode(m, cost) -> None:
-        rec = _record(m, args.name, None, {"budget": spec, "cost": cost, "commit": commit})
+        extra = {"budget": spec, "cost": cost, "commit": commit}
+        rec = _record(m, args.name, None, extra, args.mode)
         _append(out, rec)
         print(
             f"seed {m.seed}: {m.end:10s} {m.waypoints_reached}/{m.n_waypoints} wp, "
@@ -85,7 +86,7 @@ def run_planner_cmd(args: argparse.Namespace) -> None:
             flush=True,
         )
 
-    run_planner(load_suite(SUITE), seeds, budget, MODE, on_episode=on_episode)
+    run_planner(load_suite(SUITE), seeds, budget, args.mode, on_episode=on_episode)
 
 
 def run_baselines_cmd(args: argparse.Namespace) -> None:
@@ -142,6 +143,7 @@ def main(argv: list[str] | None = None) -> None:
     a.add_argument("--out", required=True)
     a.add_argument("--budget", default="{}", help="PlannerBudget fields as JSON")
     a.add_argument("--name", default="planner", help="the policy name of the records")
+    a.add_argument("--mode", default=MODE, help="the action mode (waveform or heading)")
     b = sub.add_parser("baselines")
     b.add_argument("--seeds", default="10000:10050")
     b.add_argument("--out", required=True)
