@@ -6,8 +6,8 @@
 
 `planner` appends one JSON line per finished episode to `--out` (nothing is lost when the
 run is stopped; seeds already in the file are skipped); `baselines` runs `los-thesis`
-(waveform) and every shipped policy of the group `ppo-sharp-waveform` on the seeds and
-writes their lines; `merge` joins line files into the data file (one record per suite,
+and every shipped policy of the group `ppo-sharp-MODE` (`--mode`, default waveform) on
+the seeds and writes their lines; `merge` joins line files into the data file (one record per suite,
 policy, training seed and path seed) that `docs/scripts/planner_table.py` reads.
 """
 
@@ -23,7 +23,6 @@ import numpy as np
 
 SUITE = "sharp"
 MODE = "waveform"
-PPO_GROUP = "ppo-sharp-waveform"
 
 
 def _commit() -> str:
@@ -101,14 +100,14 @@ def run_baselines_cmd(args: argparse.Namespace) -> None:
     seeds = _seeds(args.seeds)
     commit = _commit()
     out = Path(args.out)
-    specs = [s for s in baselines(SUITE, MODE) if s.name == "los-thesis"]
-    specs += [p.spec() for p in load_index() if p.group == PPO_GROUP]
+    specs = [s for s in baselines(SUITE, args.mode) if s.name == "los-thesis"]
+    group = f"ppo-sharp-{args.mode}"
+    specs += [p.spec() for p in load_index() if p.group == group]
     for spec in specs:
         eps = run_spec(spec, suite, seeds, keep_track=False)
         for m in eps:
-            _append(
-                out, _record(m, spec.name, spec.seed, {"params": spec.params, "commit": commit})
-            )
+            extra = {"params": spec.params, "commit": commit}
+            _append(out, _record(m, spec.name, spec.seed, extra, args.mode))
         print(f"{spec.name} s{spec.seed}: {sum(m.success for m in eps)}/{len(eps)}", flush=True)
 
 
@@ -147,6 +146,7 @@ def main(argv: list[str] | None = None) -> None:
     b = sub.add_parser("baselines")
     b.add_argument("--seeds", default="10000:10050")
     b.add_argument("--out", required=True)
+    b.add_argument("--mode", default=MODE, help="the action mode (waveform or heading)")
     c = sub.add_parser("merge")
     c.add_argument("files", nargs="+")
     c.add_argument("--out", required=True)
