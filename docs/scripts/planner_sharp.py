@@ -121,11 +121,12 @@ def merge_cmd(args: argparse.Namespace) -> None:
     rows = sorted(
         recs.values(), key=lambda r: (r["policy"], r["training_seed"] or 0, r["path_seed"])
     )
+    modes = ", ".join(sorted({r["mode"] for r in rows}))
     data = {
         "about": (
-            "Per-episode records on the sharp suite, waveform mode: the planner "
+            f"Per-episode records on the sharp suite, {modes} mode: the planner "
             "(flagellum.benchmark.planner, CEM-MPC on env copies, its budget and measured cost "
-            "per record), los-thesis and the shipped ppo-sharp-waveform policies on the same "
+            "per record), los-thesis and the shipped ppo-sharp policies of the mode on the same "
             "path seeds (docs/scripts/planner_sharp.py; docs/planner.md)"
         ),
         "episodes": rows,
