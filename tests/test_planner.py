@@ -173,15 +173,17 @@ def test_car_term_matches_the_single_turn_geometry(radius, d):
 
 
 def test_docs_tables_are_generated_from_the_data():
-    """docs/planner.md holds exactly what docs/scripts/planner_table.py makes of the
-    committed data file."""
+    """docs/planner.md holds exactly what docs/scripts/planner_table.py makes of each
+    committed data file, between that file's markers."""
     root = Path(__file__).resolve().parents[1]
     spec = importlib.util.spec_from_file_location(
         "planner_table", root / "docs" / "scripts" / "planner_table.py"
     )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    data = json.loads((root / "docs" / "data" / "planner_sharp_waveform.json").read_text())
-    assert (
-        mod.tables(data, mod.feasibility_verdicts()) in (root / "docs" / "planner.md").read_text()
-    )
+    page = (root / "docs" / "planner.md").read_text()
+    for name, path in mod.BLOCKS.items():
+        start, end = mod.markers(name)
+        block = page[page.index(start) + len(start) : page.index(end)]
+        text = mod.tables(json.loads(path.read_text()), mod.feasibility_verdicts())
+        assert block == "\n" + text + "\n", name

@@ -4,7 +4,8 @@ reachability verdicts of docs/data/sharp_feasibility.txt).
     .venv/bin/python docs/scripts/planner_table.py [DATA.json] [--write]
 
 `--write` puts them into docs/planner.md between its `<!-- tables:start -->` and
-`<!-- tables:end -->` markers.
+`<!-- tables:end -->` markers (for docs/data/planner_sharp_heading.json:
+`<!-- tables:heading:start -->` and `<!-- tables:heading:end -->`).
 
 Every policy is counted on the path seeds the planner ran (the same paths for all);
 `tests/test_planner.py` checks that docs/planner.md holds exactly these tables.
@@ -163,7 +164,13 @@ def _ranges(seeds: list[int]) -> str:
 
 
 PAGE = ROOT / "docs" / "planner.md"
-START, END = "<!-- tables:start -->\n", "<!-- tables:end -->"
+#: The data files the page shows, by the name of their markers.
+BLOCKS = {"": DATA, "heading:": ROOT / "docs" / "data" / "planner_sharp_heading.json"}
+
+
+def markers(name: str) -> tuple[str, str]:
+    """The start and end markers of block ``name`` ("" or "heading:")."""
+    return f"<!-- tables:{name}start -->\n", f"<!-- tables:{name}end -->"
 
 
 def main() -> None:
@@ -173,8 +180,10 @@ def main() -> None:
     if "--write" not in sys.argv:
         sys.stdout.write(text)
         return
+    name = next(k for k, v in BLOCKS.items() if v.resolve() == path.resolve())
+    start, end = markers(name)
     page = PAGE.read_text()
-    a, b = page.index(START) + len(START), page.index(END)
+    a, b = page.index(start) + len(start), page.index(end)
     PAGE.write_text(page[:a] + "\n" + text + "\n" + page[b:])
 
 
