@@ -204,6 +204,15 @@ def test_benchmark_records_feed_the_report_command(tmp_path, capsys):
     recs = data["records"]
     assert {r["path_seed"] for r in recs} == {10_000, 10_001}
     assert all(r["mode"] == "heading" and r["electrical_energy"] is None for r in recs)
+    # The commit of this checkout, as git itself reports it.
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    head = subprocess.run(
+        ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    assert head and all(r["commit"].startswith(head) for r in recs)
     capsys.readouterr()
     assert cli.main(["report", str(out)]) == 0
     text = capsys.readouterr().out
