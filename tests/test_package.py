@@ -192,7 +192,14 @@ def test_benchmark_own_policy_against_the_baselines_without_an_index(tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
-    rows = [r for r in out.stdout.splitlines() if r.startswith("| sharp |")]
-    names = [r.split("|")[2].strip() for r in rows]
-    assert names == ["los-thesis", "los-tuned", "random", "ppo_sharp_waveform_s0"], names
+    # The per-policy table (suite, actuation, policy, mode, ...), not the verdicts below it.
+    cells = [r.split("|") for r in out.stdout.splitlines() if r.startswith("| sharp | ideal |")]
+    names = [c[3].strip() for c in cells if c[4].strip() == "waveform"]
+    assert names == [
+        "los-anticipate",
+        "los-thesis",
+        "los-tuned",
+        "random",
+        "ppo_sharp_waveform_s0",
+    ], names
     assert "ppo_sharp_heading" not in out.stdout  # no shipped policy from the index

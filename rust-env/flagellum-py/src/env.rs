@@ -24,6 +24,8 @@ use crate::ToPyResult;
 
 /// An observation and its info values.
 type ObsInfo<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
+/// A vessel's axis point, axis direction (unit) and radius (m).
+type VesselAxis = ([f64; 2], [f64; 2], f64);
 /// Lower and upper bounds.
 type Bounds<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 /// What a single environment's `step` returns.
@@ -478,7 +480,7 @@ batch_class!(
             py: Python<'py>,
             i: usize,
         ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-            poses_array(py, &batch_env(&self.env()?, i)?.link_poses().py()?)
+            poses_array(py, &batch_env(&*self.env()?, i)?.link_poses().py()?)
         }
     }
 );
@@ -496,12 +498,12 @@ batch_class!(
         /// Total chain length L (m), shared by every environment.
         #[getter]
         fn body_length(&self) -> PyResult<f64> {
-            Ok(batch_env(&self.env()?, 0)?.body_length())
+            Ok(batch_env(&*self.env()?, 0)?.body_length())
         }
 
         /// The current episode's waypoints (m) of environment `i`, the start first.
         fn waypoints(&self, i: usize) -> PyResult<Vec<[f64; 2]>> {
-            Ok(batch_env(&self.env()?, i)?.waypoints())
+            Ok(batch_env(&*self.env()?, i)?.waypoints())
         }
 
         /// Link poses (N, 3) (theta rad, x m, y m) of environment `i`, the tail tip first.
@@ -557,7 +559,7 @@ env_class!(
         }
 
         /// The vessel as (axis_point, axis_direction, radius), or None.
-        fn vessel(&self) -> PyResult<Option<([f64; 2], [f64; 2], f64)>> {
+        fn vessel(&self) -> PyResult<Option<VesselAxis>> {
             Ok(self.env()?.vessel().map(|v| {
                 let e = v.direction();
                 let a = v.axis_point();

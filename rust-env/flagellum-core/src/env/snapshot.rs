@@ -63,12 +63,8 @@ const FORMAT_VERSION: u32 = 3;
 /// FNV-1a's offset basis.
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
-/// 64-bit FNV-1a of `bytes`: any one flipped bit changes it.
-pub fn checksum(bytes: &[u8]) -> u64 {
-    fnv_extend(FNV_OFFSET, bytes)
-}
-
-/// FNV-1a of `h`'s input followed by `bytes`.
+/// 64-bit FNV-1a of `h`'s input followed by `bytes`: any one flipped bit
+/// changes it.
 fn fnv_extend(h: u64, bytes: &[u8]) -> u64 {
     bytes
         .iter()
