@@ -50,6 +50,7 @@ nav:
       - Rendering: render_path.md
   - Benchmark:
       - The RL-vs-LOS benchmark: benchmark.md
+      - The planner bound: planner.md
       - Benchmark results: benchmarks.md
       - Agents and training: agents.md
   - How to add a suite, a policy, an action mode: howto.md
