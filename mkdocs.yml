@@ -51,7 +51,7 @@ nav:
   - Benchmark:
       - The RL-vs-LOS benchmark: benchmark.md
       - The planner bound: planner.md
-      - Benchmark results: benchmarks.md
+      - Speed (throughput benchmarks): benchmarks.md
       - Agents and training: agents.md
   - How to add a suite, a policy, an action mode: howto.md
   - The full guide: guide.md
