@@ -1,6 +1,6 @@
 """The benchmark's metrics against independent numbers: Wilson intervals (Newcombe 1998's
-published examples and scipy), IQM of known arrays, the stratified bootstrap, the "beats /
-ties / loses" rule on constructed cases, the navigable flow and the episode recorder."""
+published examples and scipy), IQM of known arrays, the stratified bootstrap, the navigable flow and the episode recorder
+(the paired "beats / ties / loses" rule: tests/test_benchmark_paired.py)."""
 
 from __future__ import annotations
 
@@ -10,15 +10,12 @@ import pytest
 from flagellum.benchmark.metrics import (
     EpisodeMetrics,
     EpisodeRecorder,
-    better_of,
     iqm,
     iqm_interval,
     navigable_flow,
     path_length,
-    relative_reduction,
     summarize,
     summarize_seeds,
-    verdict,
     wilson_interval,
 )
 
@@ -129,53 +126,6 @@ def test_summary_counts_and_medians():
     assert s.success_interval == wilson_interval(3, 4)
     assert s.median_time == 100.0 and s.median_energy == 3.0 and s.median_energy_per_metre == 1.5
     assert s.corridor_exits == 1 and s.wall_hits == 0
-
-
-def test_rule_beats_on_success_with_disjoint_intervals():
-    a, b = _eps(50, 45), _eps(50, 15)
-    v = verdict(summarize("a", "s", a), summarize("b", "s", b), a, b)
-    assert v.outcome == "beats" and "disjoint" in v.reason
-    v = verdict(summarize("b", "s", b), summarize("a", "s", a), b, a)
-    assert v.outcome == "loses"
-
-
-def test_rule_overlapping_success_and_time():
-    # Same success; A 30 % faster with a tight spread: beats. 10 % faster: ties.
-    b = _eps(50, 40, times=np.linspace(95, 105, 7))
-    fast = _eps(50, 40, times=np.linspace(66, 74, 7))
-    near = _eps(50, 40, times=np.linspace(86, 94, 7))
-    sb = summarize("b", "s", b)
-    v = verdict(summarize("a", "s", fast), sb, fast, b)
-    assert v.outcome == "beats" and v.reason.startswith("time")
-    assert v.time_reduction == pytest.approx(0.3, abs=0.01) and v.time_interval[0] > 0
-    assert verdict(summarize("a", "s", near), sb, near, b).outcome == "ties"
-    # And the mirror: the slow one loses.
-    assert verdict(sb, summarize("a", "s", fast), b, fast).outcome == "loses"
-
-
-def test_rule_needs_the_interval_to_exclude_zero():
-    # A median 25 % lower, but the times are so spread that the bootstrap straddles 0.
-    b = _eps(8, 6, times=[20, 100, 400, 60, 300, 150])
-    a = _eps(8, 6, times=[15, 75, 300, 45, 225, 112])
-    d, (lo, _) = relative_reduction(a, b, "time")
-    assert d >= 0.2 and lo <= 0
-    assert verdict(summarize("a", "s", a), summarize("b", "s", b), a, b).outcome == "ties"
-
-
-def test_rule_energy_margin():
-    b = _eps(50, 40, energy=1.0)
-    a = _eps(50, 40, energy=0.7)
-    for i, e in enumerate(a + b):  # spread so the bootstrap has something to resample
-        e.energy *= 1 + 0.01 * (i % 5)
-    v = verdict(summarize("a", "s", a), summarize("b", "s", b), a, b)
-    assert v.outcome == "beats" and v.reason.startswith("energy")
-
-
-def test_better_of_prefers_success_then_time():
-    s1 = summarize("x", "s", _eps(10, 5))
-    s2 = summarize("y", "s", _eps(10, 8, times=[200]))
-    s3 = summarize("z", "s", _eps(10, 8, times=[150]))
-    assert better_of([s1, s2, s3]).policy == "z"
 
 
 def test_summarize_seeds_widens_the_interval():

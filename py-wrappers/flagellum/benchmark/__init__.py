@@ -3,9 +3,11 @@
 * :mod:`.suites`: ``configs/benchmarks/*.toml`` (env, path generator, time limit, evaluation
   seeds from 10_000) and the seed rule (:func:`check_training_seeds`);
 * :mod:`.metrics`: per-episode and per-suite figures, Wilson intervals, IQM with rliable's
-  stratified bootstrap over training seeds, the "beats / ties / loses" rule;
-* :mod:`.baselines`: ``los-thesis``, ``los-tuned`` (grid on training seeds), ``random`` in the
-  waveform and heading modes;
+  stratified bootstrap over training seeds, the navigable flow;
+* :mod:`.paired`: the "beats / ties / loses / too few" rule, paired by path (:func:`compare`);
+* :mod:`.report`: per-episode records and the tables made from them;
+* :mod:`.baselines`: ``los-thesis``, ``los-tuned`` and ``los-anticipate`` (searched by CMA-ES
+  on training seeds), ``random`` in the waveform and heading modes;
 * :mod:`.runner`: policies on a suite's seeds through the native batch;
 * :mod:`.shipped`: ``agents/policies/index.toml``;
 * :mod:`.planner`: the CEM-MPC planner bound on env copies (``docs/planner.md``);
@@ -20,24 +22,25 @@ from .metrics import (
     iqm_interval,
     navigable_flow,
     summarize,
-    verdict,
     wilson_interval,
 )
+from .paired import Runs, compare
 from .suites import EVAL_SEED0, Frontier, Suite, check_training_seeds, load_suite, suite_names
 
 __all__ = [
     "EVAL_SEED0",
     "EpisodeMetrics",
     "Frontier",
+    "Runs",
     "Suite",
     "SuiteSummary",
     "check_training_seeds",
+    "compare",
     "iqm",
     "iqm_interval",
     "load_suite",
     "navigable_flow",
     "suite_names",
     "summarize",
-    "verdict",
     "wilson_interval",
 ]

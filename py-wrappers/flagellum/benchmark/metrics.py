@@ -12,7 +12,7 @@ policy, over training seeds, and the "beats / ties / loses" rule.
   interval, median time and energy over the successful episodes.
 * :func:`iqm` and :func:`iqm_interval` - the interquartile mean over training seeds and its
   stratified bootstrap interval (rliable's ``get_interval_estimates``).
-* :func:`verdict` - the spec's rule: "beats", "ties" or "loses".
+* the spec's "beats / ties / loses" rule, paired by path: :mod:`flagellum.benchmark.paired`.
 """
 
 from __future__ import annotations
@@ -26,8 +26,6 @@ import numpy as np
 
 #: z of a two-sided 95 % normal interval.
 Z95 = 1.959963984540054
-#: The spec's margin: time or energy lower by at least this fraction.
-MARGIN = 0.2
 
 
 @dataclass
@@ -328,121 +326,6 @@ def summarize_seeds(
         hi = max(s.success_interval[1], s.iqm_success_interval[1])
         s.success_interval = (lo, hi)
     return s
-
-
-def _groups(episodes: Sequence[EpisodeMetrics] | Mapping[int, Sequence[EpisodeMetrics]]):
-    if isinstance(episodes, Mapping):
-        return [list(v) for v in episodes.values()]
-    return [list(episodes)]
-
-
-def relative_reduction(
-    a: Sequence[EpisodeMetrics] | Mapping[int, Sequence[EpisodeMetrics]],
-    b: Sequence[EpisodeMetrics] | Mapping[int, Sequence[EpisodeMetrics]],
-    key: str,
-    reps: int = 2000,
-    seed: int = 0,
-    confidence: float = 0.95,
-) -> tuple[float, tuple[float, float]]:
-    """How much lower A's median ``key`` (``"time"`` or ``"energy"``) over its successful
-    episodes is than B's, as a fraction of B's: (med_B - med_A) / med_B, with a percentile
-    bootstrap interval. Each side's successful episodes are resampled independently (within
-    each training seed when a side is a mapping seed -> episodes). nan if a side has no
-    success."""
-    ga = [[getattr(e, key) for e in g if e.success] for g in _groups(a)]
-    gb = [[getattr(e, key) for e in g if e.success] for g in _groups(b)]
-    ga = [np.asarray(g) for g in ga if g]
-    gb = [np.asarray(g) for g in gb if g]
-    if not ga or not gb:
-        return float("nan"), (float("nan"), float("nan"))
-    ma, mb = np.median(np.concatenate(ga)), np.median(np.concatenate(gb))
-    point = float((mb - ma) / mb)
-    rng = np.random.default_rng(seed)
-
-    def resample(groups: list[np.ndarray]) -> np.ndarray:
-        out = np.empty((reps, sum(len(g) for g in groups)))
-        col = 0
-        for g in groups:
-            idx = rng.integers(0, len(g), (reps, len(g)))
-            out[:, col : col + len(g)] = g[idx]
-            col += len(g)
-        return np.median(out, axis=1)
-
-    ra, rb = resample(ga), resample(gb)
-    d = (rb - ra) / rb
-    alpha = (1 - confidence) / 2
-    lo, hi = np.quantile(d, [alpha, 1 - alpha])
-    return point, (float(lo), float(hi))
-
-
-@dataclass
-class Verdict:
-    """The rule's outcome for A against B, with the evidence."""
-
-    outcome: str  # "beats", "ties" or "loses"
-    reason: str
-    success: tuple[float, float]  # A's and B's success rates
-    time_reduction: float  # (t_B - t_A) / t_B of the median times over successes
-    time_interval: tuple[float, float]
-    energy_reduction: float
-    energy_interval: tuple[float, float]
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-ready dict."""
-        return asdict(self)
-
-
-def _disjoint(a: tuple[float, float], b: tuple[float, float]) -> bool:
-    return a[0] > b[1] or b[0] > a[1]
-
-
-def verdict(
-    a: SuiteSummary,
-    b: SuiteSummary,
-    a_episodes: Sequence[EpisodeMetrics] | Mapping[int, Sequence[EpisodeMetrics]],
-    b_episodes: Sequence[EpisodeMetrics] | Mapping[int, Sequence[EpisodeMetrics]],
-    margin: float = MARGIN,
-    reps: int = 2000,
-    seed: int = 0,
-) -> Verdict:
-    """The spec's rule for policy A against B on one suite.
-
-    A **beats** B: a higher success rate with disjoint success intervals, or overlapping
-    success intervals and a median time or energy (over the successful episodes) lower by
-    at least ``margin`` (20 %) with a bootstrap 95 % interval of the reduction that excludes
-    0. A **loses** when the same holds with A and B swapped. Anything else **ties**.
-    """
-    t, ti = relative_reduction(a_episodes, b_episodes, "time", reps, seed)
-    en, ei = relative_reduction(a_episodes, b_episodes, "energy", reps, seed + 1)
-    rates = (a.success_rate, b.success_rate)
-
-    def out(outcome: str, reason: str) -> Verdict:
-        return Verdict(outcome, reason, rates, t, ti, en, ei)
-
-    if _disjoint(a.success_interval, b.success_interval):
-        if a.success_rate > b.success_rate:
-            return out("beats", "higher success, disjoint intervals")
-        return out("loses", "lower success, disjoint intervals")
-    for name, d, (lo, hi) in (("time", t, ti), ("energy", en, ei)):
-        if np.isfinite(d) and d >= margin and lo > 0:
-            return out("beats", f"{name} lower by {d:.0%} (95 % interval {lo:.0%}..{hi:.0%})")
-    for name, d, (lo, hi) in (("time", t, ti), ("energy", en, ei)):
-        # B lower than A by >= margin of A's value: (m_A - m_B)/m_A >= margin.
-        if np.isfinite(d) and d < 0 and (-d) / (1 - d) >= margin and hi < 0:
-            return out("loses", f"{name} higher by {-d:.0%} (95 % interval {lo:.0%}..{hi:.0%})")
-    return out("ties", "overlapping success intervals, no 20 % time or energy margin")
-
-
-def better_of(summaries: Sequence[SuiteSummary]) -> SuiteSummary:
-    """The better policy of several (the higher success rate, then the lower median time)."""
-    if not summaries:
-        raise ValueError("invalid input `summaries`: empty")
-
-    def key(s: SuiteSummary) -> tuple[float, float]:
-        t = s.median_time if np.isfinite(s.median_time) else float("inf")
-        return (-s.success_rate, t)
-
-    return min(summaries, key=key)
 
 
 def navigable_flow(

@@ -245,6 +245,13 @@ def verdicts(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _change(reduction: float, interval: tuple[float, float]) -> str:
+    """A reduction and its interval as the change it is ("-52% [-54%, -50%]")."""
+    if not np.isfinite(reduction):
+        return "-"
+    return f"{-reduction:+.0%} [{-interval[1]:+.0%}, {-interval[0]:+.0%}]"
+
+
 def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
     """The verdicts as Markdown."""
     lines = [
@@ -256,22 +263,8 @@ def verdict_table(records: Sequence[Mapping[str, Any]]) -> str:
     legacy = False
     body = []
     for v in verdicts(records):
-        t = (
-            "-"
-            if not np.isfinite(v["time_reduction"])
-            else (
-                f"{-v['time_reduction']:+.0%} [{-v['time_interval'][1]:+.0%}, "
-                f"{-v['time_interval'][0]:+.0%}]"
-            )
-        )
-        e = (
-            "-"
-            if not np.isfinite(v["energy_reduction"])
-            else (
-                f"{-v['energy_reduction']:+.0%} [{-v['energy_interval'][1]:+.0%}, "
-                f"{-v['energy_interval'][0]:+.0%}]"
-            )
-        )
+        t = _change(v["time_reduction"], v["time_interval"])
+        e = _change(v["energy_reduction"], v["energy_interval"])
         d, (lo, hi) = v["success_difference"], v["success_difference_interval"]
         mark = ""
         if v["streams"] == "overlapping":
