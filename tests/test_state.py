@@ -117,6 +117,17 @@ def test_snapshots_of_another_config_kind_or_shape_are_refused() -> None:
         _core.PathEnv.from_state(gym.make(SWIM_ID).unwrapped._env.get_state())
 
 
+def test_another_libraries_env_is_refused_by_get_state_and_set_state() -> None:
+    # set_state used to reach `env.unwrapped.set_state` and raise AttributeError for an env
+    # that is not flagellum's (found by mypy): both name `env` with a ValueError now.
+    state = get_state(gym.make(SWIM_ID))
+    other = gym.make("CartPole-v1")
+    with pytest.raises(ValueError, match="`env`.*expected a flagellum environment"):
+        get_state(other)
+    with pytest.raises(ValueError, match="`env`.*expected a flagellum environment"):
+        set_state(other, state)
+
+
 def test_native_classes_pickle_and_keep_their_task() -> None:
     vessel = gym.make(VESSEL_ID).unwrapped._env
     assert vessel.task == "vessel_navigation"

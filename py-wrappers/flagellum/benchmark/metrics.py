@@ -314,7 +314,7 @@ def summarize_seeds(
     pooled = [e for eps in runs.values() for e in eps]
     s = summarize(policy, suite, pooled)
     s.seeds = len(runs)
-    rates = [np.mean([e.success for e in eps]) for eps in runs.values()]
+    rates = [float(np.mean([e.success for e in eps])) for eps in runs.values()]
     s.iqm_success, s.iqm_success_interval = iqm_interval(rates, reps=reps)
     times = [
         _median([e.time for e in eps if e.success]) for eps in runs.values()

@@ -256,18 +256,23 @@ def _wrapper_state(w: gym.Wrapper) -> dict[str, Any]:
     return {n: getattr(w, n) for n in names if hasattr(w, n)}
 
 
-def get_state(env: gym.Env) -> dict[str, Any]:
-    """The state of a flagellum env, bare or from ``gymnasium.make`` (with the step count
-    of its ``TimeLimit`` and whether ``OrderEnforcing`` saw a reset); restore it with
-    :func:`set_state`."""
+def _flagellum_env(env: gym.Env) -> EnvSnapshot:
+    """The flagellum env under ``env``'s wrappers (``ValueError`` for any other env)."""
     base = env.unwrapped
-    if not hasattr(base, "get_state"):
+    if not isinstance(base, EnvSnapshot):
         raise ValueError(
             f"invalid input `env`: {type(base).__name__} has no get_state(); expected a "
             f"flagellum environment"
         )
+    return base
+
+
+def get_state(env: gym.Env) -> dict[str, Any]:
+    """The state of a flagellum env, bare or from ``gymnasium.make`` (with the step count
+    of its ``TimeLimit`` and whether ``OrderEnforcing`` saw a reset); restore it with
+    :func:`set_state`."""
     return {
-        "env": base.get_state(),
+        "env": _flagellum_env(env).get_state(),
         "wrappers": [(type(w).__name__, _wrapper_state(w)) for w in _wrappers(env)],
     }
 
@@ -276,6 +281,7 @@ def set_state(env: gym.Env, state: dict[str, Any]) -> None:
     """Restores :func:`get_state`'s snapshot into ``env`` (the same wrappers and config)."""
     if not isinstance(state, dict) or "env" not in state or "wrappers" not in state:
         raise ValueError("invalid input `state`: expected the dict get_state(env) returns")
+    base = _flagellum_env(env)
     chain = _wrappers(env)
     names = [type(w).__name__ for w in chain]
     saved = [name for name, _ in state["wrappers"]]
@@ -312,7 +318,7 @@ def set_state(env: gym.Env, state: dict[str, Any]) -> None:
                     f"invalid input `state.wrappers.{name}.{attr}`: expected a bool, got "
                     f"{value!r:.40}"
                 )
-    env.unwrapped.set_state(state["env"])
+    base.set_state(state["env"])
     for w, (_, attrs) in zip(chain, state["wrappers"], strict=True):
         for name, value in attrs.items():
             setattr(w, name, value)
