@@ -4,7 +4,7 @@ single-turn limits of an ideal car (flagellum.benchmark.feasibility)."""
 import numpy as np
 import pytest
 
-from flagellum.benchmark.feasibility import feasible, turns_deg
+from flagellum.benchmark.feasibility import feasible, suite_paths, turns_deg
 
 # Coarser than the analysis's defaults, for speed; the windows below are wide.
 FAST = {"ds": 0.02, "grid": (0.02, np.radians(2.0))}
@@ -40,3 +40,10 @@ def test_a_narrower_corridor_is_never_easier():
 
 def test_turns_deg():
     np.testing.assert_allclose(turns_deg(TURN_90), [90.0])
+
+
+def test_suite_paths_names_a_frontier_instead_of_failing_on_it():
+    # A frontier has no make_env: suite_paths raised AttributeError on one (found by mypy).
+    with pytest.raises(ValueError, match=r"`suite`.*frontier"):
+        suite_paths("upstream-frontier", range(1))
+    assert len(suite_paths("sharp", range(2))) == 2

@@ -122,9 +122,9 @@ def test_another_libraries_env_is_refused_by_get_state_and_set_state() -> None:
     # that is not flagellum's (found by mypy): both name `env` with a ValueError now.
     state = get_state(gym.make(SWIM_ID))
     other = gym.make("CartPole-v1")
-    with pytest.raises(ValueError, match="`env`.*expected a flagellum environment"):
+    with pytest.raises(ValueError, match=r"`env`.*expected a flagellum environment"):
         get_state(other)
-    with pytest.raises(ValueError, match="`env`.*expected a flagellum environment"):
+    with pytest.raises(ValueError, match=r"`env`.*expected a flagellum environment"):
         set_state(other, state)
 
 

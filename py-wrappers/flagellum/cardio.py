@@ -9,7 +9,7 @@ keys may be dotted (``{"shapes.stergiopulos.a": 1.2}``) or the thesis's symbols 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -169,7 +169,7 @@ def normalized_elastance(
     return _core.cvs_normalized_elastance(kind, t, to_json(dict(shapes or {}), None, "shapes"))
 
 
-def espvr_fit(points: Iterable[tuple[float, float]]) -> tuple[float, float]:
+def espvr_fit(points: Iterable[Sequence[float]]) -> tuple[float, float]:
     """Least-squares ESPVR line ``P = slope (V - V_int)`` through end-systolic
     (ESV ml, ESP mmHg) points; returns ``(slope mmHg/ml, V_int ml)``."""
     pts = np.asarray(list(points), dtype=float)

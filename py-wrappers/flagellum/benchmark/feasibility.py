@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .suites import load_suite
+from .suites import Frontier, load_suite
 
 #: Curvature levels, as fractions of 1 / R_min.
 LEVELS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
@@ -115,8 +115,14 @@ def turns_deg(waypoints: np.ndarray) -> np.ndarray:
 
 
 def suite_paths(name: str, seeds: range) -> list[np.ndarray]:
-    """The waypoints of suite ``name``'s episodes on ``seeds``."""
+    """The waypoints of suite ``name``'s episodes on ``seeds`` (a frontier, a sweep of
+    suites, is a ``ValueError``: name one suite)."""
     suite = load_suite(name)
+    if isinstance(suite, Frontier):
+        raise ValueError(
+            f"invalid input `suite`: {name!r} is a frontier (a sweep of {suite.sweep!r} "
+            f"over suites), not one suite"
+        )
     env = suite.make_env()
     out = []
     for seed in seeds:

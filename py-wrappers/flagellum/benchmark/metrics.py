@@ -167,11 +167,13 @@ def path_length(waypoints: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum())
 
 
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+def wilson_interval(successes: float, n: int, z: float = Z95) -> tuple[float, float]:
     """The Wilson score interval of ``successes`` out of ``n`` trials (95 % by default).
 
     (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n), p = successes/n; clipped to
-    [0, 1] against rounding. ``n`` = 0 gives (0, 1).
+    [0, 1] against rounding. ``n`` = 0 gives (0, 1). ``successes`` may be an effective,
+    fractional count (:func:`~flagellum.benchmark.report.row_interval`: a pooled rate times
+    the number of paths).
     """
     if n < 0 or not 0 <= successes <= max(n, 0):
         raise ValueError(f"invalid input: need 0 <= successes <= n, got {successes}/{n}")

@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     """Runs the episodes with a progress bar and prints the table."""
     import gymnasium as gym
 
-    import flagellum.envs  # noqa: F401  (registers the ids)
+    from flagellum.envs import PathFollowingEnv, VesselNavigationEnv  # (registers the ids)
 
     if not 1 <= args.episodes <= 10_000:
         raise ValueError(f"invalid input `--episodes`: must be in [1, 10000], got {args.episodes}")
@@ -133,7 +133,9 @@ def run(args: argparse.Namespace) -> int:
     results, tracks = [], []
     for name in names:
         env = gym.make(TASKS[name])
-        vessel = env.unwrapped.task_config.get("vessel")
+        base = env.unwrapped
+        assert isinstance(base, (PathFollowingEnv, VesselNavigationEnv))
+        vessel = base.task_config.get("vessel")
         radius = None if vessel is None else float(vessel["radius"])
         seeds = range(args.episodes)
         it = tqdm(seeds, desc=TASKS[name], unit="episode") if tqdm else seeds

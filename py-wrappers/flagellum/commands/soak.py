@@ -8,6 +8,7 @@ case has been built and stepped once)."""
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -160,21 +161,25 @@ def cases(batch_envs: int, threads: int) -> list[_Case]:
     ]
     for task in ("PathFollowing-v1", "VesselNavigation-v0"):
         for mode in MODES:
-            kw = {"action_mode": mode}
+            kw: dict[str, Any] = {"action_mode": mode}
             if mode in ("joint", "torque"):
                 kw["control_dt"] = 0.1
             out.append(
                 _Case(
                     f"{task}/{mode}/single",
-                    lambda t=task, k=kw: gym.make(f"flagellum/{t}", **k),
+                    functools.partial(gym.make, f"flagellum/{task}", **kw),
                     False,
                 )
             )
             out.append(
                 _Case(
                     f"{task}/{mode}/batch",
-                    lambda t=task, k=kw: gym.make_vec(
-                        f"flagellum/{t}", num_envs=batch_envs, threads=threads, **k
+                    functools.partial(
+                        gym.make_vec,
+                        f"flagellum/{task}",
+                        num_envs=batch_envs,
+                        threads=threads,
+                        **kw,
                     ),
                     True,
                 )

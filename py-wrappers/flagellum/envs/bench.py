@@ -14,6 +14,7 @@ import importlib.util
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -34,7 +35,7 @@ class BenchRow:
     cpu_us_per_step: float
 
 
-def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> tuple[float, float]:
+def _timed(step: Callable[[int], object], n_per_call: int, seconds: float) -> tuple[float, float]:
     """Runs ``step(k)`` (``n_per_call`` env-steps each) for >= ``seconds``; returns env-steps
     per second of wall time and CPU microseconds (all threads of this process) per env-step."""
     for k in range(3):
@@ -55,13 +56,14 @@ def _timed(step: Callable[[int], None], n_per_call: int, seconds: float) -> tupl
 MOTOR_MODES = ("waveform", "heading", "joint")
 
 
-def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs) -> tuple[float, float]:
+def bench_single(env_id: str, seconds: float, seed: int = 0, **kwargs: Any) -> tuple[float, float]:
     """One environment through ``gymnasium.make`` (with its default wrappers)."""
     env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    shape = env.action_space.shape
-    acts = rng.uniform(-1, 1, size=(4096, *shape)).astype(env.action_space.dtype)
+    space = env.action_space
+    assert isinstance(space, gym.spaces.Box)  # every case here has continuous actions
+    acts = rng.uniform(-1, 1, size=(4096, *space.shape)).astype(space.dtype)
 
     def step(k: int) -> None:
         _, _, term, trunc, _ = env.step(acts[k % 4096])
@@ -77,8 +79,9 @@ def bench_vector(venv: gym.vector.VectorEnv, seconds: float, seed: int = 0) -> t
     """A vector environment (autoreset) with pre-drawn actions."""
     venv.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    shape = venv.action_space.shape
-    acts = rng.uniform(-1, 1, size=(64, *shape)).astype(venv.action_space.dtype)
+    space = venv.action_space
+    assert isinstance(space, gym.spaces.Box)  # every case here has continuous actions
+    acts = rng.uniform(-1, 1, size=(64, *space.shape)).astype(space.dtype)
     rate = _timed(lambda k: venv.step(acts[k % 64]), venv.num_envs, seconds)
     venv.close()
     return rate
@@ -128,7 +131,7 @@ def run(
         for mode, actuation in cases:
             motor = ", motor actuation" if actuation == "motor" else ""
             label = f"{name} {mode}{motor} (0.5 s decisions)"
-            kw = {"action_mode": mode, "actuation": actuation}
+            kw: dict[str, Any] = {"action_mode": mode, "actuation": actuation}
             rate = bench_single(env_id, seconds, **kw)
             rows.append(BenchRow(f"{label}, gym.make", 1, None, *rate))
             for t in threads:

@@ -52,7 +52,10 @@ def observation_space(n_joints: int, vessel: bool) -> spaces.Box:
 class _PathTaskEnv(EnvSnapshot, gym.Env):
     """The common body of the path tasks (see the subclasses' docstrings)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
+    # Not a ClassVar: gymnasium.Env declares `metadata` an instance attribute, and __init__
+    # gives each instance its own copy with the config's render_fps (gymnasium.make reads the
+    # class's render_modes).
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}  # noqa: RUF012
     _task: ClassVar[str] = "path_following"
     _title: ClassVar[str] = ""
 
@@ -173,7 +176,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One decision (the GIL is released while the robot swims)."""
-        a = check_action(action, self.action_space.shape[0])
+        a = check_action(action, self._env.action_dim)
         obs, reward, terminated, truncated, values, msg = self._env.step(a)
         self._info = info_dict(values, msg)
         if self._renderer is not None:

@@ -413,6 +413,7 @@ class NavigationRenderer:
     ) -> np.ndarray:
         """Records the head and draws the frame (see :func:`draw_navigation`)."""
         poses = self.record(poses)
+        assert self.view is not None  # record() raised before reset()
         xmin, xmax, ymin, ymax = self.view
         t = np.stack([np.cos(poses[:, 0]), np.sin(poses[:, 0])], axis=1)
         half = 0.5 * self.lengths[:, None] * t

@@ -142,7 +142,9 @@ class NativeSB3VecEnv(BatchSnapshot, VecEnv):
         if any(s is not None for s in self._seeds):
             seeds = [int(s) if s is not None else i for i, s in enumerate(self._seeds)]
         elif not self._started:
-            seeds = [int(s) for s in np.random.default_rng().integers(0, 2**63, self.num_envs)]
+            seeds = [
+                int(s) for s in np.random.default_rng().integers(0, 2**63, self._batch.num_envs)
+            ]
         self._batch.reset(seeds)
         self._started = True
         self._reset_seeds()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -111,7 +111,10 @@ class SwimEnv(EnvSnapshot, gym.Env):
     """
     )
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
+    # Not a ClassVar: gymnasium.Env declares `metadata` an instance attribute, and __init__
+    # gives each instance its own copy with the config's render_fps (gymnasium.make reads the
+    # class's render_modes).
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 25}  # noqa: RUF012
 
     def __init__(
         self,
@@ -167,7 +170,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Applies one decision; see the class docstring for what comes back."""
-        a = check_action(action, self.action_space.shape[0])
+        a = check_action(action, self._env.action_dim)
         obs, reward, terminated, truncated, info, msg = self._env.step(a)
         if self.render_mode == "human":
             self.render()

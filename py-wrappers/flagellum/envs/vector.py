@@ -320,7 +320,7 @@ class NativeVectorEnv(BatchSnapshot, gym.vector.VectorEnv):
             raise RuntimeError("call reset() before step()")
         b = self._batch
         b.step(actions)
-        infos = self._info_arrays(b.info)
+        infos: dict[str, Any] = self._info_arrays(b.info)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and b.final_mask.any():
             idx = np.flatnonzero(b.final_mask)
             final_obs = np.full(self.num_envs, None, dtype=object)
