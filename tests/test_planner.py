@@ -116,6 +116,20 @@ def test_planning_leaves_the_real_env_unchanged():
     assert planner.stats["env_decisions"] == 4 * 3 * 2
 
 
+def test_rollout_returns_works_before_any_act():
+    # rollout_returns is public, but only act() set the path its terminal term reads: called
+    # first it raised AttributeError (found by mypy). It takes the path from `state` now.
+    suite = _suite(STRAIGHT)
+    env = suite.make_env()
+    env.reset(seed=1)
+    budget = PlannerBudget(samples=3, horizon=2, iterations=1, elites=1, replan=1)
+    planner = Planner(env, budget)
+    seqs = np.zeros((3, budget.horizon, planner.action_dim))
+    returns = planner.rollout_returns(env.unwrapped._env.get_state(), seqs)
+    assert returns.shape == (3,) and np.all(np.isfinite(returns))
+    np.testing.assert_array_equal(planner.waypoints, env.unwrapped.waypoints)
+
+
 def test_planner_follows_a_straight_path_symmetrically():
     """On a straight 2-waypoint path from the axis, heading along it, the task is mirror
     symmetric: the planner succeeds and its mean turning command is near 0 (phi_t at

@@ -20,6 +20,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from . import _core
 from .commands import baseline as _baseline
 from .commands import bench as _bench
 from .commands import benchmark as _benchmark
@@ -137,7 +138,7 @@ def _swim(args: argparse.Namespace) -> dict[str, Any]:
     if args.gait:
         if args.waveform or args.alpha is not None:
             raise ValueError("invalid input `--gait`: give either --gait or --waveform/--alpha")
-        reference = read_gait_csv(args.gait, robot.n_joints)
+        reference: _core.Gait | _core.Waveform = read_gait_csv(args.gait, robot.n_joints)
         label = "gait"
     else:
         reference = robot.waveform()

@@ -28,10 +28,13 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._toml import tomllib
 from ..benchmark.suites import EVAL_SEED0, check_training_seeds
+
+if TYPE_CHECKING:  # SB3 is not followed by mypy (pyproject): Any, named for the reader
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 SWIM_ID = "flagellum/Swim-v0"
 PATH_ID = "flagellum/PathFollowing-v1"
@@ -155,7 +158,7 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def algorithm_class(name: str) -> type:
+def algorithm_class(name: str) -> type[BaseAlgorithm]:
     """The Stable-Baselines3 (or sb3-contrib) class of an algorithm name."""
     if name not in ALGORITHMS:
         raise _err("algorithm", f"must be one of {', '.join(ALGORITHMS)}, got {name!r}")

@@ -252,12 +252,11 @@ def plot(results: dict[str, list[Episode]], env_id: str, monitor: Path | None, p
     import matplotlib.pyplot as plt
 
     curve = read_monitor(monitor) if monitor is not None and monitor.exists() else None
-    has_curve = curve is not None and len(curve) > 0
-    n = 2 + has_curve
+    data = curve if curve is not None and len(curve) > 0 else None
+    n = 2 + (data is not None)
     fig, axes = plt.subplots(1, n, figsize=(5 * n, 4))
     k = 0
-    if has_curve:
-        data = curve
+    if data is not None:
         ax = axes[0]
         steps = np.cumsum(data[:, 1])
         ax.plot(steps, data[:, 0], ".", ms=2, alpha=0.3, label="episodes")

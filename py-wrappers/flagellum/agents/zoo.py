@@ -106,7 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import flagellum.envs  # noqa: F401  (registers the ids)
 
     args = zoo_args(sys.argv[1:] if argv is None else argv)
-    zoo_train.ExperimentManager = native_experiment_manager()  # type: ignore[attr-defined]
+    zoo_train.ExperimentManager = native_experiment_manager()
     old = sys.argv
     sys.argv = ["flagellum.agents.zoo", *args]
     try:

@@ -109,13 +109,20 @@ def los_spec(
             cfg = task_config_of(env)
             length = body_length_of(cfg)
             k = 2.0 * length if k_ph_per_l is None else k_ph_per_l * length
-            return LOSPolicy(task_config=cfg, k_ph=k, lookahead=lookahead, v_ref=v_ref, **ant)
+            return LOSPolicy(
+                task_config=cfg,
+                k_ph=k,
+                lookahead=lookahead,
+                v_ref=v_ref,
+                radius=ant["radius"],
+                shrink=ant["shrink"],
+            )
 
         overrides: dict[str, Any] = {}
     elif mode == "heading":
 
         def make(env: Any) -> Any:
-            return HeadingLOSPolicy(env, **ant)
+            return HeadingLOSPolicy(env, radius=ant["radius"], shrink=ant["shrink"])
 
         overrides = {"speed.v_ref": float(v_ref)}
         if lookahead is not None:

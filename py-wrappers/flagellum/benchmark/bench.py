@@ -345,10 +345,10 @@ def plot(
     if frontier is not None:
         ax = axes[-1][0]
         for label, (xs, ys, cis) in frontier.curves().items():
-            lo = [c[0] for c in cis]
-            hi = [c[1] for c in cis]
+            lower = [c[0] for c in cis]
+            upper = [c[1] for c in cis]
             (line,) = ax.plot(xs, ys, "o-", label=label, ms=3)
-            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.12)
+            ax.fill_between(xs, lower, upper, color=line.get_color(), alpha=0.12)
         ax.axhline(0.5, color="0.5", lw=0.8, ls=":")
         ax.set_xlabel(frontier.frontier.sweep)
         ax.set_ylabel("success")

@@ -198,6 +198,7 @@ class Planner:
         """The terminal term of each (obs, info values) (module docstring)."""
         if not ends:
             return np.zeros(0)
+        assert self.waypoints is not None  # rollout_returns set the path
         obs = np.array([o for o, _ in ends], dtype=np.float64)
         vals = np.array([v for _, v in ends], dtype=np.float64)
         k = np.clip(vals[:, _I["waypoint"]].astype(int) - 1, 0, len(self.dirs) - 1)
@@ -217,13 +218,15 @@ class Planner:
 
     def rollout_returns(self, state: bytes, seqs: np.ndarray) -> np.ndarray:
         """The objective of each action sequence (shape (n, horizon, action_dim), n <=
-        samples) from the native state bytes ``state``."""
+        samples) from the native state bytes ``state`` (whose path the terminal term uses)."""
         out = np.empty(len(seqs))
         acts = seqs.astype(np.float32)
         ends, alive = [], []
         for k, seq in enumerate(acts):
             c = self.copies[k]
             c.set_state(state)
+            if k == 0:
+                self._set_path(np.asarray(c.waypoints(), dtype=np.float64))
             total, last, ended = 0.0, None, False
             for a in seq:
                 obs, r, term, trunc, values, msg = c.step(a)
