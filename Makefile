@@ -2,10 +2,10 @@
 #   make demo   - the main job: swim every built-in robot, the 6-link speed table, LOS path
 #                 following on the thesis path, a settled heart beat, a short RL-vs-LOS
 #                 benchmark table, env throughput
-#   make test   - lint, Rust tests (unit + physics invariants) and Python tests
+#   make test   - lint (with typecheck), Rust tests (unit + physics invariants) and Python tests
 #   make test-thesis - the torque-driven thesis path (docs/guidance.md section 4, 43 s to
 #                 6 min by the machine's speed and load; bounded by a 30 min timeout), outside `make test`; .ci/run runs both
-#   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff
+#   make lint   - cargo fmt --check, cargo clippy -D warnings, ruff, and make typecheck
 #   make bench  - criterion benchmarks of the physics step and the env step
 #   make soak   - reliability soak (SOAK_MINUTES, default 1): random and extreme actions on
 #                 every task and mode; fails on a NaN, a panic or RSS growth > 64 MB
@@ -14,7 +14,7 @@
 #   make wheel-smoke - the wheel installed with [rl] (WHEEL_SMOKE_EXTRA=envs: [envs]) into fresh venvs of Python 3.10 and 3.13,
 #                 run outside the checkout without the Rust toolchain (scripts/wheel_smoke.sh)
 #   make docs   - the documentation site (mkdocs, warnings are errors) into site/
-#   make typecheck - mypy on the package and mypy.stubtest on the stub _core.pyi
+#   make typecheck - mypy on the package and mypy.stubtest on the stub _core.pyi (part of lint)
 #   make test-rllib - Ray RLlib on a local two-node Ray cluster, in ./.venv-rllib (Ray pins
 #                 its own gymnasium); needs root for the loopback-only network namespace
 # Every target installs what it needs into ./.venv (python3 -m venv) first.
@@ -74,15 +74,17 @@ demo: build
 	@echo "== flagellum bench (env-steps/s; the full table: flagellum bench)"
 	$(BIN)/flagellum bench --batch 1,256 --threads 1,2 --seconds 0.5 --no-mujoco --path-batch 64 --path-modes waveform,heading
 
-lint: build
+# typecheck is a prerequisite, not a recursive $(MAKE): `build` (phony) runs once per make run.
+lint: build typecheck
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	$(BIN)/ruff check py-wrappers tests agents scripts
 	$(BIN)/ruff format --check py-wrappers tests agents scripts
 
 # mypy on py-wrappers/flagellum at the level pyproject's [tool.mypy] states, and the stub
-# _core.pyi checked against the built module by mypy.stubtest (not yet part of `make lint`:
-# see CHANGELOG.md).
+# _core.pyi checked against the built module by mypy.stubtest (its accepted differences, each
+# with its reason: py-wrappers/stubtest-allowlist.txt). Both come with `make build` ([test]
+# has mypy) and write only .mypy_cache/ (git-ignored, outside the package), so nothing rebuilds.
 typecheck: build
 	$(BIN)/mypy
 	$(BIN)/python -m mypy.stubtest flagellum._core --allowlist py-wrappers/stubtest-allowlist.txt
