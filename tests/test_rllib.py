@@ -21,7 +21,7 @@ pytest.importorskip("ray.rllib")
 from gymnasium.vector import AutoresetMode
 
 from flagellum.envs import PATH_ID, PathFollowingEnv, PathFollowingVectorEnv
-from flagellum.rllib import config_seed, episode_metrics, ppo_config
+from flagellum.rllib import config_seed, deterministic_success, episode_metrics, ppo_config
 
 pytestmark = [
     pytest.mark.rllib,
@@ -78,6 +78,46 @@ def test_env_runner_episodes_are_the_single_envs_episodes():
             matched += 1
     assert matched == 3 * m and not pending
     runner.stop()
+
+
+def test_deterministic_success_is_the_single_envs_success_of_the_policy_mean():
+    """The RLlib time-to-solve's evaluation (one native batch, the Gaussian's mean) against
+    the same policy stepped on single envs one seed at a time; then its early rejection:
+    with a target allowing one failure, two failed first episodes end it at 2 episodes."""
+    import ray
+    import torch
+
+    # Short paths and a 10 s limit: an untrained policy finishes some episodes, not all.
+    kw = {
+        "max_episode_steps": 20,
+        "path": {"n_segments": 2, "min_length": 0.075, "max_length": 0.25},
+    }
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        algo = ppo_config(
+            PATH_ID, env_config=kw, env_runners=0, envs_per_runner=2, seed=3
+        ).build_algo()
+        module = algo.get_module()
+        wins = []
+        for s in range(9000, 9008):
+            env = PathFollowingEnv(**kw)
+            obs, _ = env.reset(seed=s)
+            while True:
+                with torch.no_grad():
+                    out = module.forward_inference({"obs": torch.from_numpy(obs[None])})
+                a = out["action_dist_inputs"].numpy()[0, : env.action_space.shape[0]]
+                obs, _, term, trunc, info = env.step(a.astype(np.float32))
+                if term or trunc:
+                    wins.append(bool(info["success"]))
+                    break
+        assert 0 < sum(wins) < len(wins), wins  # a mixed outcome, or the test proves nothing
+        assert deterministic_success(algo, PATH_ID, kw, 8, 9000) == (sum(wins) / 8, 8)
+        # Rejection: find two failures in a row and start there (target 0.8 of 5 allows one).
+        k = next(i for i in range(7) if not wins[i] and not wins[i + 1])
+        assert deterministic_success(algo, PATH_ID, kw, 5, 9000 + k, target=0.8) == (0.0, 2)
+        algo.stop()
+    finally:
+        ray.shutdown()
 
 
 def test_episode_metrics_are_the_baselines():

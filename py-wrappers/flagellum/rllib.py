@@ -103,7 +103,7 @@ def ppo_config(
     *,
     env_config: Mapping[str, Any] | None = None,
     env_runners: int = 2,
-    envs_per_runner: int = 32,
+    envs_per_runner: int = 64,
     cpus_per_runner: float = 1.0,
     seed: int = 0,
     lr: float = 3e-4,
@@ -123,7 +123,7 @@ def ppo_config(
     (``env_config``: its keyword arguments, e.g. ``{"threads": 1, "max_episode_steps":
     200}``; ``threads`` defaults to 1, one core per runner). ``train_batch`` defaults to
     ``rollout_fragment_length`` (default 64 decisions) x envs x runners, so one iteration
-    is one fragment of every robot. The defaults (32 robots a runner, minibatches of 1024)
+    is one fragment of every robot. The defaults (64 robots a runner, minibatches of 1024)
     are the SB3 pipeline's tuning (docs/agents.md, "Training throughput"): RLlib's
     per-step work is paid once per vector step, so more robots per runner amortize it,
     and a minibatch costs about the same whatever its size.
@@ -142,7 +142,15 @@ def ppo_config(
     batch = int(train_batch or fragment * envs_per_runner * max(1, env_runners))
     return (
         PPOConfig()
-        .environment(f"flagellum.envs:{env_id}", env_config=kwargs)
+        # The path tasks' actions are in [-1, 1] and the env clips them itself (exactly
+        # RLlib's unsquash-and-clip for that box), so RLlib's action connector is skipped:
+        # it unsquashed every robot's action one by one, a quarter of a runner's time.
+        .environment(
+            f"flagellum.envs:{env_id}",
+            env_config=kwargs,
+            normalize_actions=False,
+            clip_actions=False,
+        )
         .env_runners(
             num_env_runners=int(env_runners),
             num_envs_per_env_runner=int(envs_per_runner),
@@ -244,12 +252,74 @@ def _init(address: str | None) -> None:
     ray.init(address=address, log_to_driver=False, include_dashboard=False)
 
 
+def run_env(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    """The env id and vector-env keywords of the command line: ``--suite`` (a benchmark
+    suite's env, path distribution and time limit) with ``--env-config`` laid over it, or
+    ``--env`` with ``--env-config``."""
+    extra = json.loads(args.env_config)
+    if getattr(args, "suite", None):
+        from .benchmark.suites import load_suite
+
+        suite = load_suite(args.suite, build=False)
+        if not hasattr(suite, "kwargs"):
+            raise ValueError(f"invalid input `--suite`: {args.suite!r} is a frontier, not a suite")
+        kwargs = suite.kwargs()
+        kwargs["max_episode_steps"] = suite.max_episode_steps()
+        return suite.env_id, {**kwargs, **extra}
+    return _env_id(args.env), extra
+
+
+def deterministic_success(
+    algo: Any,
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    episodes: int,
+    seed: int,
+    target: float | None = None,
+) -> tuple[float, int]:
+    """Success of the algorithm's policy acting deterministically (the mean of its Gaussian)
+    on one episode per seed ``seed .. seed + episodes - 1`` of ``env_id`` (one native batch,
+    one thread), with the SB3 time-to-solve's exact early rejection
+    (:func:`flagellum.agents.solve.staged_success`); returns (success, episodes run)."""
+    import torch
+
+    from .agents.solve import staged_success
+
+    module = algo.get_module()
+    kwargs = {**dict(env_kwargs), "threads": 1}
+    kwargs.pop("seed_stride", None)
+
+    def run(seeds: range) -> int:
+        venv = gym.make_vec(
+            env_id,
+            num_envs=len(seeds),
+            vectorization_mode=gym.VectorizeMode.VECTOR_ENTRY_POINT,
+            **kwargs,
+        )
+        obs, _ = venv.reset(seed=list(seeds))
+        done = np.zeros(len(seeds), dtype=bool)
+        success = np.zeros(len(seeds), dtype=bool)
+        while not done.all():
+            with torch.no_grad():
+                out = module.forward_inference({"obs": torch.from_numpy(obs)})
+            mean = out["action_dist_inputs"].numpy()[:, : venv.single_action_space.shape[0]]
+            obs, _, term, trunc, infos = venv.step(mean.astype(np.float32))
+            for i in np.nonzero((term | trunc) & ~done)[0]:
+                done[i] = True
+                success[i] = bool(infos["success"][i])
+        venv.close()
+        return int(success.sum())
+
+    return staged_success(run, episodes, seed, target)
+
+
 def _args_config(args: argparse.Namespace, **extra: Any) -> Any:
     """The PPO config of the command line's env and runner arguments (``extra``: more
     :func:`ppo_config` keywords)."""
+    env_id, env_config = run_env(args)
     return ppo_config(
-        _env_id(args.env),
-        env_config=json.loads(args.env_config),
+        env_id,
+        env_config=env_config,
         env_runners=args.env_runners,
         envs_per_runner=args.envs_per_runner,
         cpus_per_runner=args.cpus_per_runner,
@@ -270,14 +340,35 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     algo = config.build_algo()
     runner_nodes = _runner_nodes(algo)
     print(json.dumps({"cluster": cluster, "runner_nodes": runner_nodes}), flush=True)
+    env_id, env_config = run_env(args)
     history = []
+    solved: dict[str, Any] | None = None
+    eval_s = 0.0
+    next_eval = args.eval_every
     start = time.perf_counter()
     try:
         for _ in range(args.iterations):
             row = summarize(algo.train())
+            if args.solve is not None and row["env_steps"] >= next_eval:
+                # After the update: the policy a user would get at this point.
+                next_eval = row["env_steps"] + args.eval_every
+                t = time.perf_counter()
+                rate, n = deterministic_success(
+                    algo, env_id, env_config, args.eval_episodes, args.eval_seed, args.solve
+                )
+                eval_s += time.perf_counter() - t
+                row["eval_success"], row["eval_episodes_run"] = rate, n
+                row["eval_seconds"] = eval_s
             row["wall_seconds"] = time.perf_counter() - start
             history.append(row)
             print(json.dumps(row), flush=True)
+            if args.solve is not None and row.get("eval_success", 0.0) >= args.solve:
+                solved = {
+                    "decisions": row["env_steps"],
+                    "wall_seconds": row["wall_seconds"],
+                    "eval_seconds": eval_s,
+                }
+                break
     finally:
         algo.stop()
         ray.shutdown()
@@ -285,8 +376,18 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     steps = history[-1]["env_steps"] if history else 0
     record = {
         "command": " ".join(sys.argv),
-        "env": _env_id(args.env),
-        "env_config": json.loads(args.env_config),
+        "env": env_id,
+        "suite": getattr(args, "suite", None),
+        "solve": None
+        if args.solve is None
+        else {
+            "target": args.solve,
+            "eval_every": args.eval_every,
+            "eval_episodes": args.eval_episodes,
+            "eval_seed": args.eval_seed,
+            "solved": solved,
+        },
+        "env_config": env_config,
         "seed": args.seed,
         "lr": args.lr[0],
         "gamma": args.gamma,
@@ -402,6 +503,12 @@ def parser() -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=helptext)
         s.add_argument("--env", default="vessel", help="task id or short name: path, vessel")
         s.add_argument(
+            "--suite",
+            default=None,
+            help="a benchmark suite (its env, paths and time limit; overrides --env), "
+            'e.g. vessel-upstream-hard with --env-config \'{"action_mode": "waveform"}\'',
+        )
+        s.add_argument(
             "--env-config",
             default="{}",
             help="JSON keyword arguments of the vector env, e.g. '{\"max_episode_steps\": 200}'",
@@ -412,7 +519,7 @@ def parser() -> argparse.ArgumentParser:
             help="Ray cluster to join (HOST:PORT or auto; default $RAY_ADDRESS, else a local Ray)",
         )
         s.add_argument("--env-runners", type=int, default=2)
-        s.add_argument("--envs-per-runner", type=int, default=32)
+        s.add_argument("--envs-per-runner", type=int, default=64)
         s.add_argument("--minibatch", type=int, default=1024, help="SGD minibatch (decisions)")
         s.add_argument(
             "--cpus-per-runner",
@@ -428,6 +535,18 @@ def parser() -> argparse.ArgumentParser:
         if name == "train":
             s.add_argument("--seed", type=int, default=0)
             s.add_argument("--lr", type=_floats, default=[3e-4])
+            s.add_argument(
+                "--solve",
+                type=float,
+                default=None,
+                help="time to solve: evaluate the deterministic policy every --eval-every "
+                "decisions on the model-selection seeds and stop once its success reaches this",
+            )
+            s.add_argument("--eval-every", type=int, default=16_384)
+            s.add_argument("--eval-episodes", type=int, default=16)
+            s.add_argument(
+                "--eval-seed", type=int, default=9_000, help="first model-selection seed"
+            )
         else:
             s.add_argument("--seeds", type=_ints, default=[0, 1])
             s.add_argument("--lr", type=_floats, default=[3e-4])

@@ -66,19 +66,30 @@ def success_rate(
 ) -> tuple[float, int]:
     """Deterministic success of ``model`` over ``episodes`` episodes, episode i on seed
     ``seed + i`` of the config's own env (one episode each, stepped in one batch); returns
-    (success rate, episodes run).
+    (success rate, episodes run), with the early rejection of :func:`staged_success`."""
+    return staged_success(
+        lambda seeds: _episodes(model, cfg, seeds, threads), episodes, seed, target
+    )
+
+
+def staged_success(
+    run: Callable[[range], int], episodes: int, seed: int, target: float | None = None
+) -> tuple[float, int]:
+    """Success over the episodes on seeds ``seed .. seed + episodes - 1``, where ``run(seeds)``
+    plays one episode per seed and returns its successes; returns (success rate, episodes run).
 
     With a ``target``, the episodes run in two batches: the first ``f + 1``, where ``f`` is
     the most failures the target allows (``floor(episodes (1 - target))``), then the rest.
     When the first batch fails entirely, the target is out of reach whatever the others do,
     so they are not run (an exact early rejection: a policy that fails its episodes at the
-    time limit costs ``f + 1`` episodes, not ``episodes``)."""
+    time limit costs ``f + 1`` episodes, not ``episodes``). Shared by the SB3 and the RLlib
+    time-to-solve."""
     first = episodes
     if target is not None:
         first = min(episodes, int(np.floor(episodes * (1.0 - target) + 1e-9)) + 1)
-    wins = _episodes(model, cfg, range(seed, seed + first), threads)
+    wins = run(range(seed, seed + first))
     if first < episodes and wins > 0:
-        wins += _episodes(model, cfg, range(seed + first, seed + episodes), threads)
+        wins += run(range(seed + first, seed + episodes))
         first = episodes
     return wins / first, first
 
