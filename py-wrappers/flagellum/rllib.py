@@ -258,10 +258,10 @@ def run_env(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     ``--env`` with ``--env-config``."""
     extra = json.loads(args.env_config)
     if getattr(args, "suite", None):
-        from .benchmark.suites import load_suite
+        from .benchmark.suites import Suite, load_suite
 
         suite = load_suite(args.suite, build=False)
-        if not hasattr(suite, "kwargs"):
+        if not isinstance(suite, Suite):
             raise ValueError(f"invalid input `--suite`: {args.suite!r} is a frontier, not a suite")
         kwargs = suite.kwargs()
         kwargs["max_episode_steps"] = suite.max_episode_steps()
@@ -290,7 +290,7 @@ def deterministic_success(
     kwargs.pop("seed_stride", None)
 
     def run(seeds: range) -> int:
-        venv = gym.make_vec(
+        venv: Any = gym.make_vec(
             env_id,
             num_envs=len(seeds),
             vectorization_mode=gym.VectorizeMode.VECTOR_ENTRY_POINT,
@@ -557,11 +557,15 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m flagellum.rllib``."""
-    args = parser().parse_args(argv)
-    if args.command == "train":
-        train(args)
-    else:
-        tune_sweep(args)
+    p = parser()
+    args = p.parse_args(argv)
+    try:
+        if args.command == "train":
+            train(args)
+        else:
+            tune_sweep(args)
+    except ValueError as e:  # bad input, named by the code that found it: one line, exit 2
+        p.error(str(e))
     return 0
 
 
