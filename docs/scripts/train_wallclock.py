@@ -2,6 +2,10 @@
 
     python docs/scripts/train_wallclock.py OUT.png LABEL=REPORT.json [LABEL=REPORT.json ...]
 
+A REPORT may also be several RLlib runs, ``LABEL=a/results.json,b/results.json`` (one
+``python -m flagellum.rllib train --solve`` run per training seed): read as one report of
+the same form (:func:`rllib_report`).
+
 One panel per report (a config on its suite): per training seed, the deterministic success
 on the model-selection episodes at each evaluation (markers) and the success of the last
 100 training episodes (stochastic actions, thin line), against the wall time since
@@ -20,6 +24,47 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 
+def rllib_report(paths: list[str]) -> dict:
+    """``flagellum bench --train``'s report form from RLlib ``results.json`` files: per run,
+    the evaluations (``eval_success``) as the curve and the training episodes' success of
+    every iteration as the training curve, against the wall time since training started."""
+    runs = []
+    target = None
+    for path in paths:
+        rec = json.loads(Path(path).read_text())
+        solve = rec["solve"]
+        target = solve["target"]
+        hist = rec["history"]
+        curve = [
+            (h["env_steps"], h["wall_seconds"], h["eval_success"])
+            for h in hist
+            if "eval_success" in h
+        ]
+        train = [(h["env_steps"], h["wall_seconds"], h.get("success") or 0.0) for h in hist]
+        end = solve["solved"] or {
+            "decisions": hist[-1]["env_steps"],
+            "wall_seconds": hist[-1]["wall_seconds"],
+        }
+        runs.append(
+            {
+                "seed": rec["seed"],
+                "solved": solve["solved"] is not None,
+                "decisions": end["decisions"],
+                "wall_s": end["wall_seconds"],
+                "curve": curve,
+                "train_curve": train,
+            }
+        )
+    return {"target": target, "runs": runs}
+
+
+def load_report(spec: str) -> dict:
+    """One report: a ``flagellum bench --train --json`` file, or RLlib runs (comma-separated)."""
+    paths = spec.split(",")
+    rep = json.loads(Path(paths[0]).read_text())
+    return rllib_report(paths) if "history" in rep else rep
+
+
 def main(argv: list[str]) -> int:
     if len(argv) < 2:
         print(__doc__, file=sys.stderr)
@@ -31,7 +76,7 @@ def main(argv: list[str]) -> int:
     for ax in axes.flat[len(specs) :]:
         ax.set_visible(False)
     for ax, (label, path) in zip(axes.flat, specs, strict=False):
-        rep = json.loads(Path(path).read_text())
+        rep = load_report(path)
         for k, run in enumerate(rep["runs"]):
             color = f"C{k}"
             if run.get("train_curve"):

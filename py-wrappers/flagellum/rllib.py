@@ -326,6 +326,7 @@ def _args_config(args: argparse.Namespace, **extra: Any) -> Any:
         gamma=args.gamma,
         rollout_fragment_length=args.fragment,
         minibatch=args.minibatch,
+        epochs=args.epochs,
         **extra,
     )
 
@@ -395,6 +396,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "envs_per_runner": args.envs_per_runner,
         "fragment": args.fragment,
         "minibatch": args.minibatch,
+        "epochs": args.epochs,
         "cluster": cluster,
         "runner_nodes": runner_nodes,
         "wall_seconds": wall,
@@ -531,6 +533,7 @@ def parser() -> argparse.ArgumentParser:
         s.add_argument("--fragment", type=int, default=64, help="decisions per env per sample")
         s.add_argument("--iterations", type=int, default=10)
         s.add_argument("--gamma", type=float, default=0.99)
+        s.add_argument("--epochs", type=int, default=10, help="SGD epochs per iteration")
         s.add_argument("--out", default=None, help="folder for results.json")
         if name == "train":
             s.add_argument("--seed", type=int, default=0)
