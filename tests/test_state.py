@@ -184,3 +184,27 @@ def test_the_sb3_adapter_pickles_and_restores() -> None:
     venv.set_state(state)
     assert _same(run(venv), original)
     assert twin.env_method("link_poses", indices=[1])[0].shape == (7, 3)
+
+
+def test_a_time_limit_subclass_snapshots_as_time_limit() -> None:
+    """rl_zoo3 replaces gymnasium's TimeLimit by a subclass (PatchedTimeLimit) when imported:
+    a snapshot taken through the subclass restores into a plain ``gymnasium.make`` env, and
+    the truncation still comes at the saved step count."""
+
+    class PatchedTimeLimit(gym.wrappers.TimeLimit):
+        pass
+
+    limit = 5
+    patched = PatchedTimeLimit(gym.make(PATH_ID).env, max_episode_steps=limit)
+    patched.reset(seed=3)
+    acts = _actions(patched.action_space.shape, limit)
+    for a in acts[:3]:
+        patched.step(a)
+    state = get_state(patched)
+    assert state["wrappers"][0][0] == "TimeLimit"
+    fresh = gym.make(PATH_ID, max_episode_steps=limit)
+    fresh.reset(seed=0)
+    set_state(fresh, state)
+    # Two more steps reach the limit of 5: truncated on the second, not before.
+    assert not fresh.step(acts[3])[3]
+    assert fresh.step(acts[4])[3]

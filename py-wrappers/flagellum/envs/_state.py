@@ -251,6 +251,14 @@ def _wrappers(env: gym.Env) -> list[gym.Wrapper]:
     return out
 
 
+def _wrapper_name(w: gym.Wrapper) -> str:
+    """The wrapper's name in a snapshot: the Gymnasium class it is (a subclass such as
+    rl_zoo3's ``PatchedTimeLimit``, which importing rl_zoo3 puts in ``gymnasium.make``'s
+    place, is a ``TimeLimit``), else its own class name. So a snapshot taken with rl_zoo3
+    imported restores into an env made without it, and the other way round."""
+    return next((k.__name__ for k in _WRAPPER_STATE if isinstance(w, k)), type(w).__name__)
+
+
 def _wrapper_state(w: gym.Wrapper) -> dict[str, Any]:
     names = next((v for k, v in _WRAPPER_STATE.items() if isinstance(w, k)), ())
     return {n: getattr(w, n) for n in names if hasattr(w, n)}
@@ -273,7 +281,7 @@ def get_state(env: gym.Env) -> dict[str, Any]:
     :func:`set_state`."""
     return {
         "env": _flagellum_env(env).get_state(),
-        "wrappers": [(type(w).__name__, _wrapper_state(w)) for w in _wrappers(env)],
+        "wrappers": [(_wrapper_name(w), _wrapper_state(w)) for w in _wrappers(env)],
     }
 
 
@@ -283,7 +291,7 @@ def set_state(env: gym.Env, state: dict[str, Any]) -> None:
         raise ValueError("invalid input `state`: expected the dict get_state(env) returns")
     base = _flagellum_env(env)
     chain = _wrappers(env)
-    names = [type(w).__name__ for w in chain]
+    names = [_wrapper_name(w) for w in chain]
     saved = [name for name, _ in state["wrappers"]]
     if names != saved:
         raise ValueError(
