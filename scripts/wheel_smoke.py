@@ -60,7 +60,7 @@ def main() -> None:
 
     import gymnasium as gym
     from gymnasium.utils.env_checker import check_env
-    from gymnasium.wrappers.env_checker import PassiveEnvChecker
+    from gymnasium.wrappers import PassiveEnvChecker
 
     import flagellum.envs
 
@@ -105,7 +105,7 @@ def main() -> None:
     cmd = ["flagellum", "benchmark", "--suite", "sharp", "--episodes", "2", "--no-progress"]
     out = run(*cmd, *([] if learned else ["--no-learned"]))
     print(out, flush=True)
-    for row in ("los-thesis", "los-tuned", *(["ppo_sharp_waveform"] if learned else [])):
+    for row in ("los-thesis", "los-tuned", *(["ppo-sharp-waveform"] if learned else [])):
         assert row in out, f"no {row} row"
     done(t0)
 
@@ -121,7 +121,7 @@ def main() -> None:
     t0 = step("one shipped policy: load it and act on its suite's env")
     from flagellum.benchmark.suites import load_suite
 
-    entry = next(e for e in index if e.name == "ppo_sharp_waveform_s0")
+    entry = next(e for e in index if e.name == "ppo-sharp-waveform-s0")
     model = entry.load()
     env = load_suite(entry.suites[0]).make_env(**entry.interface())
     obs, _ = env.reset(seed=0)

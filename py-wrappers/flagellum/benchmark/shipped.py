@@ -124,9 +124,9 @@ class ShippedPolicy:
                 "file": self.file.name,
                 "commit": self.commit,
                 "config": self.config,
-                # Streams recorded: disjoint between the group's seeds (issue 20); none:
-                # trained before, env i of seed S on seed S + i (overlapping).
-                "streams": "disjoint" if self.env_streams is not None else "overlapping",
+                # Streams recorded: disjoint between the group's seeds (issue 20); none: not
+                # known (a user's own model, or an entry without the field), not flagged.
+                "streams": "disjoint" if self.env_streams is not None else "unrecorded",
             },
             kind="learned",
             seed=self.training_seed,
