@@ -30,13 +30,14 @@ PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 
 def test_package_data_links_are_the_repository_directories():
     # The checkout's package data are links into configs/ and agents/policies/ (not copies
-    # that would drift); the wheel's include glob follows them.
+    # that would drift); the include glob follows them into the wheel and the sdist (where
+    # they become copies, so a wheel built from the sdist has the same data).
     for name, target in (("configs", ROOT / "configs"), ("policies", ROOT / "agents/policies")):
         link = PKG / "_data" / name
         assert link.is_symlink(), link
         assert link.resolve() == target.resolve()
     include = PYPROJECT["tool"]["maturin"]["include"]
-    assert {"path": "py-wrappers/flagellum/_data/**/*", "format": "wheel"} in include
+    assert {"path": "py-wrappers/flagellum/_data/**/*", "format": ["wheel", "sdist"]} in include
 
 
 def test_every_kind_resolves_in_the_package_data(monkeypatch):
