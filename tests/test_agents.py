@@ -11,11 +11,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
-from flagellum import cli
-from flagellum.agents import (
-    common,
-    policies,
-)
+from flagellum import cli, policies
+from flagellum.agents import common
 from flagellum.agents import evaluate as evaluate_mod
 from flagellum.agents import train as train_mod
 

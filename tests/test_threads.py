@@ -184,7 +184,7 @@ def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
 def test_success_rate_rejects_early_and_exactly_when_the_first_episodes_all_fail():
     pytest.importorskip("torch")
     from flagellum.agents import common, solve
-    from flagellum.agents.policies import RandomPolicy
+    from flagellum.policies import RandomPolicy
 
     # 10-decision episodes cannot reach a waypoint: every episode fails. Target 0.9 of 16
     # allows 1 failure, so 2 episodes are run, both fail, and the other 14 are skipped.

@@ -780,7 +780,8 @@ def section6_md(s6: dict[str, Any]) -> str:
 
 ### 6.1 IPMC three-link robot (`ipmc_3link`, medium-Re model)
 
-Three 10 mm flat links in water (mu = {1000 * ip["nu"] * 1000:.1f} mPa s, nu = {ip["nu"]:.1e} m^2/s),
+Three 10 mm flat links in water (mu = {1000 * ip["nu"] * 1000:.1f} mPa s, nu = {
+        ip["nu"]:.1e} m^2/s),
 linear Carangiform wave with the config's amplitude {1000 * wf["amplitude"]:.1f} mm, wavelength
 {1000 * wf["wavelength"]:.0f} mm, f = {wf["frequency"]:g} Hz (V_p = {1000 * vp:.0f} mm/s), fitting
 discretization; 20 periods, the first 10 discarded.

@@ -39,7 +39,9 @@ def main() -> None:
     r1 = rss()
     w = pickle.loads(blob)
     unpickled = rss() - r1
-    print(f"{n} envs: RSS added by a fresh batch {fresh:.1f} MB, by unpickling it {unpickled:.1f} MB")
+    print(
+        f"{n} envs: RSS added by a fresh batch {fresh:.1f} MB, by unpickling it {unpickled:.1f} MB"
+    )
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
     print(f"peak RSS {peak:.0f} MB")
     del w

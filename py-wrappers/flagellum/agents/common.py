@@ -28,23 +28,21 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from .._toml import tomllib
 from ..benchmark.suites import EVAL_SEED0, check_training_seeds
+from ..names import (
+    ALGORITHMS,
+    ENV_IDS,
+    PATH_ID,
+    PATH_TASKS,
+    POLICIES,
+    SWIM_ID,
+    VESSEL_ID,
+    algorithm_class,
+)
 
-if TYPE_CHECKING:  # SB3 is not followed by mypy (pyproject): Any, named for the reader
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-SWIM_ID = "flagellum/Swim-v0"
-PATH_ID = "flagellum/PathFollowing-v1"
-VESSEL_ID = "flagellum/VesselNavigation-v0"
-#: The path tasks (waypoints, cross-track error, success).
-PATH_TASKS = (PATH_ID, VESSEL_ID)
-ENV_IDS = (SWIM_ID, PATH_ID, VESSEL_ID)
-ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG", "RecurrentPPO")
-#: Policies by algorithm (RecurrentPPO comes from sb3-contrib).
-POLICIES = {"RecurrentPPO": ("MlpLstmPolicy",)}
 _FIELDS = {
     "env_id",
     "suite",
@@ -156,23 +154,6 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
         else:
             out[k] = copy.deepcopy(v)
     return out
-
-
-def algorithm_class(name: str) -> type[BaseAlgorithm]:
-    """The Stable-Baselines3 (or sb3-contrib) class of an algorithm name."""
-    if name not in ALGORITHMS:
-        raise _err("algorithm", f"must be one of {', '.join(ALGORITHMS)}, got {name!r}")
-    if name == "RecurrentPPO":
-        try:
-            import sb3_contrib
-        except ImportError:
-            raise _err(
-                "algorithm", "RecurrentPPO needs sb3-contrib (pip install sb3-contrib)"
-            ) from None
-        return sb3_contrib.RecurrentPPO
-    import stable_baselines3 as sb3
-
-    return getattr(sb3, name)
 
 
 def suite_env(name: str) -> tuple[str, dict[str, Any]]:

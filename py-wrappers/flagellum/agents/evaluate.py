@@ -159,7 +159,7 @@ def baselines(cfg: AgentConfig, seed: int = 0) -> dict[str, Any]:
         from ..benchmark.baselines import baselines as specs
 
         return {f"{s.name} ({s.mode})": s for s in specs(cfg.suite or "", cfg.action_mode)}
-    from .policies import RandomPolicy, TravellingWavePolicy
+    from ..policies import RandomPolicy, TravellingWavePolicy
 
     env = make_single_env(cfg)
     dim = int(env.action_space.shape[0])

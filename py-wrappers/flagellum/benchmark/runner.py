@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..agents.policies import RandomPolicy as RandomPolicy  # the floor (re-exported)
+from ..policies import RandomPolicy as RandomPolicy  # the floor (re-exported)
 from .metrics import EpisodeMetrics, EpisodeRecorder
 from .suites import Suite
 

@@ -87,7 +87,7 @@ class ShippedPolicy:
 
     def load(self) -> Any:
         """The SB3 model (through its VecNormalize statistics if any), with ``predict``."""
-        from ..agents.common import algorithm_class
+        from ..names import algorithm_class
 
         try:
             model = algorithm_class(self.algorithm).load(self.file, device="cpu")
@@ -175,7 +175,7 @@ def _check_zip(path: Path, where: str, name: str) -> None:
 
 def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy:
     """Checks one ``[[policy]]`` entry (files relative to ``base``)."""
-    from ..agents.common import ALGORITHMS, PATH_TASKS
+    from ..names import ALGORITHMS, PATH_TASKS
 
     unknown = sorted(set(raw) - _FIELDS)
     if unknown:
@@ -296,7 +296,7 @@ def user_policy(
     as an index entry for the named ``suites`` (``{name: Suite}``, all on one env), checked
     like an entry of ``index.toml`` (its name is the file's stem; training seed and
     timesteps are unknown and given as 0)."""
-    from ..agents.common import ALGORITHMS
+    from ..names import ALGORITHMS
 
     path = Path(file).expanduser()
     if not path.is_file():

@@ -27,15 +27,14 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from ..names import PATH_ID as PATH_ID
+from ..names import SWIM_ID as SWIM_ID
+from ..names import VESSEL_ID as VESSEL_ID
 from ._state import get_state, set_state
 from .path import PathFollowingEnv, VesselNavigationEnv
 from .path_vector import PathFollowingVectorEnv, VesselNavigationVectorEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
-
-SWIM_ID = "flagellum/Swim-v0"
-PATH_ID = "flagellum/PathFollowing-v1"
-VESSEL_ID = "flagellum/VesselNavigation-v0"
 
 
 def register_envs() -> None:

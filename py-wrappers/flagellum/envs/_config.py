@@ -137,10 +137,8 @@ def path_config(
     if isinstance(fields.get("path"), str):
         fields["path"] = {"name": fields["path"]}
     elif isinstance(fields.get("path"), Mapping) and "waypoints" in fields["path"]:
-        from .path import _waypoints
-
         fields["path"] = dict(fields["path"])
-        fields["path"]["waypoints"] = _waypoints(fields["path"]["waypoints"], "path.waypoints")
+        fields["path"]["waypoints"] = waypoints_field(fields["path"]["waypoints"], "path.waypoints")
     cfg = _task_config(name, path_defaults(task), robot, overrides, robot_overrides, model, fields)
     # A physics step the user sets for the robot forces fixed RK4 steps of it (the reference
     # of the accuracy-controlled default).
@@ -188,3 +186,21 @@ def check_action(action: Any, action_dim: int) -> np.ndarray:
     if not (a.shape == (action_dim,) or (action_dim == 1 and a.shape == ())):
         raise ValueError(f"invalid input `action`: expected shape ({action_dim},), got {a.shape}")
     return np.ascontiguousarray(a, dtype=np.float32).reshape(-1)
+
+
+def waypoints_field(value: Any, field: str) -> list[list[float]] | None:
+    """Waypoints as a list of [x, y] floats (m), or None; ValueError naming ``field``."""
+    if value is None:
+        return None
+    try:
+        pts = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(
+            f"invalid input `{field}`: expected a sequence of [x, y] points (m), got {value!r:.80}"
+        ) from e
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+        raise ValueError(
+            f"invalid input `{field}`: expected at least two [x, y] points (shape (K, 2)), "
+            f"got shape {pts.shape}"
+        )
+    return pts.tolist()

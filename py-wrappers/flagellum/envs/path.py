@@ -21,6 +21,7 @@ from ._config import (
     native_seed,
     path_config,
     path_defaults,
+    waypoints_field,
 )
 from ._docs import info_doc_table, obs_doc_table
 from ._info import InfoSchema
@@ -166,7 +167,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
                 raise ValueError(
                     f"invalid input `options.{unknown[0]}`: unknown reset option; known: waypoints"
                 )
-            waypoints = _waypoints(options.get("waypoints"), "options.waypoints")
+            waypoints = waypoints_field(options.get("waypoints"), "options.waypoints")
         obs, values = self._env.reset(native, waypoints)
         self._info = info_dict(values)
         self._reset_renderer()
@@ -214,24 +215,6 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
-
-
-def _waypoints(value: Any, field: str) -> list[list[float]] | None:
-    """Waypoints as a list of [x, y] floats (m), or None; ValueError naming ``field``."""
-    if value is None:
-        return None
-    try:
-        pts = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ValueError(
-            f"invalid input `{field}`: expected a sequence of [x, y] points (m), got {value!r:.80}"
-        ) from e
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
-        raise ValueError(
-            f"invalid input `{field}`: expected at least two [x, y] points (shape (K, 2)), "
-            f"got shape {pts.shape}"
-        )
-    return pts.tolist()
 
 
 def _link_lengths(robot_cfg: Mapping[str, Any]) -> list[float]:
