@@ -116,3 +116,19 @@ def test_los_policy_runs_in_sb3_evaluation_loop():
     assert a.shape == (3, 2) and a.dtype == np.float32
     with pytest.raises(ValueError, match="observation"):
         policy.predict(np.zeros(9))
+
+
+def test_the_action_modes_listed_in_python_are_the_cores():
+    """flagellum.names.ACTION_MODES (what a shipped policy's index entry may name) equals the
+    core's ActionMode: every listed mode builds an env, and the core's own error for an
+    unknown mode lists exactly these (the env no longer checks the mode in Python first)."""
+    import re
+
+    from flagellum.names import ACTION_MODES
+
+    for mode in ACTION_MODES:
+        PathFollowingEnv(action_mode=mode).close()
+    with pytest.raises(ValueError, match="action_mode") as err:
+        PathFollowingEnv(action_mode="no-such-mode")
+    listed = re.findall(r"`(\w+)`", str(err.value).split("expected one of", 1)[1])
+    assert tuple(listed) == ACTION_MODES

@@ -16,6 +16,10 @@ VESSEL_ID = "flagellum/VesselNavigation-v0"
 #: The path tasks (waypoints, cross-track error, success).
 PATH_TASKS = (PATH_ID, VESSEL_ID)
 ENV_IDS = (SWIM_ID, PATH_ID, VESSEL_ID)
+#: The path tasks' action modes (the core's `ActionMode`; the core checks an env's own
+#: `action_mode`, this list checks a shipped policy's before any env is built; a test keeps
+#: the two equal).
+ACTION_MODES = ("waveform", "heading", "joint", "torque")
 ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG", "RecurrentPPO")
 #: Policies by algorithm (RecurrentPPO comes from sb3-contrib).
 POLICIES = {"RecurrentPPO": ("MlpLstmPolicy",)}

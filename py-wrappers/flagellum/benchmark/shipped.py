@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .._toml import tomllib
+from ..names import ACTION_MODES as ACTION_MODES  # the modes a learned policy may act in
 from ..resources import data_file
 from .runner import PolicySpec
 from .suites import check_training_seeds
@@ -29,8 +30,7 @@ from .suites import check_training_seeds
 MAX_BYTES = 2 * 1024 * 1024
 #: Env keywords of a policy's training that define its interface (kept on every suite).
 INTERFACE_KEYS = ("control_dt", "phi_max", "heading_max", "joint_max", "max_torque")
-#: The action modes a learned policy may act in.
-ACTION_MODES = ("waveform", "heading", "joint", "torque")
+
 _FIELDS = {
     "name",
     "group",

@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
+from ..names import ACTION_MODES as ACTION_MODES  # the core checks `action_mode` itself
 from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evaluate.py)
 from ._config import (
     check_action,
@@ -33,7 +34,6 @@ INFO = InfoSchema("path")
 INFO_KEYS: tuple[str, ...] = INFO.keys
 INT_KEYS = INFO.int_keys
 BOOL_KEYS = INFO.bool_keys
-ACTION_MODES = ("waveform", "heading", "joint", "torque")
 
 #: The task fields VesselNavigation accepts as keyword arguments, with their defaults.
 VESSEL_DEFAULTS: dict[str, Any] = path_defaults("vessel_navigation")
@@ -72,11 +72,6 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         **fields: Any,
     ) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
-        mode = fields.get("action_mode")
-        if mode is not None and mode not in ACTION_MODES:
-            raise ValueError(
-                f"invalid config field `action_mode`: must be one of {ACTION_MODES}, got {mode!r}"
-            )
         # The registry's TimeLimit wrapper truncates; a native limit is for direct use.
         config_json, robot_cfg = path_config(
             robot, robot_overrides, model, max_episode_steps, task=self._task, **fields
