@@ -132,3 +132,21 @@ def test_the_action_modes_listed_in_python_are_the_cores():
         PathFollowingEnv(action_mode="no-such-mode")
     listed = re.findall(r"`(\w+)`", str(err.value).split("expected one of", 1)[1])
     assert tuple(listed) == ACTION_MODES
+
+
+def test_los_speed_gains_default_to_the_cores_and_a_config_without_them_is_named():
+    """The LOS baseline's speed loop reads its defaults from the core's resolved task config
+    (no second copy in Python); a task config without them is refused naming the field."""
+    from flagellum.envs.baseline import LOSPolicy
+
+    env = PathFollowingEnv()
+    speed = env.task_config["speed"]
+    pol = LOSPolicy(env)
+    assert (pol.v_ref, pol.kp, pol.ki) == (speed["v_ref"], speed["kp"], speed["ki"])
+    changed = dict(env.task_config, speed=dict(speed, v_ref=0.031, kp=7.0))
+    pol = LOSPolicy(task_config=changed)
+    assert (pol.v_ref, pol.kp) == (0.031, 7.0)
+    bare = {k: v for k, v in env.task_config.items() if k != "speed"}
+    with pytest.raises(ValueError, match=r"task_config\.speed\.v_ref"):
+        LOSPolicy(task_config=bare)
+    assert LOSPolicy(task_config=bare, v_ref=0.02, kp=10.0, ki=4.0).v_ref == 0.02

@@ -96,6 +96,16 @@ def _check_mode(cfg: Mapping[str, Any], mode: str, cls: str) -> None:
         )
 
 
+def _speed_field(speed: Mapping[str, Any], name: str) -> Any:
+    """A field of the task config's ``speed`` table (the core fills every one)."""
+    if name not in speed:
+        raise ValueError(
+            f"invalid input `task_config.speed.{name}`: missing (pass the env's resolved task "
+            f"config, e.g. env.unwrapped.task_config, or give `{name}`)"
+        )
+    return speed[name]
+
+
 class LOSPolicy:
     """LOS heading law + speed PI on path-task observations (single or batched), waveform mode.
 
@@ -147,11 +157,12 @@ class LOSPolicy:
         self.lookahead = self.env_lookahead if lookahead is None else float(lookahead)
         self._own_lookahead = lookahead is not None and float(lookahead) != self.env_lookahead
         self.window = max(1, round(beat_period_of(cfg) / self.control_dt))
+        # The speed loop's defaults are the core's (its resolved task config holds them).
         sp = dict(cfg.get("speed") or {})
         self.k_ph, self.alpha_w, self.speed = float(k_ph), float(alpha_w), bool(speed)
-        self.v_ref = float(sp.get("v_ref", 0.025) if v_ref is None else v_ref)
-        self.kp = float(sp.get("kp", 10.0) if kp is None else kp)
-        self.ki = float(sp.get("ki", 4.0) if ki is None else ki)
+        self.v_ref = float(_speed_field(sp, "v_ref") if v_ref is None else v_ref)
+        self.kp = float(_speed_field(sp, "kp") if kp is None else kp)
+        self.ki = float(_speed_field(sp, "ki") if ki is None else ki)
         pi_cfg = {k: sp[k] for k in ("alpha_min", "alpha_max") if k in sp}
         pi_cfg.update(v_ref=self.v_ref, kp=self.kp, ki=self.ki, alpha_w0=alpha_w, enabled=True)
         self._pi_json = json.dumps(pi_cfg)
