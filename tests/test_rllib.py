@@ -139,6 +139,10 @@ def test_episode_metrics_are_the_baselines():
             "dissipated_energy": 3.0,
         }
     )
+    # With the env's integrated `energy` per decision (every real info has it), its sum: the
+    # benchmark's definition, not the power sampled once a decision.
+    exact = [dict(i, energy=e) for i, e in zip(infos, (0.0, 1.25, 1.5), strict=True)]
+    assert episode_metrics(exact)["dissipated_energy"] == pytest.approx(2.75)
 
 
 def _cluster(tmp_path: Path, *commands: list[str]) -> subprocess.CompletedProcess:

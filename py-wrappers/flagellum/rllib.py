@@ -51,22 +51,26 @@ EPISODE_METRICS = (
 
 
 def episode_metrics(infos: Sequence[Mapping[str, Any]]) -> dict[str, float]:
-    """The LOS baseline's episode metrics from an episode's infos (the reset's first).
+    """The LOS baseline's episode metrics from an episode's infos (the reset's first),
+    computed by the benchmark's :class:`~flagellum.benchmark.metrics.EpisodeRecorder` (one
+    definition for every caller): ``success`` and ``waypoints_reached`` from the last info,
+    ``mean_abs_cross_track`` (m) over the decisions, ``episode_time`` (s) the last info's
+    time, ``dissipated_energy`` (J) the sum of the decisions' ``energy`` (integrated over
+    every physics step; without it, the power sampled once a decision)."""
+    from .benchmark.metrics import EpisodeRecorder
 
-    ``success`` and ``waypoints_reached`` from the last info, ``mean_abs_cross_track`` (m)
-    over the decisions, ``episode_time`` (s) the last info's time, ``dissipated_energy`` (J)
-    the dissipated power integrated over the decisions (as ``flagellum baseline`` does).
-    """
     steps = list(infos[1:]) or list(infos)
-    last = infos[-1]
-    times = np.array([float(infos[0]["time"])] + [float(i["time"]) for i in steps])
-    power = np.array([float(i["dissipated_power"]) for i in steps])
+    dt = float(steps[0]["time"]) - float(infos[0]["time"]) if len(infos) > 1 else None
+    rec = EpisodeRecorder(0, infos[0], None, float("inf"), keep_track=False, control_dt=dt)
+    for info in steps:
+        rec.step(0.0, False, False, info)
+    m = rec.finish()
     return {
-        "success": float(bool(last["success"])),
-        "waypoints_reached": float(last["waypoints_reached"]),
-        "mean_abs_cross_track": float(np.mean([abs(float(i["cross_track"])) for i in steps])),
-        "episode_time": float(last["time"]),
-        "dissipated_energy": float(np.sum(power * np.diff(times))),
+        "success": float(m.success),
+        "waypoints_reached": float(m.waypoints_reached),
+        "mean_abs_cross_track": m.mean_abs_cross_track,
+        "episode_time": m.elapsed,
+        "dissipated_energy": m.energy,
     }
 
 

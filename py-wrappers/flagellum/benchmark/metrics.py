@@ -76,7 +76,7 @@ class EpisodeRecorder:
         self,
         seed: int,
         reset_info: Mapping[str, Any],
-        waypoints: np.ndarray,
+        waypoints: np.ndarray | None,
         time_limit: float,
         keep_track: bool = True,
         control_dt: float | None = None,
@@ -84,10 +84,15 @@ class EpisodeRecorder:
         self.seed = int(seed)
         self.control_dt = control_dt
         self.energy_exact = True
-        self.waypoints = np.asarray(waypoints, dtype=np.float64)
+        # None: the path is not known to the caller (RLlib's episodes): no path length.
+        self.waypoints = None if waypoints is None else np.asarray(waypoints, dtype=np.float64)
         self.time_limit = float(time_limit)
         self.keep_track = keep_track
-        self.xy = [(float(reset_info["x_position"]), float(reset_info["y_position"]))]
+        self.xy = (
+            [(float(reset_info["x_position"]), float(reset_info["y_position"]))]
+            if keep_track
+            else []
+        )
         self.cross: list[float] = []
         self.energy = 0.0
         self.electrical: float | None = None
@@ -133,7 +138,7 @@ class EpisodeRecorder:
         else:
             end = "time limit"
         elapsed = float(info.get("time", 0.0))
-        length = path_length(self.waypoints)
+        length = float("nan") if self.waypoints is None else path_length(self.waypoints)
         cross = np.asarray(self.cross) if self.cross else np.zeros(1)
         return EpisodeMetrics(
             seed=self.seed,
@@ -151,7 +156,7 @@ class EpisodeRecorder:
             wall_hits=int(bool(info.get("wall_hit", False))),
             corridor_exits=int(bool(info.get("left_corridor", False))),
             waypoints_reached=int(info.get("waypoints_reached", 0)),
-            n_waypoints=len(self.waypoints) - 1,
+            n_waypoints=0 if self.waypoints is None else len(self.waypoints) - 1,
             energy_exact=self.energy_exact,
             electrical_energy=self.electrical,
             xy=np.asarray(self.xy) if self.keep_track else None,

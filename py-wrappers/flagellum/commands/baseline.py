@@ -34,34 +34,24 @@ class EpisodeResult:
 
 def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[EpisodeResult, Any]:
     """Runs :class:`flagellum.envs.baseline.LOSPolicy` on ``env`` for one seeded episode."""
+    from ..benchmark.metrics import EpisodeRecorder
     from ..envs.baseline import LOSPolicy
 
     u = env.unwrapped
     dt = float(u.task_config["control_dt"])
     policy = LOSPolicy(env, k_ph=k_ph, v_ref=v_ref)
     obs, info = env.reset(seed=seed)
+    # The benchmark's recorder: the same definitions of end, cross-track and energy.
+    rec = EpisodeRecorder(seed, info, u.waypoints, float("inf"), control_dt=dt)
     state, start = None, np.ones(1, dtype=bool)
-    cross, energy, xy = [], 0.0, [(info["x_position"], info["y_position"])]
     while True:
         action, state = policy.predict(obs[None], state, start)
         start[:] = False
-        obs, _, term, trunc, info = env.step(action[0])
-        cross.append(abs(info["cross_track"]))
-        # info["energy"]: integrated over every physics step; older builds: one sample.
-        energy += info["energy"] if "energy" in info else info["dissipated_power"] * dt
-        xy.append((info["x_position"], info["y_position"]))
+        obs, reward, term, trunc, info = env.step(action[0])
+        rec.step(reward, term, trunc, info)
         if term or trunc:
             break
-    if info["success"]:
-        end = "success"
-    elif info["wall_hit"]:
-        end = "wall"
-    elif info["left_corridor"]:
-        end = "corridor"
-    elif info["failure"]:
-        end = info["failure"]
-    else:
-        end = "time limit"
+    m = rec.finish()
     wps = u.waypoints
     direction = (
         "-"
@@ -71,16 +61,16 @@ def run_episode(env: Any, seed: int, k_ph: float, v_ref: float) -> tuple[Episode
     res = EpisodeResult(
         task=env.spec.id if env.spec else "",
         seed=int(seed),
-        success=bool(info["success"]),
-        end=end,
-        waypoints_reached=int(info["waypoints_reached"]),
-        mean_abs_cross_track=float(np.mean(cross)),
-        max_abs_cross_track=float(np.max(cross)),
-        time=float(info["time"]),
-        dissipated_energy=float(energy),
+        success=m.success,
+        end=m.end,
+        waypoints_reached=m.waypoints_reached,
+        mean_abs_cross_track=m.mean_abs_cross_track,
+        max_abs_cross_track=m.max_abs_cross_track,
+        time=m.elapsed,
+        dissipated_energy=m.energy,
         direction=direction,
     )
-    return res, (np.asarray(xy), wps)
+    return res, (m.xy, wps)
 
 
 def table(results: list[EpisodeResult]) -> str:
