@@ -5,17 +5,21 @@ A **record** is one evaluated episode: ``suite`` (``name@value`` for a frontier 
 (``baseline``, ``learned`` or ``bound``), ``training_seed`` (0 for a baseline),
 ``path_seed`` (the evaluation seed), ``success``, ``end``, ``time`` (s; the time limit if
 not finished), ``elapsed``, ``energy`` (J dissipated in the fluid), ``electrical_energy``
-(J, the motors', under ``motor`` actuation; None otherwise), ``energy_per_metre``,
-``decisions``, ``actuation`` (``ideal`` or ``motor``), ``commit`` and the policy's
-``params``. ``flagellum benchmark --records FILE`` writes them (with a ``meta`` block);
-the committed runs live in ``docs/data/benchmark/``.
+(J, the motors', under ``motor`` actuation; None otherwise), ``energy_per_metre`` (J/m:
+``energy`` over the length of the episode's waypoint polyline), ``decisions``, ``actuation`` (``ideal`` or ``motor``), ``commit`` and the policy's
+``params``; records written since issue 21 also carry ``path_length`` (m, that polyline's
+length; optional: older records lack it). ``flagellum benchmark --records FILE`` writes
+them (with a ``meta`` block); the committed runs live in ``docs/data/benchmark/``.
 
 :func:`tables` turns any set of records into the Markdown blocks of docs/benchmark.md
 (``flagellum report``): per suite and actuation a row per policy (success with its interval
 over paths and training seeds), and the **verdicts** of every learned group against the
 best LOS row of its suite and actuation (:func:`flagellum.benchmark.paired.compare`), with
 the planner's success beside it as the bound, and the **frontier** (navigable flow with its
-bootstrap interval). :func:`update_page` replaces the page's generated blocks
+bootstrap interval), and the **Pareto** rows of success against energy per metre
+(:func:`pareto_rows`: per row the median energy per metre over its finished episodes, with
+a bootstrap interval, its ratio to the best LOS row's, and whether no other row of the
+suite has both a success rate as high and an energy per metre as low). :func:`update_page` replaces the page's generated blocks
 (``<!-- generated:NAME -->`` ... ``<!-- /generated:NAME -->``) and, with ``check``, only
 says whether the page and the data agree (a test runs it).
 """
@@ -31,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from .metrics import EpisodeMetrics, wilson_interval
-from .paired import Runs, best_of, compare, navigable_interval, success_interval
+from .paired import REPS, Runs, best_of, compare, navigable_interval, success_interval
 
 #: The fields every record has.
 FIELDS = (
@@ -89,6 +93,7 @@ def record(
         "energy": _round(float(ep.energy)),
         "electrical_energy": _round(ep.electrical_energy) if actuation == "motor" else None,
         "energy_per_metre": _round(float(ep.energy_per_metre)),
+        "path_length": _round(float(ep.path_length)),
         "decisions": int(ep.decisions),
         "actuation": actuation,
         "commit": commit or "unknown",
@@ -319,12 +324,127 @@ def frontier_table(records: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def energy_per_metre(records: Sequence[Mapping[str, Any]]) -> float:
+    """A row's energy per metre (J/m): the median, over its *finished* episodes (every
+    training seed and path), of the episode's fluid energy over its path's length. A
+    finished episode has travelled the whole path, so this is energy per metre of path
+    travelled; an unfinished one is left out (it would count an early crash as cheap).
+    nan when nothing finished."""
+    return _median_ok(records, "energy_per_metre")
+
+
+def _median_interval(
+    runs: Runs, reps: int = REPS, seed: int = 0, confidence: float = 0.95
+) -> tuple[float, float]:
+    """A percentile bootstrap interval of the median energy per metre over the finished
+    episodes (``runs.energy`` holds the per-episode J/m): training seeds resampled, then
+    paths (the two-stage bootstrap of the success intervals); resamples with no finished
+    episode are dropped."""
+    rng = np.random.default_rng(seed)
+    n_s, n_p = runs.success.shape
+    meds = np.full(reps, np.nan)
+    for k in range(reps):
+        cell = np.ix_(rng.integers(0, n_s, n_s), rng.integers(0, n_p, n_p))
+        v = runs.energy[cell][runs.success[cell]]
+        v = v[np.isfinite(v)]
+        if v.size:
+            meds[k] = np.median(v)
+    meds = meds[np.isfinite(meds)]
+    if not meds.size:
+        return (float("nan"), float("nan"))
+    a = (1.0 - confidence) / 2.0
+    return (float(np.quantile(meds, a)), float(np.quantile(meds, 1.0 - a)))
+
+
+def pareto_rows(
+    records: Sequence[Mapping[str, Any]], actuation: str = "ideal"
+) -> list[dict[str, Any]]:
+    """Per suite (ideal actuation: the fluid dissipation) and policy row: the success rate
+    with its interval (:func:`row_interval`), the episodes finished, the energy per metre
+    (:func:`energy_per_metre`) with its bootstrap interval, its ratio to the best LOS row's
+    (:func:`~flagellum.benchmark.paired.best_of` over :data:`LOS_ROWS`, the row the
+    verdicts compare against) and ``front``: True when no other row of the suite has a
+    success rate at least as high and an energy per metre at least as low, one of them
+    strictly (rows that finished nothing are never on it)."""
+    rows = _rows(records)
+    out: list[dict[str, Any]] = []
+    for suite, act in _suites(records):
+        if act != actuation:
+            continue
+        here = {k: v for k, v in rows.items() if k[0] == suite and k[1] == act}
+        los = {
+            f"{k[2]} ({k[3]})": Runs.from_records(v) for k, v in here.items() if k[2] in LOS_ROWS
+        }
+        best = best_of(los) if los else None
+        best_epm = float("nan")
+        block: list[dict[str, Any]] = []
+        order = {"baseline": 0, "bound": 1, "learned": 2}
+        for k in sorted(here, key=lambda k: (order.get(here[k][0]["kind"], 3), k[2], k[3])):
+            recs = here[k]
+            runs = Runs.from_records(recs, energy="energy_per_metre")
+            epm = energy_per_metre(recs)
+            if best is not None and f"{k[2]} ({k[3]})" == best:
+                best_epm = epm
+            block.append(
+                {
+                    "suite": suite,
+                    "actuation": act,
+                    "policy": k[2],
+                    "mode": k[3],
+                    "kind": recs[0]["kind"],
+                    "energy_weight": recs[0]["params"].get("energy_weight"),
+                    "seeds": len(runs.seeds),
+                    "paths": len(runs.paths),
+                    "success": runs.rate,
+                    "success_interval": row_interval(runs),
+                    "finished": int(runs.success.sum()),
+                    "energy_per_metre": epm,
+                    "energy_per_metre_interval": _median_interval(runs),
+                }
+            )
+        for r in block:
+            r["best_los"] = best
+            r["vs_best_los"] = r["energy_per_metre"] / best_epm
+            r["front"] = bool(np.isfinite(r["energy_per_metre"])) and not any(
+                np.isfinite(o["energy_per_metre"])
+                and o["success"] >= r["success"]
+                and o["energy_per_metre"] <= r["energy_per_metre"]
+                and (o["success"] > r["success"] or o["energy_per_metre"] < r["energy_per_metre"])
+                for o in block
+            )
+        out.extend(block)
+    return out
+
+
+def pareto_table(records: Sequence[Mapping[str, Any]]) -> str:
+    """The Pareto rows as Markdown (energy per metre in mJ/m)."""
+    lines = [
+        "| suite | policy | mode | seeds | success [95 % CI] | finished "
+        "| energy per metre (mJ/m) [95 % CI] | x best LOS | on the front |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for r in pareto_rows(records):
+        lo, hi = r["energy_per_metre_interval"]
+        epm = _num(r["energy_per_metre"], 1e3)
+        ci = f" [{_num(lo, 1e3)}, {_num(hi, 1e3)}]" if np.isfinite(r["energy_per_metre"]) else ""
+        ratio = _num(r["vs_best_los"], 1.0, ".2f")
+        best = " (best LOS)" if r["best_los"] == f"{r['policy']} ({r['mode']})" else ""
+        lines.append(
+            f"| {r['suite']} | {r['policy']}{best} | {r['mode']} | {r['seeds']} "
+            f"| {r['success']:.0%} {_ci(r['success_interval'])} | {r['finished']} "
+            f"| {epm}{ci} | {ratio if ratio == '-' else ratio + 'x'} "
+            f"| {'**yes**' if r['front'] else ''} |"
+        )
+    return "\n".join(lines)
+
+
 def tables(records: Sequence[Mapping[str, Any]]) -> dict[str, str]:
     """The generated blocks of docs/benchmark.md, by name."""
     return {
         "verdicts": verdict_table(records),
         "suites": suite_table(records),
         "frontier": frontier_table(records),
+        "pareto": pareto_table(records),
     }
 
 

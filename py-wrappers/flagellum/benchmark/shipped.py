@@ -127,6 +127,8 @@ class ShippedPolicy:
                 # Streams recorded: disjoint between the group's seeds (issue 20); none:
                 # trained before, env i of seed S on seed S + i (overlapping).
                 "streams": "disjoint" if self.env_streams is not None else "overlapping",
+                # The reward's energy term it was trained with (issue 21's Pareto rows).
+                "energy_weight": float(self.env_kwargs.get("energy_weight", 0.0)),
             },
             kind="learned",
             seed=self.training_seed,
