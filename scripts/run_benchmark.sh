@@ -35,9 +35,15 @@ run() {  # NAME ARGS...
     fi
 }
 
-for suite in sharp vessel-upstream-hard still current vessel vessel-upstream carotid; do
+# sharp_ideal: the groups of issue 20; the energy-trained groups of issue 21 are their own
+# run (sharp_energy, learned rows only: the LOS rows are sharp_ideal's), so a re-run does not
+# record one row twice (flagellum report refuses that).
+run sharp_ideal --suite sharp --groups ppo-sharp-heading,ppo-sharp-joint,ppo-sharp-waveform
+for suite in vessel-upstream-hard still current vessel vessel-upstream carotid; do
     run "${suite}_ideal" --suite "$suite"
 done
+run sharp_energy --suite sharp --no-baselines \
+    --groups ppo-sharp-joint-energy-w1,ppo-sharp-joint-energy-w3,ppo-sharp-joint-energy-w10
 run sharp_motor --suite sharp --modes waveform --groups ppo-sharp-joint --actuation motor
 run vessel-upstream-hard_motor --suite vessel-upstream-hard --modes waveform \
     --groups ppo-uphard-joint --actuation motor
