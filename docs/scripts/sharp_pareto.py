@@ -30,34 +30,39 @@ def main() -> None:
     rows = [r for r in rows if np.isfinite(r["energy_per_metre"])]
     if not rows:
         sys.exit(f"no finished episodes of suite {suite!r} in {data}")
-    fig, ax = plt.subplots(figsize=(7.4, 4.8))
+    fig, ax = plt.subplots(figsize=(7.6, 4.8))
     best = next(r for r in rows if r["best_los"] == f"{r['policy']} ({r['mode']})")
     goal = 1.5 * 1e3 * best["energy_per_metre"]
-    ax.axvspan(0, goal, ymin=0.9 / 1.05, ymax=1.0, color="C2", alpha=0.12, lw=0)
-    ax.axvline(goal, color="C2", lw=0.8, ls="--")
-    ax.text(goal, 0.3, " 1.5x best LOS", color="C2", fontsize=8, rotation=90, va="bottom")
-    ax.axhline(0.9, color="C2", lw=0.8, ls="--")
+    ax.fill_between([0, goal], 0.9, 1.05, color="C2", alpha=0.12, lw=0, label="goal")
     front = sorted((r for r in rows if r["front"]), key=lambda r: r["energy_per_metre"])
-    ax.plot(
+    ax.step(
         [1e3 * r["energy_per_metre"] for r in front],
         [r["success"] for r in front],
+        where="post",
         color="0.6",
         lw=1,
         zorder=0,
-        label="front",
+        label="Pareto front",
     )
+    seen: set[str] = set()
     for r in rows:
         x, y = 1e3 * r["energy_per_metre"], r["success"]
         xlo, xhi = (1e3 * v for v in r["energy_per_metre_interval"])
         ylo, yhi = r["success_interval"]
+        name = f"{r['policy']} ({r['mode']})"
         if r["policy"] in LOS_ROWS:
+            kind = f"LOS rows, {r['mode']} mode"
             style = {"marker": "s", "color": "C3" if r["mode"] == "waveform" else "C1"}
+            text = f"best LOS: {name}" if r is best else ""
         elif r["kind"] == "bound":
-            style = {"marker": "D", "color": "0.4"}
+            kind, style, text = "planner (bound)", {"marker": "D", "color": "0.3"}, "planner"
         elif r["kind"] == "learned":
-            style = {"marker": "o", "color": "C0" if r["energy_weight"] else "C4"}
+            w = r["energy_weight"] or 0.0
+            kind = "PPO, energy on the reward" if w else "PPO, energy_weight 0"
+            style = {"marker": "o", "color": "C0" if w else "C4"}
+            text = r["policy"] if not w else f"w = {w:g}"
         else:
-            style = {"marker": "x", "color": "0.5"}
+            kind, style, text = "random", {"marker": "x", "color": "0.5"}, ""
         ax.errorbar(
             x,
             y,
@@ -67,22 +72,23 @@ def main() -> None:
             lw=0.8,
             capsize=2,
             ls="none",
+            label=None if kind in seen else kind,
             **style,
         )
-        w = r["energy_weight"]
-        label = r["policy"] if w is None else f"{r['policy']}"
-        label += "" if r["policy"] == "random" or r["kind"] != "baseline" else f" ({r['mode']})"
-        ax.annotate(label, (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
-    ax.set_xscale("log")
+        seen.add(kind)
+        if text:
+            ax.annotate(text, (x, y), textcoords="offset points", xytext=(5, -10), fontsize=7)
+    ax.set_xlim(0, None)
     ax.set_ylim(0, 1.05)
-    ax.set_xlabel("energy per metre of path (mJ/m; median over finished episodes, log)")
+    ax.set_xlabel("fluid energy per metre of path (mJ/m; median over finished episodes)")
     ax.set_ylabel("success (50 evaluation paths x training seeds)")
     ax.set_title(
-        f"{suite}: success against fluid energy per metre (ideal actuation); "
-        "squares LOS, circles PPO",
-        fontsize=9,
+        f"{suite}: success against energy per metre (ideal actuation), 95 % intervals\n"
+        f"goal: >= 90 % success at <= 1.5x the best LOS row's energy per metre ({goal:.0f} mJ/m)",
+        fontsize=8.5,
     )
-    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="center right")
+    ax.grid(alpha=0.3)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=130)
