@@ -43,7 +43,7 @@ for suite in vessel-upstream-hard still current vessel vessel-upstream carotid; 
     run "${suite}_ideal" --suite "$suite"
 done
 run sharp_energy --suite sharp --no-baselines \
-    --groups ppo-sharp-joint-energy-w1,ppo-sharp-joint-energy-w3,ppo-sharp-joint-energy-w10
+    --groups ppo-sharp-joint-energy-w1,ppo-sharp-joint-energy-w3,ppo-sharp-joint-energy-w5,ppo-sharp-joint-energy-w10
 run sharp_motor --suite sharp --modes waveform --groups ppo-sharp-joint --actuation motor
 run vessel-upstream-hard_motor --suite vessel-upstream-hard --modes waveform \
     --groups ppo-uphard-joint --actuation motor
