@@ -77,7 +77,9 @@ def main() -> None:
         )
         seen.add(kind)
         if text:
-            ax.annotate(text, (x, y), textcoords="offset points", xytext=(5, -10), fontsize=7)
+            up = r["kind"] == "learned" and bool(r["energy_weight"])
+            off = (-12, 7) if up else (5, -10)
+            ax.annotate(text, (x, y), textcoords="offset points", xytext=off, fontsize=7)
     ax.set_xlim(0, None)
     ax.set_ylim(0, 1.05)
     ax.set_xlabel("fluid energy per metre of path (mJ/m; median over finished episodes)")
