@@ -127,6 +127,8 @@ class ShippedPolicy:
                 # Streams recorded: disjoint between the group's seeds (issue 20); none: not
                 # known (a user's own model, or an entry without the field), not flagged.
                 "streams": "disjoint" if self.env_streams is not None else "unrecorded",
+                # The reward's energy term it was trained with (issue 21's Pareto rows).
+                "energy_weight": float(self.env_kwargs.get("energy_weight", 0.0)),
             },
             kind="learned",
             seed=self.training_seed,
