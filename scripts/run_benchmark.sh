@@ -35,15 +35,18 @@ run() {  # NAME ARGS...
     fi
 }
 
-# sharp_ideal: the groups of issue 20; the energy-trained groups of issue 21 are their own
-# run (sharp_energy, learned rows only: the LOS rows are sharp_ideal's), so a re-run does not
-# record one row twice (flagellum report refuses that).
+# sharp_ideal, vessel-upstream-hard_ideal: the groups of issue 20; the energy-trained groups
+# of issue 21 are their own runs (*_energy, learned rows only: the LOS rows are *_ideal's), so
+# a re-run does not record one row twice (flagellum report refuses that).
 run sharp_ideal --suite sharp --groups ppo-sharp-heading,ppo-sharp-joint,ppo-sharp-waveform
-for suite in vessel-upstream-hard still current vessel vessel-upstream carotid; do
+run vessel-upstream-hard_ideal --suite vessel-upstream-hard --groups ppo-uphard-joint,ppo-uphard-waveform
+for suite in still current vessel vessel-upstream carotid; do
     run "${suite}_ideal" --suite "$suite"
 done
 run sharp_energy --suite sharp --no-baselines \
     --groups ppo-sharp-joint-energy-w1,ppo-sharp-joint-energy-w3,ppo-sharp-joint-energy-w5,ppo-sharp-joint-energy-w10
+run vessel-upstream-hard_energy --suite vessel-upstream-hard --no-baselines \
+    --groups ppo-uphard-waveform-energy-w1,ppo-uphard-waveform-energy-w3
 run sharp_motor --suite sharp --modes waveform --groups ppo-sharp-joint --actuation motor
 run vessel-upstream-hard_motor --suite vessel-upstream-hard --modes waveform \
     --groups ppo-uphard-joint --actuation motor
