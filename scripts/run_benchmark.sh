@@ -47,6 +47,8 @@ run sharp_energy --suite sharp --no-baselines \
     --groups ppo-sharp-joint-energy-w1,ppo-sharp-joint-energy-w3,ppo-sharp-joint-energy-w5,ppo-sharp-joint-energy-w10
 run vessel-upstream-hard_energy --suite vessel-upstream-hard --no-baselines \
     --groups ppo-uphard-waveform-energy-w1,ppo-uphard-waveform-energy-w3
+run vessel-upstream-hard_energy_joint --suite vessel-upstream-hard --no-baselines \
+    --groups ppo-uphard-joint-energy-w1
 run sharp_motor --suite sharp --modes waveform --groups ppo-sharp-joint --actuation motor
 run vessel-upstream-hard_motor --suite vessel-upstream-hard --modes waveform \
     --groups ppo-uphard-joint --actuation motor
