@@ -32,6 +32,7 @@ from .commands import report as _report
 from .commands import soak as _soak
 from .commands import train as _train
 from .commands import vessel as _vessel
+from .commands.options import add_key_value_option
 from .config import builtin_names
 from .gait import read_gait_csv
 from .robot import WAVE_SHAPES, Robot
@@ -44,13 +45,8 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
         default="six_link",
         help="built-in config name (%(default)s, ...) or a .toml/.json file",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override any config field by dotted key, e.g. body.n_links=9 or body.c_par=0.03",
+    add_key_value_option(
+        p, help="override any config field by dotted key, e.g. body.n_links=9 or body.c_par=0.03"
     )
     p.add_argument("--periods", type=float, default=6.0, help="beat periods simulated (default 6)")
     p.add_argument(

@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from ..cardio import ELASTANCES, METHODS, build_params, espvr_fit, plot_beat, settled_beat
+from .options import add_key_value_option
 
 _ROWS = [
     (
@@ -49,13 +50,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--beats", type=int, default=20, help="beats simulated; the last is reported (20)"
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="any model parameter, e.g. R_S=1.3, r_m=0.02, carotid=false, shapes.atilio.a=1.3",
+    add_key_value_option(
+        p, help="any model parameter, e.g. R_S=1.3, r_m=0.02, carotid=false, shapes.atilio.a=1.3"
     )
     p.add_argument(
         "--integrator", choices=METHODS, default="rk4", help="rk4 (default) or dormand_prince"

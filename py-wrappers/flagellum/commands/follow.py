@@ -9,6 +9,7 @@ from typing import Any
 from ..guidance import _merge, follow, follow_config_from_path_arg, plot_follow
 from ..joint_tracking import ACTUATORS, CONTROLLERS
 from ..robot import Robot
+from .options import add_key_value_option, gains_json
 
 KEYS = (
     "reached",
@@ -33,13 +34,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "robot", nargs="?", default="six_link", help="built-in config or a .toml/.json file"
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a robot config field, e.g. waveform.discretization=projection",
+    add_key_value_option(
+        p, help="override a robot config field, e.g. waveform.discretization=projection"
     )
     p.add_argument(
         "--path",
@@ -121,12 +117,7 @@ def run(args: argparse.Namespace) -> int:
         overrides.append('waveform.shape="fractional"')
     if args.actuator and not args.controller:
         raise ValueError("invalid input `--actuator`: needs --controller")
-    try:
-        gains = json.loads(args.gains)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"invalid input `--gains`: not JSON ({e})") from e
-    if not isinstance(gains, dict):
-        raise ValueError("invalid input `--gains`: must be a JSON object")
+    gains = gains_json(args)
     robot = Robot(args.robot, overrides)
     res = follow(
         robot,

@@ -4,11 +4,11 @@ through a joint controller and an actuator, reporting per-joint ITAE/IAE and pow
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from ..joint_tracking import ACTUATORS, CONTROLLERS, track_joints
 from ..robot import Robot
+from .options import gains_json
 
 
 def add_swim_args(swim: argparse.ArgumentParser) -> None:
@@ -38,12 +38,7 @@ def run_swim(args: argparse.Namespace, overrides: list[str]) -> dict[str, Any]:
     """Runs ``swim --controller``; the periods/transient options count beat periods."""
     if args.gait:
         raise ValueError("invalid input `--gait`: --controller tracks the config's waveform")
-    try:
-        gains = json.loads(args.gains)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"invalid input `--gains`: not JSON ({e})") from e
-    if not isinstance(gains, dict):
-        raise ValueError("invalid input `--gains`: must be a JSON object")
+    gains = gains_json(args)
     robot = Robot(args.robot, overrides)
     period = 1.0 / float(robot.config["waveform"]["frequency"])
     res = track_joints(

@@ -8,6 +8,7 @@ from typing import Any
 
 from ..cardio import CONTROLLERS, REFERENCES, build_params, platform_beat
 from ..config import parse_overrides
+from .options import add_key_value_option
 
 _KEYS = [
     ("systolic / diastolic / mean AP (x3)", ("ap_sys_mmHg", "ap_dia_mmHg", "ap_mean_mmHg"), "mmHg"),
@@ -29,22 +30,13 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--reference", choices=REFERENCES, default="elastance", help="LVP reference (elastance)"
     )
-    p.add_argument(
+    add_key_value_option(
+        p,
         "--gain",
-        dest="gains",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
+        "gains",
         help="platform setting: lambda, alpha, kp, ki, kd, piston_area, chamber_compliance, filter_cutoff",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="circuit parameter, as for `flagellum cvs` (e.g. R_S=1.2, hr=70)",
-    )
+    add_key_value_option(p, help="circuit parameter, as for `flagellum cvs` (e.g. R_S=1.2, hr=70)")
     p.add_argument(
         "--beats", type=int, default=20, help="beats simulated; the last is reported (20)"
     )

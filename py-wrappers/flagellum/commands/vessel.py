@@ -20,6 +20,7 @@ from ..vessel import (
     vessel_flow,
     womersley,
 )
+from .options import add_key_value_option
 
 
 def register(sub: Any) -> None:
@@ -44,7 +45,7 @@ def register(sub: Any) -> None:
     p.add_argument("--theta0", type=float, default=0.0, help="initial head angle, rad")
     p.add_argument("--periods", type=float, default=6.0)
     p.add_argument("--transient", type=float, default=1.0)
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    add_key_value_option(p, dest="set")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=run)
 
