@@ -95,6 +95,36 @@ def _cost(name: str) -> Callable[[np.ndarray, np.ndarray], float]:
     raise ValueError(f"invalid input `cost`: unknown cost `{name}`; expected one of {COSTS}")
 
 
+def _nelder_mead_gains(
+    run: Callable[[dict[str, Any]], Any],
+    score: Callable[[Any], float],
+    errors: tuple[type[Exception], ...],
+    keys: Sequence[str],
+    x0: Sequence[float],
+    fixed: dict[str, Any] | None,
+    maxiter: int,
+) -> Any:
+    """Nelder-Mead (scipy) over the gains ``keys`` from ``x0``, laid over ``fixed``: the cost
+    of a trial is ``score(run(gains))``, 1e6 when a gain is negative or ``run`` raises one of
+    ``errors``. Returns scipy's OptimizeResult."""
+    from scipy.optimize import minimize
+
+    def objective(x: np.ndarray) -> float:
+        if np.any(x < 0.0):
+            return 1e6
+        gains = dict(fixed or {})
+        gains.update(dict(zip(keys, map(float, x), strict=True)))
+        try:
+            out = run(gains)
+        except errors:
+            return 1e6
+        return score(out)
+
+    return minimize(
+        objective, np.asarray(x0, float), method="Nelder-Mead", options={"maxiter": maxiter}
+    )
+
+
 def tune(
     controller: str,
     keys: Sequence[str],
@@ -117,8 +147,6 @@ def tune(
     Bode reference model ``model = (w_c, gamma)``. Gains are kept >= 0 (a negative trial
     costs 1e6). Returns scipy's OptimizeResult with ``x`` the tuned gains.
     """
-    from scipy.optimize import minimize
-
     f = _cost(cost)
     if cost == "reference_model":
         if model is None:
@@ -127,22 +155,21 @@ def tune(
     else:
         ref = reference or (lambda t: 0.5 * np.pi * np.sin(2.0 * np.pi * 2.0 * t))
 
-    def objective(x: np.ndarray) -> float:
-        if np.any(x < 0.0):
-            return 1e6
-        gains = dict(fixed or {})
-        gains.update(dict(zip(keys, map(float, x), strict=True)))
-        try:
-            t, y, e = simulate_actuator_model(controller, gains, ref, k, tau, duration, ts, limit)
-        except ValueError:
-            return 1e6
+    def score(run: tuple[np.ndarray, np.ndarray, np.ndarray]) -> float:
+        t, y, e = run
         if cost == "reference_model":
             assert model is not None
             e = bode_reference_step(t, model[0], model[1]) - y
         return f(t, e)
 
-    return minimize(
-        objective, np.asarray(x0, float), method="Nelder-Mead", options={"maxiter": maxiter}
+    return _nelder_mead_gains(
+        lambda gains: simulate_actuator_model(controller, gains, ref, k, tau, duration, ts, limit),
+        score,
+        (ValueError,),
+        keys,
+        x0,
+        fixed,
+        maxiter,
     )
 
 
@@ -160,24 +187,16 @@ def tune_on_robot(
 ) -> Any:
     """Nelder-Mead on the full closed-loop robot: the cost summed over all joints
     (``itae`` or ``iae`` from the run's summary)."""
-    from scipy.optimize import minimize
-
     if cost not in ("itae", "iae"):
         raise ValueError("invalid input `cost`: tune_on_robot takes itae or iae")
-
-    def objective(x: np.ndarray) -> float:
-        if np.any(x < 0.0):
-            return 1e6
-        gains = dict(fixed or {})
-        gains.update(dict(zip(keys, map(float, x), strict=True)))
-        try:
-            res = track_joints(
-                robot, controller, actuator, gains, duration=duration, ts=ts, transient=0.0
-            )
-        except (ValueError, RuntimeError):
-            return 1e6
-        return float(sum(res.summary[cost]))
-
-    return minimize(
-        objective, np.asarray(x0, float), method="Nelder-Mead", options={"maxiter": maxiter}
+    return _nelder_mead_gains(
+        lambda gains: track_joints(
+            robot, controller, actuator, gains, duration=duration, ts=ts, transient=0.0
+        ),
+        lambda res: float(sum(res.summary[cost])),
+        (ValueError, RuntimeError),
+        keys,
+        x0,
+        fixed,
+        maxiter,
     )

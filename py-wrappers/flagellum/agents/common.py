@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._toml import tomllib
+from .._toml import read_toml_input
 from ..benchmark.suites import EVAL_SEED0, check_training_seeds
 from ..names import (
     ALGORITHMS,
@@ -314,12 +314,7 @@ def load_config(
     """Reads and validates a TOML agent config (top-level ``overrides`` laid over it, e.g.
     ``{"seed": 3}``)."""
     p = Path(path)
-    try:
-        raw = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"invalid input `config`: no such file {p}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"invalid input `config`: {p} is not valid TOML: {e}") from None
+    raw = read_toml_input(p, "config")
     raw.update(overrides or {})
     return validate(raw, check_env)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._toml import tomllib
+from .._toml import read_toml_input
 from ..resources import data_dir
 
 #: The first evaluation seed; training, tuning and model selection use seeds below it.
@@ -247,12 +247,7 @@ def load_suite(name_or_path: str | Path, build: bool = True) -> Suite | Frontier
         if not p.exists():
             names = ", ".join(suite_names()) or "none found"
             raise ValueError(f"invalid input `suite`: no suite {name_or_path!r} (known: {names})")
-    try:
-        raw = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"invalid input `suite`: no such file {p}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"invalid input `suite`: {p} is not valid TOML: {e}") from None
+    raw = read_toml_input(p, "suite")
     out = validate(raw, str(p), build)
     if p.parent == benchmarks_dir() and out.name != p.stem:
         raise ValueError(f"invalid suite field `name` in {p}: must match the file name {p.stem!r}")

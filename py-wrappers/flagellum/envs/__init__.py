@@ -36,30 +36,24 @@ from .path_vector import PathFollowingVectorEnv, VesselNavigationVectorEnv
 from .swim import SwimEnv
 from .vector import SwimVectorEnv
 
+# Each env id: its entry point, its native batch's entry point, the registry's time limit.
+_ENTRY_POINTS = (
+    (SWIM_ID, "swim:SwimEnv", "vector:SwimVectorEnv", 1000),
+    (PATH_ID, "path:PathFollowingEnv", "path_vector:PathFollowingVectorEnv", 600),
+    (VESSEL_ID, "path:VesselNavigationEnv", "path_vector:VesselNavigationVectorEnv", 600),
+)
+
 
 def register_envs() -> None:
     """Registers every flagellum environment with Gymnasium (idempotent)."""
-    if SWIM_ID not in gym.registry:
-        gym.register(
-            id=SWIM_ID,
-            entry_point="flagellum.envs.swim:SwimEnv",
-            vector_entry_point="flagellum.envs.vector:SwimVectorEnv",
-            max_episode_steps=1000,
-        )
-    if PATH_ID not in gym.registry:
-        gym.register(
-            id=PATH_ID,
-            entry_point="flagellum.envs.path:PathFollowingEnv",
-            vector_entry_point="flagellum.envs.path_vector:PathFollowingVectorEnv",
-            max_episode_steps=600,
-        )
-    if VESSEL_ID not in gym.registry:
-        gym.register(
-            id=VESSEL_ID,
-            entry_point="flagellum.envs.path:VesselNavigationEnv",
-            vector_entry_point="flagellum.envs.path_vector:VesselNavigationVectorEnv",
-            max_episode_steps=600,
-        )
+    for env_id, entry, vector_entry, steps in _ENTRY_POINTS:
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point=f"flagellum.envs.{entry}",
+                vector_entry_point=f"flagellum.envs.{vector_entry}",
+                max_episode_steps=steps,
+            )
 
 
 register_envs()

@@ -88,6 +88,18 @@ def action_mode_of(env: Any) -> str:
     return str(task_config_of(env)["action_mode"])
 
 
+def _path_obs_batch(observation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The observation as float64 and as its (M, obs_dim) batch of rows; a ValueError when
+    it has fewer values per env than a path-task observation."""
+    obs = np.asarray(observation, dtype=np.float64)
+    if obs.shape[-1] < _MIN_OBS:
+        raise ValueError(
+            "invalid input `observation`: expected a path-task observation "
+            f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
+        )
+    return obs, obs.reshape(-1, obs.shape[-1])
+
+
 def _check_mode(cfg: Mapping[str, Any], mode: str, cls: str) -> None:
     got = cfg.get("action_mode", "waveform")
     if got != mode:
@@ -233,13 +245,7 @@ class LOSPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Actions (..., 2) float32 in [-1, 1] for observations (..., >= 16); returns the state."""
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] < _MIN_OBS:
-            raise ValueError(
-                "invalid input `observation`: expected a path-task observation "
-                f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
-            )
-        batch = obs.reshape(-1, obs.shape[-1])
+        obs, batch = _path_obs_batch(observation)
         m = batch.shape[0]
         phi = self.phi_t(batch)
         alpha = np.full(m, self.alpha_w)
@@ -358,12 +364,6 @@ class HeadingLOSPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Offsets over ``heading_max``, clipped to [-1, 1], shape (..., 1)."""
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] < _MIN_OBS:
-            raise ValueError(
-                "invalid input `observation`: expected a path-task observation "
-                f"(>= {_MIN_OBS} values per env), got shape {obs.shape}"
-            )
-        batch = obs.reshape(-1, obs.shape[-1])
+        obs, batch = _path_obs_batch(observation)
         a = np.clip(self.offset(batch) / self.heading_max, -1.0, 1.0).astype(np.float32)
         return a.reshape(*obs.shape[:-1], 1), state
