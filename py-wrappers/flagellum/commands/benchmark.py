@@ -15,6 +15,7 @@ import json
 import platform
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +98,33 @@ def _progress(total: int, desc: str, off: bool) -> Any:
     except ImportError:  # pragma: no cover - tqdm ships with the rl extra
         return None
     return tqdm(total=total, desc=desc, unit="episode", file=sys.stderr)
+
+
+def _run_with_progress(
+    run: Callable[..., Any],
+    s: Any,
+    name: str,
+    episodes: int,
+    total: int,
+    index: list[Any],
+    modes: list[str],
+    args: argparse.Namespace,
+) -> Any:
+    """``run`` (``bench.run_suite`` or ``bench.run_frontier``) on the suite or frontier ``s``
+    with ``episodes`` per case, behind a progress bar of ``total`` episodes named ``name``."""
+    bar = _progress(total, name, args.no_progress)
+    out = run(
+        s,
+        index,
+        modes,
+        episodes,
+        not args.no_baselines,
+        bar.update if bar else None,
+        actuation=args.actuation,
+    )
+    if bar:
+        bar.close()
+    return out
 
 
 def _suites(arg: str) -> list[str]:
@@ -255,36 +283,17 @@ def run(args: argparse.Namespace) -> int:
                         s.points(per)[0], index, modes, not args.no_baselines, floor=False
                     )
                 )
-                bar = _progress(n_pts * per * max(rows, 1), name, args.no_progress)
-                frontier = bench.run_frontier(
-                    s,
-                    index,
-                    modes,
-                    per,
-                    not args.no_baselines,
-                    bar.update if bar else None,
-                    actuation=args.actuation,
+                total = n_pts * per * max(rows, 1)
+                frontier = _run_with_progress(
+                    bench.run_frontier, s, name, per, total, index, modes, args
                 )
-                if bar:
-                    bar.close()
                 continue
             n = args.episodes or s.n_eval
             specs = bench.suite_specs(s, index, modes, not args.no_baselines)
             total = n * sum(len(sp) for *_, sp in specs)
-            bar = _progress(total, name, args.no_progress)
             results.append(
-                bench.run_suite(
-                    s,
-                    index,
-                    modes,
-                    n,
-                    not args.no_baselines,
-                    bar.update if bar else None,
-                    actuation=args.actuation,
-                )
+                _run_with_progress(bench.run_suite, s, name, n, total, index, modes, args)
             )
-            if bar:
-                bar.close()
             if len(names) > 1:  # each suite's rows as soon as they exist
                 print(bench.table(results[-1:]), flush=True)
                 print(flush=True)
