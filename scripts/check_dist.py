@@ -11,6 +11,21 @@ import tarfile
 import zipfile
 from pathlib import Path
 
+#: Files the wheel must hold (besides every shipped policy of agents/policies/).
+WHEEL_NEEDS = (
+    "flagellum/py.typed",
+    "flagellum/_core.pyi",
+    "flagellum/_core.abi3.so",
+    "flagellum/_data/configs/benchmarks/sharp.toml",
+    "flagellum/_data/configs/benchmarks/los_tuned.json",
+    "flagellum/_data/configs/agents/ppo_sharp_joint.toml",
+    "flagellum/_data/configs/robots/six_link.toml",
+    "flagellum/_data/configs/zoo/ppo.yml",
+    "flagellum/_data/policies/index.toml",
+)
+#: Files the sdist must hold to build (besides every file of the wheel's package).
+SDIST_NEEDS = ("Cargo.toml", "Cargo.lock", "rust-env/flagellum-py/Cargo.toml", "pyproject.toml")
+
 
 def main(dist: str) -> int:
     d = Path(dist)
@@ -30,18 +45,7 @@ def main(dist: str) -> int:
     caches = sorted(f for f in files if "__pycache__" in f or f.endswith(".pyc"))
     if caches:
         sys.exit(f"check_dist: {wheel.name} ships byte-code caches: {caches[:3]}")
-    need = {
-        "flagellum/py.typed",
-        "flagellum/_core.pyi",
-        "flagellum/_core.abi3.so",
-        "flagellum/_data/configs/benchmarks/sharp.toml",
-        "flagellum/_data/configs/benchmarks/los_tuned.json",
-        "flagellum/_data/configs/agents/ppo_sharp_joint.toml",
-        "flagellum/_data/configs/robots/six_link.toml",
-        "flagellum/_data/configs/zoo/ppo.yml",
-        "flagellum/_data/policies/index.toml",
-    }
-    missing = sorted(need - files)
+    missing = sorted(set(WHEEL_NEEDS) - files)
     if missing:
         sys.exit(f"check_dist: {wheel.name} lacks {missing}")
     exts = sorted(f for f in files if f.endswith(".so"))
@@ -64,7 +68,7 @@ def main(dist: str) -> int:
     )
     if lack:
         sys.exit(f"check_dist: {sdist.name} lacks {len(lack)} files of the wheel: {lack[:5]}")
-    for f in ("Cargo.toml", "Cargo.lock", "rust-env/flagellum-py/Cargo.toml", "pyproject.toml"):
+    for f in SDIST_NEEDS:
         if f not in names:
             sys.exit(f"check_dist: {sdist.name} lacks {f}")
     mb = wheel.stat().st_size / 1e6

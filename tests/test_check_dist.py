@@ -4,6 +4,7 @@ missing policy, and an sdist lacking a file of the wheel, each fail naming what 
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import subprocess
 import sys
@@ -16,20 +17,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 WHEEL = "flagellum-0.2.0-cp310-abi3-manylinux_2_35_x86_64.whl"
 ZIPS = sorted(p.name for p in (ROOT / "agents" / "policies").glob("*.zip"))
-IN_WHEEL = [
-    "flagellum/py.typed",
-    "flagellum/_core.pyi",
-    "flagellum/_core.abi3.so",
-    "flagellum/_data/configs/benchmarks/sharp.toml",
-    "flagellum/_data/configs/benchmarks/los_tuned.json",
-    "flagellum/_data/configs/agents/ppo_sharp_joint.toml",
-    "flagellum/_data/configs/robots/six_link.toml",
-    "flagellum/_data/configs/zoo/ppo.yml",
-    "flagellum/_data/policies/index.toml",
-    *(f"flagellum/_data/policies/{z}" for z in ZIPS),
-]
-RUST = ["Cargo.toml", "Cargo.lock", "rust-env/flagellum-py/Cargo.toml", "pyproject.toml"]
-IN_SDIST = ["py-wrappers/" + f for f in IN_WHEEL if not f.endswith(".so")] + RUST
+_spec = importlib.util.spec_from_file_location("check_dist", ROOT / "scripts" / "check_dist.py")
+assert _spec is not None and _spec.loader is not None
+check_dist = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(check_dist)
+IN_WHEEL = [*check_dist.WHEEL_NEEDS, *(f"flagellum/_data/policies/{z}" for z in ZIPS)]
+IN_SDIST = ["py-wrappers/" + f for f in IN_WHEEL if not f.endswith(".so")]
+IN_SDIST += check_dist.SDIST_NEEDS
 
 
 def _dist(d: Path, wheel: list[str], sdist: list[str], name: str = WHEEL) -> Path:

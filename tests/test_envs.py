@@ -12,6 +12,7 @@ from gymnasium.vector import AutoresetMode
 
 from flagellum.envs import SWIM_ID, SwimEnv, SwimVectorEnv
 from flagellum.envs.swim import INFO_KEYS
+from video import assert_records_video
 
 
 def _rollout_single(env: gym.Env, seed: int, actions: np.ndarray):
@@ -206,13 +207,7 @@ def test_rgb_array_render_and_record_video(tmp_path):
     # The head is drawn red, the tail blue.
     assert ((frame[..., 0] > 180) & (frame[..., 2] < 80)).any()
     assert ((frame[..., 2] > 180) & (frame[..., 0] < 80)).any()
-    pytest.importorskip("moviepy")
-    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True)
-    env.reset(seed=0)
-    for _ in range(10):
-        env.step(env.action_space.sample())
-    env.close()
-    assert list((tmp_path / "videos").glob("*.mp4"))
+    assert_records_video(env, tmp_path / "videos", 10)
 
 
 def _head_and_axis_in_frame(env: SwimEnv, size: int) -> tuple[np.ndarray, float]:

@@ -126,14 +126,6 @@ def test_bad_step_arguments_are_value_errors() -> None:
 # -- 5. vector actions: (N, d) or (N,) for d = 1, real numeric --------------------------
 
 
-@pytest.fixture(scope="module")
-def swim_vec():
-    v = gym.make_vec("flagellum/Swim-v0", num_envs=4, threads=1)
-    v.reset(seed=0)
-    yield v
-    v.close()
-
-
 @pytest.mark.parametrize(
     "make",
     [

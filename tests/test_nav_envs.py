@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 from flagellum.envs import PATH_ID, VESSEL_ID, PathFollowingEnv, VesselNavigationEnv
 from flagellum.envs.baseline import LOSPolicy
+from video import assert_records_video
 
 MODES = ("waveform", "heading", "joint", "torque")
 DIMS = {"waveform": 2, "heading": 1, "joint": 6, "torque": 6}
@@ -142,13 +143,7 @@ def test_render_shows_the_scene_and_records_video(env_id, tmp_path):
     for _ in range(4):
         env.step(np.array([-0.6, 0.5], dtype=np.float32))
     assert not np.array_equal(f0, env.render())
-    pytest.importorskip("moviepy")
-    env = gym.wrappers.RecordVideo(env, str(tmp_path / "v"), episode_trigger=lambda e: True)
-    env.reset(seed=0)
-    for _ in range(6):
-        env.step(env.action_space.sample())
-    env.close()
-    assert list((tmp_path / "v").glob("*.mp4"))
+    assert_records_video(env, tmp_path / "v", 6)
 
 
 def test_baseline_command_reports_the_los_episodes(capsys, tmp_path):

@@ -171,8 +171,8 @@ def test_path_task_kwargs_and_actions_finite_or_fail_named(task, mode, kwargs, s
     shape=st.sampled_from([(4, 2), (2, 4), (8,), (4,), (4, 2, 1), (), (0, 2)]),
     dtype=st.sampled_from(["float32", "float64", "int64", "bool", "complex64", "object", "U3"]),
 )
-def test_vector_actions_only_n_by_d_real(swim_vec_module, shape, dtype):
-    v = swim_vec_module
+def test_vector_actions_only_n_by_d_real(swim_vec, shape, dtype):
+    v = swim_vec
     a = np.zeros(shape, dtype=dtype)
     ok = shape == (4, 2) and dtype in ("float32", "float64", "int64")
     if ok:
@@ -181,14 +181,6 @@ def test_vector_actions_only_n_by_d_real(swim_vec_module, shape, dtype):
     else:
         with pytest.raises(ValueError, match="`actions`"):
             v.step(a)
-
-
-@pytest.fixture(scope="module")
-def swim_vec_module():
-    v = gym.make_vec("flagellum/Swim-v0", num_envs=4, threads=1)
-    v.reset(seed=0)
-    yield v
-    v.close()
 
 
 @SETTINGS

@@ -330,6 +330,8 @@ def test_human_viewer_and_record_video_take_the_frames(tmp_path):
     import gymnasium as gym
     from gymnasium import spaces
 
+    from video import assert_records_video
+
     class Dot(gym.Env):
         metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
 
@@ -351,12 +353,7 @@ def test_human_viewer_and_record_video_take_the_frames(tmp_path):
         def render(self):
             return frame(robot_at=self.p, width=160, height=120, view=None)
 
-    env = gym.wrappers.RecordVideo(Dot(), str(tmp_path / "videos"), episode_trigger=lambda e: True)
-    env.reset(seed=0)
-    for _ in range(6):
-        env.step(env.action_space.sample())
-    env.close()
-    assert list((tmp_path / "videos").glob("*.mp4"))
+    assert_records_video(Dot(), tmp_path / "videos", 6)
 
 
 @pytest.mark.parametrize(("w", "h"), [(16, 16), (37, 101), (160, 120), (1000, 200)])

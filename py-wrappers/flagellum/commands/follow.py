@@ -11,19 +11,6 @@ from ..joint_tracking import ACTUATORS, CONTROLLERS
 from ..robot import Robot
 from .options import add_key_value_option, gains_json
 
-KEYS = (
-    "reached",
-    "total",
-    "completed",
-    "time",
-    "mean_abs_cross_track",
-    "max_abs_cross_track",
-    "energy",
-    "electrical_energy",
-    "path_length_swum",
-)
-
-
 def register(sub: Any) -> None:
     """Adds the ``follow`` parser."""
     p = sub.add_parser(
