@@ -11,6 +11,7 @@ from ..joint_tracking import ACTUATORS, CONTROLLERS
 from ..robot import Robot
 from .options import add_key_value_option, gains_json
 
+
 def register(sub: Any) -> None:
     """Adds the ``follow`` parser."""
     p = sub.add_parser(

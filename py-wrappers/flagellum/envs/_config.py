@@ -174,6 +174,21 @@ def native_seed(seed: Any, field: str = "seed") -> int:
     return int(seed)
 
 
+def episode_seed(env: Any, seed: int | None) -> int | None:
+    """The seed a single env's native reset takes, once ``gymnasium.Env.reset(seed=seed)``
+    has run: ``seed`` itself; on the env's first reset without one, a draw from its
+    ``np_random`` (so gymnasium's seeding fixes it); later None (the native env goes on
+    with its own stream). Marks the env ``_seeded``."""
+    if seed is not None:
+        native: int | None = int(seed)
+    elif not env._seeded:
+        native = int(env.np_random.integers(0, 2**63))
+    else:
+        native = None
+    env._seeded = True
+    return native
+
+
 def check_action(action: Any, action_dim: int) -> np.ndarray:
     """One env's action as a contiguous float32 (d,) array: shape (d,) (or a scalar when
     d = 1) of a real numeric dtype; complex, boolean, string and object values and other

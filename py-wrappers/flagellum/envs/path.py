@@ -18,6 +18,7 @@ from ._config import PATH_DEFAULTS as PATH_DEFAULTS  # re-exported (agents/evalu
 from ._config import (
     check_action,
     check_render_mode,
+    episode_seed,
     link_radii,
     native_seed,
     path_config,
@@ -148,13 +149,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         if seed is not None:
             native_seed(seed)  # [0, 2**64): 2**64 no longer wraps to seed 0
         super().reset(seed=seed)
-        if seed is not None:
-            native: int | None = int(seed)
-        elif not self._seeded:
-            native = int(self.np_random.integers(0, 2**63))
-        else:
-            native = None
-        self._seeded = True
+        native = episode_seed(self, seed)
         waypoints = None
         if options:
             unknown = sorted(set(options) - {"waypoints"})

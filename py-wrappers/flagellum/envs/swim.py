@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..config import ConfigLike
-from ._config import check_action, check_render_mode, link_radii, swim_config
+from ._config import check_action, check_render_mode, episode_seed, link_radii, swim_config
 from ._config import native_seed as check_seed
 from ._docs import obs_doc_table
 from ._info import InfoSchema
@@ -156,14 +156,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
         if seed is not None:
             check_seed(seed)  # [0, 2**64): 2**64 no longer wraps to seed 0
         super().reset(seed=seed)
-        if seed is not None:
-            native_seed: int | None = int(seed)
-        elif not self._seeded:
-            native_seed = int(self.np_random.integers(0, 2**63))
-        else:
-            native_seed = None
-        self._seeded = True
-        obs, info = self._env.reset(native_seed)
+        obs, info = self._env.reset(episode_seed(self, seed))
         if self.render_mode == "human":
             self.render()
         return obs, info_dict(info)
