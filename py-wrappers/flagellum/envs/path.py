@@ -28,6 +28,7 @@ from ._config import (
 from ._docs import info_doc_table, obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
+from .render import FrameOutput
 from .render_path import NavigationRenderer
 
 #: The typed info record of the path tasks (names and types from the core).
@@ -51,7 +52,7 @@ def observation_space(n_joints: int, vessel: bool) -> spaces.Box:
     return spaces.Box(lo, hi, dtype=np.float32)
 
 
-class _PathTaskEnv(EnvSnapshot, gym.Env):
+class _PathTaskEnv(EnvSnapshot, FrameOutput, gym.Env):
     """The common body of the path tasks (see the subclasses' docstrings)."""
 
     # Not a ClassVar: gymnasium.Env declares `metadata` an instance attribute, and __init__
@@ -100,7 +101,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
             if render_mode is None
             else NavigationRenderer(self._lengths, self._radii, int(width), int(height))
         )
-        self._viewer: Any = None
+        self._viewer = None
         self._info: dict[str, Any] = {}
         self._seeded = False
 
@@ -191,20 +192,7 @@ class _PathTaskEnv(EnvSnapshot, gym.Env):
         frame = self._renderer.frame(
             self._env.link_poses(), int(self._info["waypoint"]), flow, phase
         )
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._viewer is None:
-            from .render import HumanViewer
-
-            self._viewer = HumanViewer(self._title)
-        self._viewer.show(frame)
-        return None
-
-    def close(self) -> None:
-        """Closes the human-mode window, if any."""
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        return self._output(frame, self._title)
 
 
 def _link_lengths(robot_cfg: Mapping[str, Any]) -> list[float]:

@@ -4,7 +4,8 @@ The camera follows the robot's mean link position; a grid of lines every quarter
 body length fixed in the fluid shows the motion, the x axis (the direction the
 ``Swim`` task rewards) is darker, the head is drawn in red and the tail links in blue
 (:func:`.raster.draw_links`, shared with the navigation scene of :mod:`.render_path`).
-:class:`HumanViewer` shows the frames of either renderer in a matplotlib window.
+:class:`HumanViewer` shows the frames of either renderer in a matplotlib window, and
+:class:`FrameOutput` gives a single env's frame to its render mode.
 """
 
 from __future__ import annotations
@@ -15,7 +16,17 @@ from .raster import BACKGROUND, GRID, HEAD, JOINT, TAIL, PixelMap, draw_links
 
 AXIS = np.array([150, 150, 150], dtype=np.uint8)
 
-__all__ = ["AXIS", "BACKGROUND", "GRID", "HEAD", "JOINT", "TAIL", "HumanViewer", "draw_swimmer"]
+__all__ = [
+    "AXIS",
+    "BACKGROUND",
+    "GRID",
+    "HEAD",
+    "JOINT",
+    "TAIL",
+    "FrameOutput",
+    "HumanViewer",
+    "draw_swimmer",
+]
 
 
 def draw_swimmer(
@@ -81,3 +92,27 @@ class HumanViewer:
     def close(self) -> None:
         """Closes the window."""
         self._plt.close(self._fig)
+
+
+class FrameOutput:
+    """The render modes of a single env (mixed into :class:`~flagellum.envs.swim.SwimEnv` and
+    the path tasks): ``rgb_array`` returns the frame, ``human`` shows it in a
+    :class:`HumanViewer` opened on first use, which :meth:`close` closes."""
+
+    render_mode: str | None
+    _viewer: HumanViewer | None
+
+    def _output(self, frame: np.ndarray, title: str) -> np.ndarray | None:
+        """``frame`` in ``rgb_array`` mode; in ``human`` mode shows it (window ``title``)."""
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            self._viewer = HumanViewer(title)
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Closes the human-mode window, if any."""
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

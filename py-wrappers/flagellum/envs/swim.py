@@ -16,7 +16,7 @@ from ._config import native_seed as check_seed
 from ._docs import obs_doc_table
 from ._info import InfoSchema
 from ._state import EnvSnapshot
-from .render import HumanViewer, draw_swimmer
+from .render import FrameOutput, draw_swimmer
 
 #: The typed info record of Swim (names and types from the core).
 INFO = InfoSchema("swim")
@@ -36,7 +36,7 @@ def observation_space(n_links: int) -> spaces.Box:
     return spaces.Box(lo, hi, dtype=np.float32)
 
 
-class SwimEnv(EnvSnapshot, gym.Env):
+class SwimEnv(EnvSnapshot, FrameOutput, gym.Env):
     __doc__ = (
         """Swim as fast as possible along +x by joint torques, like MuJoCo's ``Swimmer-v5``.
 
@@ -142,7 +142,7 @@ class SwimEnv(EnvSnapshot, gym.Env):
         self._lengths = np.asarray(self._env.link_lengths)
         self._radii = np.asarray(link_radii(robot_cfg))
         self._size = (int(width), int(height))
-        self._viewer: HumanViewer | None = None
+        self._viewer = None
         self._seeded = False
 
     def reset(
@@ -180,15 +180,4 @@ class SwimEnv(EnvSnapshot, gym.Env):
             return None
         w, h = self._size
         frame = draw_swimmer(self._env.link_poses(), self._lengths, self._radii, w, h)
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._viewer is None:
-            self._viewer = HumanViewer("flagellum/Swim-v0")
-        self._viewer.show(frame)
-        return None
-
-    def close(self) -> None:
-        """Closes the human-mode window, if any."""
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        return self._output(frame, "flagellum/Swim-v0")
