@@ -162,6 +162,21 @@ def eq47_for(shape: str, alpha: float | None = None, head_drag: float = HEAD_DRA
     return eq47_speed(fractional_envelope(alpha), head_drag)
 
 
+def save_plot(
+    fig: Any, ax: Any, name: str, xlabel: str, ylabel: str, title: str, **legend: Any
+) -> None:
+    """Labels ``ax``, grids it, draws its legend (font size 7, ``legend`` more keywords),
+    writes ``fig`` to IMG/``name`` at 120 dpi and closes it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, **legend)
+    fig.tight_layout()
+    fig.savefig(IMG / name, dpi=120)
+    plt.close(fig)
+
+
 def md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """A markdown table."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -399,14 +414,15 @@ def plot_section2(sp: dict[str, dict[int, float]], eq_here: dict[str, float]) ->
         ax.axhline(ref, color=color, ls="--", lw=1, label=f"{key}, eq. (4.7) continuous")
     ax.set_xscale("log", base=2)
     ax.set_xticks(N_US, [str(n) for n in N_US])
-    ax.set_xlabel("tail links N_u (0.6 m tail, fitting)")
-    ax.set_ylabel("forward speed (m/s)")
-    ax.set_title("Speed vs number of tail links (low Re, prescribed shape)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(IMG / "speed_vs_links.png", dpi=120)
-    plt.close(fig)
+    save_plot(
+        fig,
+        ax,
+        "speed_vs_links.png",
+        "tail links N_u (0.6 m tail, fitting)",
+        "forward speed (m/s)",
+        "Speed vs number of tail links (low Re, prescribed shape)",
+        ncol=2,
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -502,14 +518,14 @@ def plot_section3(s3: dict[str, Any]) -> None:
                 alpha=0.7,
                 label=f"{shape}, {disc} (ours)",
             )
-    ax.set_xlabel("alpha_w")
-    ax.set_ylabel("forward speed (m/s)")
-    ax.set_title("Six-link robot: speed vs fractional order alpha_w")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(IMG / "speed_vs_alpha.png", dpi=120)
-    plt.close(fig)
+    save_plot(
+        fig,
+        ax,
+        "speed_vs_alpha.png",
+        "alpha_w",
+        "forward speed (m/s)",
+        "Six-link robot: speed vs fractional order alpha_w",
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -540,14 +556,16 @@ def section4() -> dict[str, Any]:
             ax.plot([x - dx, x + dx], [y - dy, y + dy], "-", color=color, lw=lw)
         ax.plot([], [], "-", color=color, lw=2, label=f"t = {traj['time'][idx]:.2f} s")
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title("Six-link robot, harmonic wave, 3 periods (head drawn thick)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(IMG / "six_link_trajectory.png", dpi=120)
-    plt.close(fig)
+    save_plot(
+        fig,
+        ax,
+        "six_link_trajectory.png",
+        "x (m)",
+        "y (m)",
+        "Six-link robot, harmonic wave, 3 periods (head drawn thick)",
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+    )
     log("4. trajectory plot written")
     return res.summary
 
@@ -692,14 +710,14 @@ def plot_section5(s5: dict[str, Any]) -> None:
     )
     ax.axhline(1.0, color="k", lw=0.8, ls="--", label="small-loop law")
     ax.set_xscale("log")
-    ax.set_xlabel("loop radius eps (rad)")
-    ax.set_ylabel("|dx|/L per cycle / ((r-1)(5/243) A)")
-    ax.set_title("Purcell swimmer vs small-loop law")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(IMG / "purcell_ratio.png", dpi=120)
-    plt.close(fig)
+    save_plot(
+        fig,
+        ax,
+        "purcell_ratio.png",
+        "loop radius eps (rad)",
+        "|dx|/L per cycle / ((r-1)(5/243) A)",
+        "Purcell swimmer vs small-loop law",
+    )
 
 
 # --------------------------------------------------------------------------------------------
