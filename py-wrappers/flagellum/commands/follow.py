@@ -7,9 +7,8 @@ import json
 from typing import Any
 
 from ..guidance import _merge, follow, follow_config_from_path_arg, plot_follow
-from ..joint_tracking import ACTUATORS, CONTROLLERS
 from ..robot import Robot
-from .options import add_key_value_option, gains_json
+from .options import add_joint_controller_options, add_key_value_option, gains_json
 
 
 def register(sub: Any) -> None:
@@ -42,24 +41,8 @@ def register(sub: Any) -> None:
     g.add_argument("--kp-speed", type=float, help="speed PI proportional gain (per m/s)")
     g.add_argument("--ki-speed", type=float, help="speed PI integral gain (per m)")
     j = p.add_argument_group("joint level (default: ideal servos, the prescribed shape)")
-    j.add_argument(
-        "--controller",
-        choices=CONTROLLERS,
-        help="track the commanded waveform through this joint controller (Figure 4.11)",
-    )
-    j.add_argument(
-        "--actuator",
-        choices=ACTUATORS,
-        help="actuator for --controller (default dc for pid/pdmu, torque for pfl)",
-    )
-    j.add_argument(
-        "--gains",
-        metavar="JSON",
-        default="{}",
-        help="joint controller parameters as JSON (default: Table 6.1 ITAE)",
-    )
-    j.add_argument(
-        "--ts", type=float, default=1e-4, help="joint controller sample time in s (default 1e-4)"
+    add_joint_controller_options(
+        j, "track the commanded waveform through this joint controller (Figure 4.11)"
     )
     p.add_argument("--t-max", type=float, help="give up after this time (s)")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")

@@ -6,31 +6,15 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..joint_tracking import ACTUATORS, CONTROLLERS, track_joints
+from ..joint_tracking import track_joints
 from ..robot import Robot
-from .options import gains_json
+from .options import add_joint_controller_options, gains_json
 
 
 def add_swim_args(swim: argparse.ArgumentParser) -> None:
     """Adds the closed-loop options to the ``swim`` parser."""
-    swim.add_argument(
-        "--controller",
-        choices=CONTROLLERS,
-        help="track the waveform through this joint controller (torque-driven dynamics)",
-    )
-    swim.add_argument(
-        "--actuator",
-        choices=ACTUATORS,
-        help="actuator for --controller (default dc for pid/pdmu, torque for pfl)",
-    )
-    swim.add_argument(
-        "--gains",
-        metavar="JSON",
-        default="{}",
-        help='controller parameters, e.g. \'{"kp": 400, "ki": 20, "kd": 3}\' (default: Table 6.1 ITAE)',
-    )
-    swim.add_argument(
-        "--ts", type=float, default=1e-4, help="controller sample time in s (default 1e-4)"
+    add_joint_controller_options(
+        swim, "track the waveform through this joint controller (torque-driven dynamics)"
     )
 
 
