@@ -16,6 +16,8 @@ VESSEL_ID = "flagellum/VesselNavigation-v0"
 #: The path tasks (waypoints, cross-track error, success).
 PATH_TASKS = (PATH_ID, VESSEL_ID)
 ENV_IDS = (SWIM_ID, PATH_ID, VESSEL_ID)
+#: The path tasks by the short name a command line takes (``--task vessel``).
+PATH_TASK_BY_SHORT_NAME = {"path": PATH_ID, "vessel": VESSEL_ID}
 #: The path tasks' action modes (the core's `ActionMode`; the core checks an env's own
 #: `action_mode`, this list checks a shipped policy's before any env is built; a test keeps
 #: the two equal).

@@ -34,11 +34,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-#: The tasks this module trains on, by short name.
-TASKS = {
-    "path": "flagellum/PathFollowing-v1",
-    "vessel": "flagellum/VesselNavigation-v0",
-}
+from .names import PATH_TASK_BY_SHORT_NAME as TASKS  # the tasks this module trains on
 
 #: LOS-baseline episode metrics, logged as ``env_runners/<name>`` means.
 EPISODE_METRICS = (

@@ -10,10 +10,7 @@ from typing import Any
 
 import numpy as np
 
-TASKS = {
-    "path": "flagellum/PathFollowing-v1",
-    "vessel": "flagellum/VesselNavigation-v0",
-}
+from ..names import PATH_TASK_BY_SHORT_NAME as TASKS
 
 
 @dataclass(frozen=True)
