@@ -7,7 +7,8 @@
 //! `perf stat -e task-clock`); `step_count path TASK-MODE[-DT] STEPS` runs
 //! STEPS decisions of a path task (TASK `pf` or `vessel`, MODE an action
 //! mode, DT an optional fixed RK4 step forcing the old integration, e.g.
-//! `pf-waveform-0.001`). Count with
+//! `pf-waveform-0.001`, or `motor` for motor actuation, e.g. `vessel-joint-motor`; a last `-random`
+//! draws uniform random actions instead of the smooth ones). Count with
 //!
 //! ```text
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
@@ -62,16 +63,28 @@ fn main() {
                 "torque" => ActionMode::Torque,
                 _ => ActionMode::Waveform,
             };
-            cfg.fixed_dt = spec.get(2).map(|d| d.parse().expect("DT"));
+            let random = spec.last() == Some(&"random");
+            match spec.get(2) {
+                Some(&"motor") => cfg.actuation = flagellum_core::env::Actuation::Motor,
+                Some(&"random") | None => {}
+                Some(d) => cfg.fixed_dt = Some(d.parse().expect("DT")),
+            }
             cfg.max_episode_steps = 0;
             cfg.corridor = 100.0;
             let mut env = PathEnv::new(cfg).expect("env");
             let mut obs = vec![0f32; env.obs_dim()];
             env.reset(Some(1), &mut obs).expect("reset");
             let mut r = 0.0;
+            let mut rng = <rand::rngs::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(5);
             for k in 0..steps {
                 let a: Vec<f32> = (0..env.action_dim())
-                    .map(|j| (0.7 * k as f32 + 1.3 * j as f32).sin())
+                    .map(|j| {
+                        if random {
+                            rand::RngExt::random_range(&mut rng, -1.0f32..=1.0)
+                        } else {
+                            (0.7 * k as f32 + 1.3 * j as f32).sin()
+                        }
+                    })
                     .collect();
                 let out = env.step(&a, &mut obs).expect("step");
                 r += out.reward;

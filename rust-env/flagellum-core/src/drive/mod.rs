@@ -18,6 +18,7 @@
 
 mod gait;
 mod motor;
+mod motor_block;
 mod nested;
 mod servo;
 mod torque;

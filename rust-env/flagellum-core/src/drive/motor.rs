@@ -29,13 +29,18 @@
 //! * the joint ODE is stepped **exactly** over each sample (and any part of
 //!   one) with V held and the load linear in time (an exponential step:
 //!   closed-form w and alpha, constants computed once per sample length);
+//!   the whole samples of a quarter of a body step, where a joint's PID stays
+//!   inside the supply, as **one linear map** (`drive/motor_block.rs`: the
+//!   same samples regrouped, ~1/10 of their cost), sample by sample where it
+//!   saturates;
 //! * the load is evaluated from the full dynamics at the body steps' nodes
-//!   (every `body_dt`, 2 ms by default, shorter through fast transients) and extrapolated linearly over the
-//!   next step (its change over a step is (body_dt pi / T)^2 / 2 ~ 1e-5 of it
-//!   beyond linear);
+//!   (body steps of at most `body_dt`, 25 ms by default, adaptive on the joint
+//!   angles' fourth difference, so shorter through fast transients) and
+//!   extrapolated linearly over the next step (its change over 25 ms is
+//!   (body_dt pi / T)^2 / 2 ~ 1e-3 of it beyond linear);
 //! * the body (head pose, energies) is integrated by RK4 over each body step
-//!   on the motors' joint trajectory, whose stages (start, middle, end) are
-//!   states the fast loop passes through.
+//!   on the quartic through the joint angles the fast loop reaches at the
+//!   step's five quarter points.
 //!
 //! Checked against the thesis loop ([`crate::joint_control`]'s `ClosedLoop`,
 //! the same model integrated by RK4 at 1e-5 s) in this file's tests, and for
@@ -54,6 +59,9 @@ use crate::error::{Error, Result, require_in_range};
 use crate::integrate::Rk4;
 use crate::joint_control::{Pid, PidParams};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer};
+
+use super::motor_block::{LiftedSamples, MAX_BLOCK, SampleModel, ZETA};
+use std::sync::Arc;
 
 /// Largest fourth difference of the joint angles over a body step's quarter
 /// points (rad) before the step is halved ([`MotorJoints::run`]); it is about
@@ -124,16 +132,16 @@ fn rename(e: Error, prefix: &str) -> Error {
 /// `w' = -beta w + f0 + f1 s`: w(tau) = e w0 + p1 f0 + p2 f1,
 /// alpha(tau) = alpha0 + p1 w0 + p2 f0 + p3 f1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-struct ExpStep {
-    tau: f64,
-    e: f64,
-    p1: f64,
-    p2: f64,
-    p3: f64,
+pub(super) struct ExpStep {
+    pub(super) tau: f64,
+    pub(super) e: f64,
+    pub(super) p1: f64,
+    pub(super) p2: f64,
+    pub(super) p3: f64,
 }
 
 impl ExpStep {
-    fn new(beta: f64, tau: f64) -> ExpStep {
+    pub(super) fn new(beta: f64, tau: f64) -> ExpStep {
         let x = beta * tau;
         // p1 = (1 - e^-x) / beta, p2 = (tau - p1) / beta, p3 = (tau^2 / 2 - p2) / beta,
         // by series for small x (cancellation).
@@ -207,30 +215,6 @@ impl ShapeSource for Tracked<'_> {
     }
 }
 
-/// The joint reference over a quarter of a body step: the cubic Hermite
-/// through the source's angles and rates at its ends.
-struct Segment<'a> {
-    t0: f64,
-    d: f64,
-    a: &'a ShapeBuffers,
-    b: &'a ShapeBuffers,
-}
-
-impl Segment<'_> {
-    fn alpha(&self, t: f64, k: usize) -> f64 {
-        let s = ((t - self.t0) / self.d).clamp(0.0, 1.0);
-        let (s2, s3) = (s * s, s * s * s);
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let h10 = s3 - 2.0 * s2 + s;
-        let h01 = -2.0 * s3 + 3.0 * s2;
-        let h11 = s3 - s2;
-        h00 * self.a.alpha[k]
-            + h10 * self.d * self.a.alphadot[k]
-            + h01 * self.b.alpha[k]
-            + h11 * self.d * self.b.alphadot[k]
-    }
-}
-
 /// The joints' state now, as a shape source (for the power and poses now).
 pub(crate) struct Held<'a> {
     pub(crate) alpha: &'a [f64],
@@ -297,6 +281,10 @@ pub struct MotorJoints {
     nodes: [Vec<f64>; 5],
     shape: ShapeBuffers,
     rk: Rk4,
+    /// Whole samples as one linear map (built from the config; rebuilt
+    /// after a snapshot is loaded).
+    #[serde(skip)]
+    lifted: Option<Arc<LiftedSamples>>,
 }
 
 impl MotorJoints {
@@ -345,6 +333,7 @@ impl MotorJoints {
             nodes: std::array::from_fn(|_| vec![0.0; nj]),
             shape: ShapeBuffers::new(nj),
             rk: Rk4::new(swimmer.body_state_dim() + ENERGY_SLOTS),
+            lifted: None,
         })
     }
 
@@ -512,6 +501,17 @@ impl MotorJoints {
         while left > eps {
             if self.into == 0.0 {
                 let tk = self.t_origin + self.samples as f64 * ts;
+                // The whole samples strictly inside what is left (n ts < left - eps)
+                // as blocks, once the PIDs have a last error.
+                let n = (((left - eps) / ts).ceil() as usize).saturating_sub(1);
+                if n >= 2 && self.pids[0].linear_state().is_some() {
+                    let n = n.min(MAX_BLOCK);
+                    self.block(tk, n, t, dt, i);
+                    now += n as f64 * ts;
+                    left -= n as f64 * ts;
+                    self.samples += n as u64;
+                    continue;
+                }
                 self.sample(tk, t, dt, i);
             }
             let mut piece = ts - self.into;
@@ -534,50 +534,155 @@ impl MotorJoints {
         }
     }
 
+    /// The model of one joint's sample ([`LiftedSamples`]).
+    fn sample_model(&self) -> SampleModel {
+        let (m, p) = (&self.cfg.dc_motor, &self.pids[0]);
+        SampleModel {
+            kp: p.kp,
+            ki: p.ki,
+            kd: p.kd,
+            tf: p.tf,
+            ts: self.cfg.ts,
+            c: self.c,
+            j: self.j,
+            back_emf: m.k_em * m.gear_ratio,
+            resistance: m.resistance,
+            rotor_damping: m.damping * m.gear_ratio * m.gear_ratio,
+            step: self.full,
+        }
+    }
+
+    /// `n` whole samples from the sample instant `tk` in the quarter (t0, d,
+    /// i): each joint in one linear map where its PID stays inside the
+    /// supply, sample by sample where it does not.
+    fn block(&mut self, tk: f64, n: usize, t0: f64, d: f64, i: usize) {
+        if self.lifted.is_none() {
+            self.lifted = Some(Arc::new(LiftedSamples::new(&self.sample_model())));
+        }
+        let lifted = self.lifted.clone().expect("built above");
+        let (ts, vmax) = (self.cfg.ts, self.cfg.dc_motor.v_max);
+        // The reference as a cubic in s = (t - t0) / d, then in the sample index.
+        let (s0, delta) = ((tk - t0) / d, ts / d);
+        for k in 0..self.alpha.len() {
+            let (a, b) = (&self.reference[i], &self.reference[i + 1]);
+            let (ya, yb, ma, mb) = (a.alpha[k], b.alpha[k], d * a.alphadot[k], d * b.alphadot[k]);
+            let p = [
+                ya,
+                ma,
+                -3.0 * ya - 2.0 * ma + 3.0 * yb - mb,
+                2.0 * ya + ma - 2.0 * yb + mb,
+            ];
+            let value = p[0] + s0 * (p[1] + s0 * (p[2] + s0 * p[3]));
+            let slope = p[1] + s0 * (2.0 * p[2] + 3.0 * s0 * p[3]);
+            let curve = p[2] + 3.0 * s0 * p[3];
+            let [integral, deriv, e_prev] = self.pids[k].linear_state().expect("started");
+            let l0 = self.load[k] + self.load_rate[k] * (tk - self.load_t);
+            let zeta: [f64; ZETA] = [
+                self.alpha[k],
+                self.w[k],
+                integral,
+                deriv,
+                e_prev,
+                value,
+                slope * delta,
+                curve * delta * delta,
+                p[3] * delta * delta * delta,
+                l0,
+                self.load_rate[k] * ts,
+            ];
+            if let Some(out) = lifted.apply(n, &zeta, vmax) {
+                let [alpha, w, integral, deriv, e_prev] = out.state;
+                self.alpha[k] = alpha;
+                self.w[k] = w;
+                self.pids[k].set_linear_state([integral, deriv, e_prev], out.last_voltage);
+                self.volts[k] = out.last_voltage;
+                self.report.electrical_energy += out.energy;
+                self.report.losses += out.losses;
+                self.report.max_voltage = self.report.max_voltage.max(out.max_voltage);
+                continue;
+            }
+            for j in 0..n {
+                let t = tk + j as f64 * ts;
+                let basis = hermite_basis(((t - t0) / d).clamp(0.0, 1.0));
+                self.sample_joint(k, &basis, d, i);
+                let step = self.full;
+                let (energy, losses) = self.step_joint(k, &step, t - self.load_t);
+                self.report.electrical_energy += energy;
+                self.report.losses += losses;
+            }
+        }
+    }
+
     /// One controller sample at `tk` in the quarter (t0, d, i):
     /// e = alpha_ref - alpha, V = PID(e), held.
     fn sample(&mut self, tk: f64, t0: f64, d: f64, i: usize) {
-        let seg = Segment {
-            t0,
-            d,
-            a: &self.reference[i],
-            b: &self.reference[i + 1],
-        };
-        let vmax = self.cfg.dc_motor.v_max;
+        let basis = hermite_basis(((tk - t0) / d).clamp(0.0, 1.0));
         for k in 0..self.alpha.len() {
-            let pid = &mut self.pids[k];
-            let v = pid.step(seg.alpha(tk, k) - self.alpha[k]);
-            self.report.max_voltage = self.report.max_voltage.max(pid.demand().abs());
-            self.volts[k] = v.clamp(-vmax, vmax);
+            self.sample_joint(k, &basis, d, i);
         }
+    }
+
+    /// Joint `k`'s controller sample with the quarter's Hermite `basis`.
+    fn sample_joint(&mut self, k: usize, basis: &[f64; 4], d: f64, i: usize) {
+        let (a, b) = (&self.reference[i], &self.reference[i + 1]);
+        let r = basis[0] * a.alpha[k]
+            + basis[1] * d * a.alphadot[k]
+            + basis[2] * b.alpha[k]
+            + basis[3] * d * b.alphadot[k];
+        let vmax = self.cfg.dc_motor.v_max;
+        let pid = &mut self.pids[k];
+        let v = pid.step(r - self.alpha[k]);
+        self.report.max_voltage = self.report.max_voltage.max(pid.demand().abs());
+        self.volts[k] = v.clamp(-vmax, vmax);
     }
 
     /// Advances the joints by `step.tau` from time `t` under the held voltages.
     fn step_joints(&mut self, step: &ExpStep, t: f64) {
+        let dt_load = t - self.load_t;
+        for k in 0..self.alpha.len() {
+            let (energy, losses) = self.step_joint(k, step, dt_load);
+            self.report.electrical_energy += energy;
+            self.report.losses += losses;
+        }
+    }
+
+    /// Joint `k` by `step.tau` under its held voltage, `dt_load` s after the
+    /// load's node: (electrical energy, losses) of the piece (J).
+    fn step_joint(&mut self, k: usize, step: &ExpStep, dt_load: f64) -> (f64, f64) {
         let m = &self.cfg.dc_motor;
         let back_emf = m.k_em * m.gear_ratio;
-        let dt_load = t - self.load_t;
         let (r, b_m) = (m.resistance, m.damping * m.gear_ratio * m.gear_ratio);
+        // Copper and damping loss rate R I^2 + B w^2 with I = (V - K w) / R.
         let loss = |v: f64, w: f64| {
-            let i = (v - back_emf * w) / r;
-            r * i * i + b_m * w * w
+            let di = v - back_emf * w;
+            di * di / r + b_m * w * w
         };
-        let (mut energy, mut losses) = (0.0, 0.0);
-        for k in 0..self.alpha.len() {
-            let v = self.volts[k];
-            let u0 = self.load[k] + self.load_rate[k] * dt_load;
-            let f0 = (self.c * v - u0) / self.j;
-            let f1 = -self.load_rate[k] / self.j;
-            let w0 = self.w[k];
-            let da = step.p1 * w0 + step.p2 * f0 + step.p3 * f1;
-            self.w[k] = step.e * w0 + step.p1 * f0 + step.p2 * f1;
-            self.alpha[k] += da;
-            energy += v * (v * step.tau - back_emf * da) / r;
-            losses += 0.5 * step.tau * (loss(v, w0) + loss(v, self.w[k]));
-        }
-        self.report.electrical_energy += energy;
-        self.report.losses += losses;
+        let v = self.volts[k];
+        let rate = self.load_rate[k];
+        let u0 = self.load[k] + rate * dt_load;
+        let f0 = (self.c * v - u0) / self.j;
+        let f1 = -rate / self.j;
+        let w0 = self.w[k];
+        let da = step.p1 * w0 + step.p2 * f0 + step.p3 * f1;
+        let w1 = step.e * w0 + step.p1 * f0 + step.p2 * f1;
+        self.w[k] = w1;
+        self.alpha[k] += da;
+        let energy = v * (v * step.tau - back_emf * da) / r;
+        (energy, 0.5 * step.tau * (loss(v, w0) + loss(v, w1)))
     }
+}
+
+/// The cubic Hermite basis (h00, h10, h01, h11) at `s` in [0, 1]: the joint
+/// reference over a quarter of a body step is the cubic through the source's
+/// angles and rates at its ends.
+fn hermite_basis(s: f64) -> [f64; 4] {
+    let (s2, s3) = (s * s, s * s * s);
+    [
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    ]
 }
 
 #[cfg(test)]

@@ -71,6 +71,21 @@ impl Pid {
         self.raw
     }
 
+    /// (Integral, filtered derivative, last error) once a sample has run: the
+    /// state the next sample's output is linear in (`drive/motor_block.rs`);
+    /// None before the first sample.
+    pub fn linear_state(&self) -> Option<[f64; 3]> {
+        self.e_prev.map(|e| [self.integral, self.deriv, e])
+    }
+
+    /// Sets the state [`Pid::linear_state`] names, and the last output
+    /// before the saturation, after samples computed elsewhere.
+    pub fn set_linear_state(&mut self, state: [f64; 3], raw: f64) {
+        [self.integral, self.deriv] = [state[0], state[1]];
+        self.e_prev = Some(state[2]);
+        self.raw = raw;
+    }
+
     /// The integral term's current value.
     pub fn integral(&self) -> f64 {
         self.integral
