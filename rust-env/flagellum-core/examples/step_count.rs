@@ -8,7 +8,10 @@
 //! STEPS decisions of a path task (TASK `pf` or `vessel`, MODE an action
 //! mode, DT an optional fixed RK4 step forcing the old integration, e.g.
 //! `pf-waveform-0.001`, or `motor` for motor actuation, e.g. `vessel-joint-motor`; a last `-random`
-//! draws uniform random actions instead of the smooth ones). Count with
+//! draws uniform random actions instead of the smooth ones);
+//! `step_count pathbatch SPEC,M,T STEPS` runs STEPS batch steps of M such
+//! envs (SPEC as for `path`, random actions) on T threads and prints the
+//! decisions/s, set-up included (difference two STEPS values). Count with
 //!
 //! ```text
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
@@ -18,7 +21,7 @@
 //! and difference two STEPS values to remove the set-up cost.
 
 use flagellum_core::config::{Model, builtin};
-use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, N_INFO, SwimConfig, SwimEnv};
+use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, BatchTask, SwimConfig, SwimEnv};
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::TorqueSystem;
 use flagellum_core::swimmer::Swimmer;
@@ -51,27 +54,8 @@ fn main() {
             println!("{y:?}");
         }
         "path" => {
-            use flagellum_core::env::{ActionMode, PathEnv, PathFollowingConfig};
-            let spec: Vec<&str> = args[2].split('-').collect();
-            let mut cfg = match spec[0] {
-                "vessel" => PathFollowingConfig::vessel_navigation(),
-                _ => PathFollowingConfig::default(),
-            };
-            cfg.action_mode = match spec[1] {
-                "heading" => ActionMode::Heading,
-                "joint" => ActionMode::Joint,
-                "torque" => ActionMode::Torque,
-                _ => ActionMode::Waveform,
-            };
-            let random = spec.last() == Some(&"random");
-            match spec.get(2) {
-                Some(&"motor") => cfg.actuation = flagellum_core::env::Actuation::Motor,
-                Some(&"random") | None => {}
-                Some(d) => cfg.fixed_dt = Some(d.parse().expect("DT")),
-            }
-            cfg.max_episode_steps = 0;
-            cfg.corridor = 100.0;
-            let mut env = PathEnv::new(cfg).expect("env");
+            let random = args[2].ends_with("-random");
+            let mut env = path_env(&args[2]);
             let mut obs = vec![0f32; env.obs_dim()];
             env.reset(Some(1), &mut obs).expect("reset");
             let mut r = 0.0;
@@ -113,47 +97,97 @@ fn main() {
         "batch" => {
             let (m, threads) = args[2].split_once(',').expect("M,T");
             let (m, threads): (usize, usize) = (m.parse().expect("M"), threads.parse().expect("T"));
-            let cfg = SwimConfig::default();
-            let mut batch =
-                BatchEnv::new(&cfg, m, threads, AutoresetMode::NextStep).expect("batch");
-            let d = batch.obs_dim();
-            let (mut o, mut r, mut te, mut tr) = (
-                vec![0f32; m * d],
-                vec![0.0; m],
-                vec![false; m],
-                vec![false; m],
-            );
-            let (mut i, mut fo, mut fi, mut fm) = (
-                vec![0.0; m * N_INFO],
-                vec![0f32; m * d],
-                vec![0.0; m * N_INFO],
-                vec![false; m],
-            );
-            let mut bufs = BatchBuffers {
-                obs: &mut o,
-                reward: &mut r,
-                terminated: &mut te,
-                truncated: &mut tr,
-                info: &mut i,
-                final_obs: &mut fo,
-                final_info: &mut fi,
-                final_mask: &mut fm,
-            };
-            batch.reset(None, &mut bufs).expect("reset");
-            let mut total = 0.0;
-            let mut acts = vec![0f32; 2 * m];
-            for k in 0..steps {
-                let t = k as f32 * 0.04;
-                for (e, a) in acts.chunks_mut(2).enumerate() {
-                    let p = 0.1 * e as f32;
-                    a[0] = (6.0 * t + p).sin();
-                    a[1] = (6.0 * t + p + 1.2).sin();
-                }
-                batch.step(&acts, &mut bufs).expect("step");
-                total += bufs.reward.iter().sum::<f64>();
-            }
+            let env = SwimEnv::new(SwimConfig::default()).expect("env");
+            let total = run_batch(env, m, threads, steps, |k, e, a| {
+                let (t, p) = (k as f32 * 0.04, 0.1 * e as f32);
+                a[0] = (6.0 * t + p).sin();
+                a[1] = (6.0 * t + p + 1.2).sin();
+            });
             println!("{total:.17e}");
+        }
+        "pathbatch" => {
+            let (spec, mt) = args[2].split_once(',').expect("SPEC,M,T");
+            let (m, threads) = mt.split_once(',').expect("M,T");
+            let (m, threads): (usize, usize) = (m.parse().expect("M"), threads.parse().expect("T"));
+            let mut rng = <rand::rngs::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(5);
+            let start = std::time::Instant::now();
+            let total = run_batch(path_env(spec), m, threads, steps, |_, _, a| {
+                a.iter_mut()
+                    .for_each(|x| *x = rand::RngExt::random_range(&mut rng, -1.0f32..=1.0));
+            });
+            let rate = (m * steps) as f64 / start.elapsed().as_secs_f64();
+            println!("{total:.17e} ({rate:.0} decisions/s with the set-up)");
         }
         other => panic!("unknown workload {other}"),
     }
+}
+
+/// The path task of `spec` (TASK-MODE[-DT|-motor][-random]).
+fn path_env(spec: &str) -> flagellum_core::env::PathEnv {
+    use flagellum_core::env::{ActionMode, Actuation, PathEnv, PathFollowingConfig};
+    let spec: Vec<&str> = spec.split('-').collect();
+    let mut cfg = match spec[0] {
+        "vessel" => PathFollowingConfig::vessel_navigation(),
+        _ => PathFollowingConfig::default(),
+    };
+    cfg.action_mode = match spec[1] {
+        "heading" => ActionMode::Heading,
+        "joint" => ActionMode::Joint,
+        "torque" => ActionMode::Torque,
+        _ => ActionMode::Waveform,
+    };
+    match spec.get(2) {
+        Some(&"motor") => cfg.actuation = Actuation::Motor,
+        Some(&"random") | None => {}
+        Some(d) => cfg.fixed_dt = Some(d.parse().expect("DT")),
+    }
+    cfg.max_episode_steps = 0;
+    cfg.corridor = 100.0;
+    PathEnv::new(cfg).expect("env")
+}
+
+/// `steps` steps of a batch of `m` clones of `env` on `threads` threads, the
+/// actions written by `act(step, env index, action)`: the summed reward.
+fn run_batch<E: BatchTask>(
+    env: E,
+    m: usize,
+    threads: usize,
+    steps: usize,
+    mut act: impl FnMut(usize, usize, &mut [f32]),
+) -> f64 {
+    let mut batch = BatchEnv::from_env(env, m, threads, AutoresetMode::NextStep).expect("batch");
+    let (d, a, ni) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
+    let (mut o, mut r, mut te, mut tr) = (
+        vec![0f32; m * d],
+        vec![0.0; m],
+        vec![false; m],
+        vec![false; m],
+    );
+    let (mut i, mut fo, mut fi, mut fm) = (
+        vec![0.0; m * ni],
+        vec![0f32; m * d],
+        vec![0.0; m * ni],
+        vec![false; m],
+    );
+    let mut bufs = BatchBuffers {
+        obs: &mut o,
+        reward: &mut r,
+        terminated: &mut te,
+        truncated: &mut tr,
+        info: &mut i,
+        final_obs: &mut fo,
+        final_info: &mut fi,
+        final_mask: &mut fm,
+    };
+    batch.reset(None, &mut bufs).expect("reset");
+    let mut total = 0.0;
+    let mut acts = vec![0f32; a * m];
+    for k in 0..steps {
+        for (e, x) in acts.chunks_mut(a).enumerate() {
+            act(k, e, x);
+        }
+        batch.step(&acts, &mut bufs).expect("step");
+        total += bufs.reward.iter().sum::<f64>();
+    }
+    total
 }

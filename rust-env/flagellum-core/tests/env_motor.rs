@@ -285,15 +285,17 @@ fn adaptive_body_steps_match_fine_ones_over_40_decisions() {
         );
         // The heading mode's loops re-command the gait from the head angle every
         // 0.05 s and feed any difference back: the motor bound, 1e-4
-        // (measured 4.7e-5 m, 8.7e-5 rad); the open-loop modes 1e-5.
+        // (measured 1.3e-5 m, 3.1e-5 rad); the open-loop modes 1e-5 (waveform
+        // 8.3e-8 m, 6.2e-7 rad; joint 6.2e-7 m, 4.1e-6 rad).
         let tol = if mode == ActionMode::Heading {
             1e-4
         } else {
             1e-5
         };
         assert!(pos < tol && ang < tol, "{mode:?}: {pos:e} m, {ang:e} rad");
-        // The load the fast loop sees is extrapolated over the body step: the
-        // electrical energy moves by ~1.5e-4 (waveform mode, measured).
+        // The load the fast loop sees is extrapolated over the body step (the
+        // secant of the quadratic through the last three nodes): the electrical
+        // energy moves by 5e-5 (waveform), 1.3e-4 (heading), 7.5e-4 (joint).
         assert!((ea / eb - 1.0).abs() < 1e-3, "{mode:?}: {ea} vs {eb} J");
     }
 }

@@ -68,6 +68,16 @@ use std::sync::Arc;
 /// the error of the rates the body sees times the quarter step.
 const BODY_TOL: f64 = 1e-6;
 
+/// The share of [`BODY_TOL`] the next body step aims at.
+const BODY_SAFETY: f64 = 0.8;
+
+/// Longest first body step of an interval whose source changed its command
+/// at the start, in samples (3.2 ms): the load is extrapolated linearly from
+/// the last step, which the change makes wrong. Over 40 random decisions of the heading mode
+/// against 0.4 ms body steps: 1.9e-4 rad without this bound, 1.5e-5 rad with
+/// it (`tests/env_motor.rs`).
+const START_SAMPLES: f64 = 32.0;
+
 /// The motors and joint controllers of `actuation = "motor"` (every field
 /// optional; the defaults are the thesis's).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -269,6 +279,15 @@ pub struct MotorJoints {
     load_rate: Vec<f64>,
     load_t: f64,
     load_valid: bool,
+    /// The load's secant over the last body step (N m/s) and its curvature
+    /// from the last two secants (N m/s^2, zero across a command change),
+    /// which set the next step's rate; the last step's length (s).
+    #[serde(default)]
+    load_secant: Vec<f64>,
+    #[serde(default)]
+    load_curvature: Vec<f64>,
+    #[serde(default)]
+    last_h: f64,
     /// The next body step (s): from 2 ts after a restart, doubled up to
     /// `body_dt` while the joint rates are smooth on its scale, halved when not.
     body_h: f64,
@@ -326,6 +345,9 @@ impl MotorJoints {
             load_rate: vec![0.0; nj],
             load_t: 0.0,
             load_valid: false,
+            load_secant: vec![0.0; nj],
+            load_curvature: vec![0.0; nj],
+            last_h: 0.0,
             body_h: (4.0 * cfg.ts).min(cfg.body_dt),
             body_steps: 0,
             report: MotorReport::default(),
@@ -402,27 +424,56 @@ impl MotorJoints {
     ) -> Result<()> {
         let m = swimmer.body_state_dim();
         if !self.load_valid {
-            self.evaluate_load(swimmer, &state[..m], t)?;
-            self.load_rate.fill(0.0);
+            self.load = self.load_at(swimmer, &state[..m], t)?;
+            self.load_t = t;
             self.load_valid = true;
+            let nj = self.load.len();
+            self.load_secant = vec![0.0; nj];
+            self.load_curvature = vec![0.0; nj];
+        }
+        if self.load_secant.len() != self.load.len() {
+            // A snapshot from before the secant was kept.
+            self.load_secant = self.load_rate.clone();
+            self.load_curvature = vec![0.0; self.load.len()];
         }
         let end = t + dt;
+        // The reference now. A source that changed its command since the last
+        // interval's end (the same instant; a new smoothstep ramp keeps the
+        // angles and rates and makes the accelerations jump) bends the joints'
+        // load there, which the load's linear extrapolation from the last step
+        // misses: the first step is then short.
+        source.shape(t, &mut self.reference[0]);
+        let (now, before) = (&self.reference[0], &self.reference[4]);
+        let changed = self.body_steps == 0
+            || (0..now.alpha.len()).any(|k| {
+                differ(now.alpha[k], before.alpha[k])
+                    || differ(now.alphadot[k], before.alphadot[k])
+                    || differ(now.alphaddot[k], before.alphaddot[k])
+            });
         let mut t0 = t;
         while t0 < end - 1e-9 * self.cfg.ts {
             let mut h = self.body_h.min(end - t0);
+            if t0 == t && changed {
+                h = h.min(START_SAMPLES * self.cfg.ts);
+                // No curvature across the change.
+                self.load_curvature.fill(0.0);
+            }
             if end - t0 - h < 0.5 * self.cfg.ts {
                 h = end - t0;
+            }
+            // The load over the step: the secant of its quadratic through the
+            // last three nodes (the last secant moved on by the curvature).
+            for k in 0..self.load.len() {
+                self.load_rate[k] =
+                    self.load_secant[k] + self.load_curvature[k] * 0.5 * (self.last_h + h);
             }
             let d = 0.25 * h;
             // The last step's end is this one's start: its reference is held
             // (a source may skip re-evaluating a time it has just evaluated).
-            let first = if t0 == t {
-                0
-            } else {
+            if t0 != t {
                 self.reference.swap(0, 4);
-                1
-            };
-            for (i, r) in self.reference.iter_mut().enumerate().skip(first) {
+            }
+            for (i, r) in self.reference.iter_mut().enumerate().skip(1) {
                 source.shape(t0 + i as f64 * d, r);
             }
             self.nodes[0].copy_from_slice(&self.alpha);
@@ -441,12 +492,22 @@ impl MotorJoints {
                 energy: true,
             };
             self.rk.step(&mut sys, t0, state, h)?;
-            // load_rate holds the previous load while the new one is evaluated.
-            self.load_rate.copy_from_slice(&self.load);
-            self.evaluate_load(swimmer, &state[..m], t0 + h)?;
-            for k in 0..self.load.len() {
-                self.load_rate[k] = (self.load[k] - self.load_rate[k]) / h;
+            // The load at the step's end: the secant over the step and the
+            // curvature from the last two.
+            let u = self.load_at(swimmer, &state[..m], t0 + h)?;
+            let first = self.body_steps == 0 || (t0 == t && changed);
+            for (k, uk) in u.iter().enumerate() {
+                let secant = (uk - self.load[k]) / h;
+                self.load_curvature[k] = if first {
+                    0.0
+                } else {
+                    (secant - self.load_secant[k]) / (0.5 * (self.last_h + h))
+                };
+                self.load_secant[k] = secant;
             }
+            self.load.copy_from_slice(&u);
+            self.load_t = t0 + h;
+            self.last_h = h;
             self.adapt(h);
             self.body_steps += 1;
             t0 = if h == end - t0 { end } else { t0 + h };
@@ -461,9 +522,13 @@ impl MotorJoints {
     }
 
     /// The next body step from the joint angles' fourth difference over the
-    /// last one (rad; the quartic's departure from a cubic): the body
+    /// last one (rad; the quartic's departure from a cubic, ~h^4): the body
     /// integrates the rates of that quartic, so a fast transient (a start from
-    /// rest off the reference) gets short steps, a smooth beat long ones.
+    /// rest off the reference) gets short steps, a smooth beat long ones. The
+    /// step that would bring the difference to [`BODY_SAFETY`] of
+    /// [`BODY_TOL`], at most twice the last and, after a step over the
+    /// tolerance, at most half of it; a step the interval's end cut short
+    /// does not shorten the next.
     fn adapt(&mut self, h: f64) {
         let n = &self.nodes;
         let diff = (0..n[0].len())
@@ -471,23 +536,29 @@ impl MotorJoints {
             .fold(0.0f64, f64::max);
         let hi = self.cfg.body_dt;
         let lo = (4.0 * self.cfg.ts).min(hi);
-        if diff > BODY_TOL {
-            self.body_h = (0.5 * h).max(lo);
-        } else if diff < BODY_TOL / 32.0 && h >= self.body_h * (1.0 - 1e-9) {
-            self.body_h = (2.0 * self.body_h).min(hi);
-        }
+        let factor = if diff > 0.0 {
+            BODY_SAFETY * (BODY_TOL / diff).powf(0.25)
+        } else {
+            2.0
+        };
+        let next = if diff > BODY_TOL {
+            h * factor.min(0.5)
+        } else if h < self.body_h * (1.0 - 1e-9) {
+            self.body_h.max(h * factor.min(2.0))
+        } else {
+            h * factor.clamp(0.5, 2.0)
+        };
+        self.body_h = next.clamp(lo, hi);
     }
 
     /// The load torque at the body state `body`, time `t`, the joints now.
-    fn evaluate_load(&mut self, swimmer: &mut Swimmer, body: &[f64], t: f64) -> Result<()> {
+    fn load_at(&mut self, swimmer: &mut Swimmer, body: &[f64], t: f64) -> Result<Vec<f64>> {
         let zeros = vec![0.0; self.alpha.len()];
         let (z, zdot) = swimmer.prescribed_full_state(t, body, &self.alpha, &self.w, &zeros)?;
         let u = swimmer.joint_torques_for_motion(t, &z, &zdot, None)?;
-        self.load.copy_from_slice(&u);
-        self.load_t = t;
         let peak = u.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         self.report.max_torque = self.report.max_torque.max(peak);
-        Ok(())
+        Ok(u)
     }
 
     /// The fast loop over `[t, t + dt]`, quarter `i` of the body step: a
@@ -556,10 +627,12 @@ impl MotorJoints {
     /// i): each joint in one linear map where its PID stays inside the
     /// supply, sample by sample where it does not.
     fn block(&mut self, tk: f64, n: usize, t0: f64, d: f64, i: usize) {
-        if self.lifted.is_none() {
-            self.lifted = Some(Arc::new(LiftedSamples::new(&self.sample_model())));
-        }
-        let lifted = self.lifted.clone().expect("built above");
+        // Taken out for the loop and put back (no reference count traffic on
+        // the maps a batch shares).
+        let lifted = match self.lifted.take() {
+            Some(maps) => maps,
+            None => LiftedSamples::shared(&self.sample_model()),
+        };
         let (ts, vmax) = (self.cfg.ts, self.cfg.dc_motor.v_max);
         // The reference as a cubic in s = (t - t0) / d, then in the sample index.
         let (s0, delta) = ((tk - t0) / d, ts / d);
@@ -611,6 +684,7 @@ impl MotorJoints {
                 self.report.losses += losses;
             }
         }
+        self.lifted = Some(lifted);
     }
 
     /// One controller sample at `tk` in the quarter (t0, d, i):
@@ -670,6 +744,11 @@ impl MotorJoints {
         let energy = v * (v * step.tau - back_emf * da) / r;
         (energy, 0.5 * step.tau * (loss(v, w0) + loss(v, w1)))
     }
+}
+
+/// Whether two values of the reference differ beyond round-off.
+fn differ(a: f64, b: f64) -> bool {
+    (a - b).abs() > 1e-12 + 1e-9 * b.abs()
 }
 
 /// The cubic Hermite basis (h00, h10, h01, h11) at `s` in [0, 1]: the joint

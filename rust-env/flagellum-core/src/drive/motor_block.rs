@@ -22,6 +22,8 @@
 //! declines (the caller steps sample by sample) when a sample's output would
 //! leave the supply. Tested against the per-sample loop in `drive/motor.rs`.
 
+use std::sync::{Arc, Mutex, OnceLock};
+
 use super::motor::ExpStep;
 
 /// Components of zeta.
@@ -38,7 +40,7 @@ type Packed = [f64; PACKED];
 
 /// One joint's sample: the PID, the motor's constants and the exact step
 /// over a whole sample.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct SampleModel {
     /// PID gains K_p (V/rad), K_i (V/(rad s)), K_d (V s/rad), filter T_f (s).
     pub kp: f64,
@@ -152,7 +154,29 @@ fn dot_packed(a: &Packed, b: &Packed) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
+/// Most sample models whose maps [`LiftedSamples::shared`] keeps.
+const SHARED_MODELS: usize = 8;
+
 impl LiftedSamples {
+    /// The maps of `m`, shared by every joint set with the same model (a
+    /// batch of envs reads one copy, which stays in cache: 160 kB each).
+    pub fn shared(m: &SampleModel) -> Arc<LiftedSamples> {
+        static SHARED: OnceLock<Mutex<Vec<(SampleModel, Arc<LiftedSamples>)>>> = OnceLock::new();
+        let mut cache = SHARED
+            .get_or_init(|| Mutex::new(Vec::new()))
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, maps)) = cache.iter().find(|(k, _)| k == m) {
+            return maps.clone();
+        }
+        let maps = Arc::new(LiftedSamples::new(m));
+        if cache.len() == SHARED_MODELS {
+            cache.remove(0);
+        }
+        cache.push((*m, maps.clone()));
+        maps
+    }
+
     /// Runs [`MAX_BLOCK`] samples of `m` on linear functionals of zeta.
     pub fn new(m: &SampleModel) -> LiftedSamples {
         let st = &m.step;
