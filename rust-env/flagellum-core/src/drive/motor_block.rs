@@ -157,11 +157,14 @@ fn dot_packed(a: &Packed, b: &Packed) -> f64 {
 /// Most sample models whose maps [`LiftedSamples::shared`] keeps.
 const SHARED_MODELS: usize = 8;
 
+/// The maps built so far, by sample model.
+type SharedMaps = Mutex<Vec<(SampleModel, Arc<LiftedSamples>)>>;
+
 impl LiftedSamples {
     /// The maps of `m`, shared by every joint set with the same model (a
     /// batch of envs reads one copy, which stays in cache: 160 kB each).
     pub fn shared(m: &SampleModel) -> Arc<LiftedSamples> {
-        static SHARED: OnceLock<Mutex<Vec<(SampleModel, Arc<LiftedSamples>)>>> = OnceLock::new();
+        static SHARED: OnceLock<SharedMaps> = OnceLock::new();
         let mut cache = SHARED
             .get_or_init(|| Mutex::new(Vec::new()))
             .lock()
