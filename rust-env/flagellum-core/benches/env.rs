@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
-use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, N_INFO, SwimConfig, SwimEnv};
+use flagellum_core::env::{AutoresetMode, BatchEnv, BatchStorage, N_INFO, SwimConfig, SwimEnv};
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::TorqueSystem;
 use flagellum_core::swimmer::Swimmer;
@@ -73,29 +73,8 @@ fn bench(c: &mut Criterion) {
     for (m, threads) in [(256, 1), (256, 2), (1024, 1), (1024, 2)] {
         g.throughput(Throughput::Elements(m as u64 * 10));
         let mut batch = BatchEnv::new(&cfg, m, threads, AutoresetMode::NextStep).unwrap();
-        let d = batch.obs_dim();
-        let (mut o, mut r, mut te, mut tr) = (
-            vec![0f32; m * d],
-            vec![0.0; m],
-            vec![false; m],
-            vec![false; m],
-        );
-        let (mut i, mut fo, mut fi, mut fm) = (
-            vec![0.0; m * N_INFO],
-            vec![0f32; m * d],
-            vec![0.0; m * N_INFO],
-            vec![false; m],
-        );
-        let mut bufs = BatchBuffers {
-            obs: &mut o,
-            reward: &mut r,
-            terminated: &mut te,
-            truncated: &mut tr,
-            info: &mut i,
-            final_obs: &mut fo,
-            final_info: &mut fi,
-            final_mask: &mut fm,
-        };
+        let mut storage = BatchStorage::new(m, batch.obs_dim(), N_INFO);
+        let mut bufs = storage.view();
         batch.reset(None, &mut bufs).unwrap();
         let acts: Vec<f32> = (0..m as u64).flat_map(actions).collect();
         let id = BenchmarkId::new(format!("step_{m}"), threads);

@@ -21,7 +21,7 @@
 //! and difference two STEPS values to remove the set-up cost.
 
 use flagellum_core::config::{Model, builtin};
-use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, BatchTask, SwimConfig, SwimEnv};
+use flagellum_core::env::{AutoresetMode, BatchEnv, BatchStorage, BatchTask, SwimConfig, SwimEnv};
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::TorqueSystem;
 use flagellum_core::swimmer::Swimmer;
@@ -156,29 +156,9 @@ fn run_batch<E: BatchTask>(
     mut act: impl FnMut(usize, usize, &mut [f32]),
 ) -> f64 {
     let mut batch = BatchEnv::from_env(env, m, threads, AutoresetMode::NextStep).expect("batch");
-    let (d, a, ni) = (batch.obs_dim(), batch.action_dim(), batch.n_info());
-    let (mut o, mut r, mut te, mut tr) = (
-        vec![0f32; m * d],
-        vec![0.0; m],
-        vec![false; m],
-        vec![false; m],
-    );
-    let (mut i, mut fo, mut fi, mut fm) = (
-        vec![0.0; m * ni],
-        vec![0f32; m * d],
-        vec![0.0; m * ni],
-        vec![false; m],
-    );
-    let mut bufs = BatchBuffers {
-        obs: &mut o,
-        reward: &mut r,
-        terminated: &mut te,
-        truncated: &mut tr,
-        info: &mut i,
-        final_obs: &mut fo,
-        final_info: &mut fi,
-        final_mask: &mut fm,
-    };
+    let a = batch.action_dim();
+    let mut storage = BatchStorage::new(m, batch.obs_dim(), batch.n_info());
+    let mut bufs = storage.view();
     batch.reset(None, &mut bufs).expect("reset");
     let mut total = 0.0;
     let mut acts = vec![0f32; a * m];

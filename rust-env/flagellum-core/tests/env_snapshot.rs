@@ -145,7 +145,7 @@ fn batch_run<E: BatchTask + Snapshot>(batch: &mut BatchEnv<E>, steps: usize) -> 
         let mut row: Vec<u64> = b.obs.iter().map(|v| v.to_bits() as u64).collect();
         row.extend(b.reward.iter().map(|v| v.to_bits()));
         row.extend(b.info.iter().map(|v| v.to_bits()));
-        row.extend(b.term.iter().chain(&b.trunc).map(|&v| v as u64));
+        row.extend(b.terminated.iter().chain(&b.truncated).map(|&v| v as u64));
         out.push(row);
     }
     out

@@ -83,6 +83,59 @@ pub struct BatchBuffers<'a> {
     pub final_mask: &'a mut [bool],
 }
 
+/// Owned output buffers for a batch of `m` environments with `obs_dim`
+/// observations and `n_info` info values each; [`BatchStorage::view`] lends
+/// them as the [`BatchBuffers`] the batch writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchStorage {
+    /// Observations, M x obs_dim.
+    pub obs: Vec<f32>,
+    /// Rewards, M.
+    pub reward: Vec<f64>,
+    /// Terminated flags, M.
+    pub terminated: Vec<bool>,
+    /// Truncated flags, M.
+    pub truncated: Vec<bool>,
+    /// Info values, M x n_info.
+    pub info: Vec<f64>,
+    /// Same-step mode: final observations, M x obs_dim.
+    pub final_obs: Vec<f32>,
+    /// Same-step mode: final info values, M x n_info.
+    pub final_info: Vec<f64>,
+    /// Same-step mode: which final rows are set, M.
+    pub final_mask: Vec<bool>,
+}
+
+impl BatchStorage {
+    /// Zeroed buffers for `m` environments.
+    pub fn new(m: usize, obs_dim: usize, n_info: usize) -> BatchStorage {
+        BatchStorage {
+            obs: vec![0.0; m * obs_dim],
+            reward: vec![0.0; m],
+            terminated: vec![false; m],
+            truncated: vec![false; m],
+            info: vec![0.0; m * n_info],
+            final_obs: vec![0.0; m * obs_dim],
+            final_info: vec![0.0; m * n_info],
+            final_mask: vec![false; m],
+        }
+    }
+
+    /// The buffers as the batch's output.
+    pub fn view(&mut self) -> BatchBuffers<'_> {
+        BatchBuffers {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            info: &mut self.info,
+            final_obs: &mut self.final_obs,
+            final_info: &mut self.final_info,
+            final_mask: &mut self.final_mask,
+        }
+    }
+}
+
 /// One environment of the batch with its autoreset bookkeeping and the
 /// scalar results of its last step.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]

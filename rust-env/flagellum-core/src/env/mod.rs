@@ -26,7 +26,7 @@ mod task;
 mod task_id;
 
 pub use crate::drive::{Drive, JointServo, TorqueDrive};
-pub use batch::{AutoresetMode, BatchBuffers, BatchEnv, MAX_ENVS, max_threads};
+pub use batch::{AutoresetMode, BatchBuffers, BatchEnv, BatchStorage, MAX_ENVS, max_threads};
 pub use info::{
     InfoField, InfoKind, PATH_INFO, PATH_INFO_KEYS, PATH_N_INFO, SWIM_INFO, path_info_index,
 };

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use flagellum_core::config::{JointParams, LinkParams, Model, RobotConfig};
-use flagellum_core::env::{AutoresetMode, BatchBuffers, BatchEnv, BatchTask};
+use flagellum_core::env::{AutoresetMode, BatchEnv, BatchTask};
 use flagellum_core::fluid::Flow;
 use flagellum_core::integrate::Rk4;
 use flagellum_core::sim::PrescribedSystem;
@@ -95,43 +95,7 @@ pub fn bessel_j0(x: f64) -> f64 {
 }
 
 /// Owned buffers for a batch of `m` envs of `d` observations and `k` infos.
-pub struct Bufs {
-    pub obs: Vec<f32>,
-    pub reward: Vec<f64>,
-    pub term: Vec<bool>,
-    pub trunc: Vec<bool>,
-    pub info: Vec<f64>,
-    pub fobs: Vec<f32>,
-    pub finfo: Vec<f64>,
-    pub fmask: Vec<bool>,
-}
-
-impl Bufs {
-    pub fn new(m: usize, d: usize, k: usize) -> Bufs {
-        Bufs {
-            obs: vec![0.0; m * d],
-            reward: vec![0.0; m],
-            term: vec![false; m],
-            trunc: vec![false; m],
-            info: vec![0.0; m * k],
-            fobs: vec![0.0; m * d],
-            finfo: vec![0.0; m * k],
-            fmask: vec![false; m],
-        }
-    }
-    pub fn view(&mut self) -> BatchBuffers<'_> {
-        BatchBuffers {
-            obs: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.term,
-            truncated: &mut self.trunc,
-            info: &mut self.info,
-            final_obs: &mut self.fobs,
-            final_info: &mut self.finfo,
-            final_mask: &mut self.fmask,
-        }
-    }
-}
+pub type Bufs = flagellum_core::env::BatchStorage;
 
 /// Runs a batch of clones of `env`, one per seed, for `k` steps of uniform
 /// random actions (generator seeded `action_seed`) and checks every row, bit
@@ -188,12 +152,12 @@ pub fn check_parity<E: BatchTask>(
             }
             assert_eq!(&b.obs[i * d..(i + 1) * d], &obs[i][..], "obs of env {i}");
             assert_eq!(b.reward[i].to_bits(), r.to_bits());
-            assert_eq!((b.term[i], b.trunc[i]), (te, tr));
+            assert_eq!((b.terminated[i], b.truncated[i]), (te, tr));
             assert_eq!(&b.info[i * n..(i + 1) * n], env.info());
-            assert_eq!(b.fmask[i], fin.is_some());
+            assert_eq!(b.final_mask[i], fin.is_some());
             if let Some((fo, fi)) = fin {
-                assert_eq!(&b.fobs[i * d..(i + 1) * d], &fo[..]);
-                assert_eq!(&b.finfo[i * n..(i + 1) * n], &fi[..]);
+                assert_eq!(&b.final_obs[i * d..(i + 1) * d], &fo[..]);
+                assert_eq!(&b.final_info[i * n..(i + 1) * n], &fi[..]);
             }
         }
     }
