@@ -35,9 +35,9 @@
 //!   saturates;
 //! * the load is evaluated from the full dynamics at the body steps' nodes
 //!   (body steps of at most `body_dt`, 25 ms by default, adaptive on the joint
-//!   angles' fourth difference, so shorter through fast transients) and
-//!   extrapolated linearly over the next step (its change over 25 ms is
-//!   (body_dt pi / T)^2 / 2 ~ 1e-3 of it beyond linear);
+//!   angles' fourth difference, so shorter through fast transients), its rate
+//!   over the next step the secant of the quadratic through the last three
+//!   nodes (linear extrapolation biased the electrical energy by 2e-3);
 //! * the body (head pose, energies) is integrated by RK4 over each body step
 //!   on the quartic through the joint angles the fast loop reaches at the
 //!   step's five quarter points.
@@ -70,18 +70,18 @@ mod tests;
 pub(crate) use fast::ExpStep;
 
 /// Largest fourth difference of the joint angles over a body step's quarter
-/// points (rad) before the step is halved ([`MotorJoints::run`]); it is about
-/// the error of the rates the body sees times the quarter step.
+/// points (rad) the step controller keeps to ([`MotorJoints::run`]); it is
+/// about the error of the rates the body sees times the quarter step.
 const BODY_TOL: f64 = 1e-6;
 
 /// The share of [`BODY_TOL`] the next body step aims at.
 const BODY_SAFETY: f64 = 0.8;
 
 /// Longest first body step of an interval whose source changed its command
-/// at the start, in samples (3.2 ms): the load is extrapolated linearly from
-/// the last step, which the change makes wrong. Over 40 random decisions of the heading mode
-/// against 0.4 ms body steps: 1.9e-4 rad without this bound, 1.5e-5 rad with
-/// it (`tests/env_motor.rs`).
+/// at the start, in samples (3.2 ms): the load is extrapolated from the last
+/// steps, which the change makes wrong. Over 40 random decisions of the heading
+/// mode against 0.4 ms body steps (linear load then): 1.9e-4 rad without this
+/// bound, 1.5e-5 rad with it (`tests/env_motor.rs`).
 const START_SAMPLES: f64 = 32.0;
 
 /// The motors and joint controllers of `actuation = "motor"` (every field
@@ -255,8 +255,8 @@ pub struct MotorJoints {
     load_curvature: Vec<f64>,
     #[serde(default)]
     last_h: f64,
-    /// The next body step (s): from 2 ts after a restart, doubled up to
-    /// `body_dt` while the joint rates are smooth on its scale, halved when not.
+    /// The next body step (s): 4 ts after a restart, then from the step
+    /// controller ([`MotorJoints::adapt`]) up to `body_dt`.
     body_h: f64,
     /// Body steps taken since the restart.
     body_steps: u64,
@@ -407,7 +407,7 @@ impl MotorJoints {
         // The reference now. A source that changed its command since the last
         // interval's end (the same instant; a new smoothstep ramp keeps the
         // angles and rates and makes the accelerations jump) bends the joints'
-        // load there, which the load's linear extrapolation from the last step
+        // load there, which the load's extrapolation from the last steps
         // misses: the first step is then short.
         source.shape(t, &mut self.reference[0]);
         let (now, before) = (&self.reference[0], &self.reference[4]);
