@@ -7,9 +7,8 @@
 //! deep-copies and saves its whole state ([`Snapshot`]) the same way.
 
 use flagellum_core::env::{
-    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, InfoField, ObsField, PATH_INFO, PATH_OBS,
-    PathEnv, PathFollowingConfig, SWIM_INFO, SWIM_OBS, Snapshot, SwimConfig, SwimEnv, Task,
-    obs_bounds, path_obs_bounds,
+    AutoresetMode, BatchBuffers, BatchEnv, BatchTask, PathEnv, PathFollowingConfig, Snapshot,
+    SwimConfig, SwimEnv, Task,
 };
 use numpy::{
     PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2,
@@ -26,8 +25,6 @@ use crate::ToPyResult;
 type ObsInfo<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
 /// A vessel's axis point, axis direction (unit) and radius (m).
 type VesselAxis = ([f64; 2], [f64; 2], f64);
-/// Lower and upper bounds.
-type Bounds<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 /// What a single environment's `step` returns.
 type StepResult<'py> = (
     Bound<'py, PyArray1<f32>>,
@@ -587,115 +584,11 @@ env_class!(
     }
 );
 
-/// Lower and upper observation bounds of a `Swim` robot of `n_links` links (float32 arrays).
-#[pyfunction]
-fn swim_obs_bounds(py: Python<'_>, n_links: usize) -> PyResult<Bounds<'_>> {
-    if n_links < 2 {
-        return Err(crate::invalid_input(
-            "n_links",
-            format!("must be >= 2, got {n_links}"),
-        ));
-    }
-    let (lo, hi) = obs_bounds(n_links);
-    Ok((PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi)))
-}
-
-/// The default `SwimConfig` as JSON text (every field filled in).
-#[pyfunction]
-fn swim_default_config() -> String {
-    serde_json::to_string(&SwimConfig::default()).expect("config serializes")
-}
-
-/// The info record of `task` ("swim" or "path"): (name, type, doc) in order,
-/// the type one of "float", "int", "bool", "failure", the doc its unit and meaning.
-#[pyfunction]
-fn info_schema(task: &str) -> PyResult<Vec<(&'static str, &'static str, &'static str)>> {
-    let fields: &[InfoField] = match task {
-        "swim" => &SWIM_INFO,
-        "path" => &PATH_INFO,
-        other => {
-            return Err(crate::invalid_input(
-                "task",
-                format!("must be \"swim\" or \"path\", got {other:?}"),
-            ));
-        }
-    };
-    Ok(fields
-        .iter()
-        .map(|f| (f.name, f.kind.name(), f.doc))
-        .collect())
-}
-
-/// One row of an observation table: (name, group, doc, unit, low, high).
-type ObsRow = (
-    &'static str,
-    &'static str,
-    &'static str,
-    &'static str,
-    f32,
-    f32,
-);
-
-/// The observation table of `task` ("swim" or "path"), one row per entry or
-/// per-joint group: (name, group, doc, unit, low, high), the group "once",
-/// "per_joint" (named `{name}_{k}`, tail joint first) or "vessel"
-/// (VesselNavigation only).
-#[pyfunction]
-fn obs_table(task: &str) -> PyResult<Vec<ObsRow>> {
-    let table: &[ObsField] = match task {
-        "swim" => &SWIM_OBS,
-        "path" => &PATH_OBS,
-        other => {
-            return Err(crate::invalid_input(
-                "task",
-                format!("must be \"swim\" or \"path\", got {other:?}"),
-            ));
-        }
-    };
-    Ok(table
-        .iter()
-        .map(|f| {
-            let low = if f.non_negative { 0.0 } else { -f.bound };
-            (f.name, f.group.name(), f.doc, f.unit, low, f.bound)
-        })
-        .collect())
-}
-
-/// Names of a path task's observation values for an `n_joints` robot, in order.
-#[pyfunction]
-#[pyo3(signature = (n_joints, vessel=false))]
-fn path_obs_names(n_joints: usize, vessel: bool) -> Vec<String> {
-    flagellum_core::env::path_obs_names(n_joints, vessel)
-}
-
-/// Lower and upper observation bounds of a path task for an `n_joints`
-/// robot, with the vessel entries if `vessel` (float32 arrays).
-#[pyfunction]
-#[pyo3(name = "path_obs_bounds", signature = (n_joints, vessel=false))]
-fn path_obs_bounds_py(py: Python<'_>, n_joints: usize, vessel: bool) -> Bounds<'_> {
-    let (lo, hi) = path_obs_bounds(n_joints, vessel);
-    (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
-}
-
-/// The default config of `task` ("path_following" or "vessel_navigation") as JSON text.
-#[pyfunction]
-#[pyo3(signature = (task="path_following"))]
-fn path_default_config(task: &str) -> PyResult<String> {
-    let cfg = parse_path("{}", task)?;
-    Ok(serde_json::to_string(&cfg).expect("config serializes"))
-}
-
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySwimEnv>()?;
     m.add_class::<PySwimBatch>()?;
     m.add_class::<PyPathEnv>()?;
     m.add_class::<PyPathBatch>()?;
-    m.add_function(wrap_pyfunction!(swim_obs_bounds, m)?)?;
-    m.add_function(wrap_pyfunction!(swim_default_config, m)?)?;
-    m.add_function(wrap_pyfunction!(info_schema, m)?)?;
-    m.add_function(wrap_pyfunction!(obs_table, m)?)?;
-    m.add_function(wrap_pyfunction!(path_obs_names, m)?)?;
-    m.add_function(wrap_pyfunction!(path_obs_bounds_py, m)?)?;
-    m.add_function(wrap_pyfunction!(path_default_config, m)?)?;
+    crate::env_schema::register(m)?;
     Ok(())
 }

@@ -8,6 +8,7 @@
 mod cardio;
 mod config;
 mod env;
+mod env_schema;
 mod fractional;
 mod guidance;
 mod interrupt;

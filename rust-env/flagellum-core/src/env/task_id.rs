@@ -39,6 +39,23 @@ impl Task {
         }
     }
 
+    /// The fields of the task's info record, in order (both path tasks share one).
+    pub fn info_fields(self) -> &'static [super::InfoField] {
+        match self {
+            Task::Swim => &super::SWIM_INFO,
+            Task::PathFollowing | Task::VesselNavigation => &super::PATH_INFO,
+        }
+    }
+
+    /// The task's observation table, one row per entry or per-joint group
+    /// (both path tasks share one; the vessel rows are VesselNavigation's).
+    pub fn obs_fields(self) -> &'static [super::ObsField] {
+        match self {
+            Task::Swim => &super::SWIM_OBS,
+            Task::PathFollowing | Task::VesselNavigation => &super::PATH_OBS,
+        }
+    }
+
     /// The task called `name`; `InvalidInput` on `task` naming the choices otherwise.
     pub fn parse(name: &str) -> Result<Task> {
         Task::ALL

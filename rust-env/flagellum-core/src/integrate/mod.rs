@@ -12,7 +12,7 @@ pub use dopri::{AdaptiveStats, DormandPrince, MAX_STEPS_PER_DECISION};
 pub use rk4::Rk4;
 pub use stepper::Stepper;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// A first-order system dy/dt = f(t, y) of fixed dimension.
 pub trait OdeSystem {
@@ -20,4 +20,21 @@ pub trait OdeSystem {
     fn dim(&self) -> usize;
     /// Writes f(t, y) into `dydt` (same length as `y`).
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()>;
+}
+
+/// Checks that the state `y` and the system `sys` both have the
+/// integrator's `dim` components.
+fn check_dims<S: OdeSystem + ?Sized>(dim: usize, sys: &S, y: &[f64]) -> Result<()> {
+    for (name, what, len) in [
+        ("y", "length", y.len()),
+        ("sys", "system dimension", sys.dim()),
+    ] {
+        if len != dim {
+            return Err(Error::input(
+                name,
+                format!("{what} must equal the integrator dimension {dim}, got {len}"),
+            ));
+        }
+    }
+    Ok(())
 }

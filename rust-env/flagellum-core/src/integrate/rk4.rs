@@ -31,25 +31,7 @@ impl Rk4 {
     }
 
     fn check_args<S: OdeSystem + ?Sized>(&self, sys: &S, y: &[f64], h: f64) -> Result<()> {
-        let dim = self.dim();
-        if y.len() != dim {
-            return Err(Error::input(
-                "y",
-                format!(
-                    "length must equal the integrator dimension {dim}, got {}",
-                    y.len()
-                ),
-            ));
-        }
-        if sys.dim() != dim {
-            return Err(Error::input(
-                "sys",
-                format!(
-                    "system dimension must equal the integrator dimension {dim}, got {}",
-                    sys.dim()
-                ),
-            ));
-        }
+        super::check_dims(self.dim(), sys, y)?;
         if !(h.is_finite() && h > 0.0) {
             return Err(Error::input(
                 "h",

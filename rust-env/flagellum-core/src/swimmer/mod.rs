@@ -12,12 +12,14 @@
 //!   Re) or `(y, ydot)` (medium Re), the joint angles coming from a reference.
 
 mod chain;
+mod cholesky;
 mod dynamics;
 pub mod params;
+mod power;
 mod prescribed;
 
 pub use chain::{ChainGeometry, add_joint_damping, add_joint_torques, joint_angles, mirror_lower};
-pub use dynamics::PowerReport;
+pub use power::PowerReport;
 pub use prescribed::{
     ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, check_reference, prescribed_motion,
     smoothstep,

@@ -62,8 +62,11 @@
 //! |e_w| exceeds `corridor` or the body touches the vessel wall (failure), or
 //! on a numerical failure (never a NaN); truncated after `max_episode_steps`.
 
+mod decision;
 mod integration;
 mod observe;
+
+use decision::{build_drive, heading_controller};
 
 pub use observe::{PATH_BASE_OBS, PATH_OBS, path_obs_bounds, path_obs_names};
 
@@ -178,52 +181,6 @@ pub struct PathEnv {
     done: bool,
     info: [f64; PATH_N_INFO],
     error: Option<String>,
-}
-
-/// The heading loop's config in the heading mode.
-fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig {
-    ControllerConfig {
-        control_dt: cfg.control_dt / (cfg.control_dt / cfg.inner_dt).round().max(1.0),
-        acceptance_radius: cfg.acceptance_radius,
-        half_plane: cfg.half_plane,
-        heading: HeadingConfig {
-            lookahead: cfg.lookahead,
-            k_ph: cfg.k_ph,
-            phi_max: cfg.phi_max,
-        },
-        speed: cfg.speed.clone(),
-    }
-}
-
-/// The joint level of `cfg`'s action mode, with its integration rule.
-fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result<Drive> {
-    let body = swimmer.body_state_dim() + ENERGY_SLOTS;
-    let full = swimmer.state_dim() + ENERGY_SLOTS;
-    let motor = match cfg.actuation {
-        Actuation::Ideal => None,
-        Actuation::Motor => Some(MotorJoints::new(&swimmer, &cfg.motor)?),
-    };
-    Ok(match cfg.action_mode {
-        ActionMode::Waveform | ActionMode::Heading => {
-            let mut g = PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?;
-            g.tabulate();
-            g.set_stepper(integration::stepper(cfg, body)?);
-            g.set_motor(motor);
-            Drive::Gait(Box::new(g))
-        }
-        ActionMode::Joint => {
-            let mut j = JointServo::new(swimmer, &cfg.robot)?;
-            j.set_stepper(integration::stepper(cfg, body)?);
-            j.set_motor(motor);
-            Drive::Joint(j)
-        }
-        ActionMode::Torque => {
-            let k = cfg.joint_limit_stiffness.unwrap_or(10.0 * cfg.max_torque);
-            let mut d = TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k)?;
-            d.set_stepper(integration::stepper(cfg, full)?);
-            Drive::Torque(d)
-        }
-    })
 }
 
 impl PathEnv {
@@ -540,84 +497,6 @@ impl PathEnv {
         }
     }
 
-    /// Starts the decision's command on the drive.
-    fn command(&mut self, action: &[f32]) -> Result<()> {
-        let a = |k: usize| f64::from(action[k].clamp(-1.0, 1.0));
-        let dt = self.cfg.control_dt;
-        match (&mut self.drive, self.cfg.action_mode) {
-            (Drive::Gait(g), ActionMode::Waveform) => {
-                let cmd = GaitCommand {
-                    alpha_w: 0.5 * (a(0) + 1.0),
-                    phi_t: a(1) * self.cfg.phi_max,
-                };
-                g.begin(cmd, dt)?;
-            }
-            (Drive::Joint(j), _) => {
-                for (k, t) in self.targets.iter_mut().enumerate() {
-                    *t = a(k) * self.cfg.joint_max;
-                }
-                j.begin(&self.targets, dt)?;
-            }
-            (Drive::Torque(_), _) => {
-                for (k, t) in self.targets.iter_mut().enumerate() {
-                    *t = a(k) * self.cfg.max_torque;
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    }
-
-    /// Runs one decision's sub-steps; returns (along-track progress on the
-    /// starting segment (m), waypoints reached, wall touched).
-    fn decide(&mut self, action: &[f32]) -> Result<(f64, usize, bool)> {
-        self.command(action)?;
-        let n = self.n_sub;
-        let h = self.cfg.control_dt / n as f64;
-        let p0 = self.drive.head_pose();
-        let (w0, w1) = self.ep.as_ref().expect("checked by step").wm.segment();
-        let f0 = path_frame(w0, w1, [p0[1], p0[2]]);
-        let mut switched = 0;
-        let mut wall = false;
-        for _ in 0..n {
-            let ep = self.ep.as_mut().expect("checked by step");
-            match &mut self.drive {
-                Drive::Gait(g) => match ep.controller.as_mut() {
-                    // Heading mode: the loops re-command the gait every sub-step.
-                    Some(ctrl) => {
-                        let pose = g.head_pose();
-                        let beta = ep.wm.frame([pose[1], pose[2]]).beta;
-                        let a0 = f64::from(action[0].clamp(-1.0, 1.0));
-                        let out = ctrl.step_heading(pose, beta + a0 * self.cfg.heading_max)?;
-                        g.advance(out.command, h)?;
-                    }
-                    None => g.run(h)?,
-                },
-                Drive::Joint(s) => s.run(h)?,
-                Drive::Torque(d) => d.advance(&self.targets, h)?,
-            }
-            ep.sub_steps += 1;
-            self.drive.snap_time(ep.t_start + ep.sub_steps as f64 * h);
-            let p = self.drive.head_pose();
-            if ep.wm.update([p[1], p[2]]) {
-                switched += 1;
-            }
-            if self.vessel.is_some() && self.wall_clearance()? < 0.0 {
-                wall = true;
-            }
-            let ep = self.ep.as_ref().expect("checked by step");
-            if wall || ep.wm.done() {
-                break;
-            }
-        }
-        let p1 = self.drive.head_pose();
-        let f1 = path_frame(w0, w1, [p1[1], p1[2]]);
-        let ep = self.ep.as_mut().expect("checked by step");
-        ep.prev_pose = p0;
-        ep.push_angle(p1[0]);
-        Ok((f1.along - f0.along, switched, wall))
-    }
-
     fn finish(
         &mut self,
         ds: f64,
@@ -765,39 +644,4 @@ impl PathEnv {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn assert_send<T: Send>() {}
-
-    #[test]
-    fn env_is_send() {
-        assert_send::<PathEnv>();
-    }
-
-    #[test]
-    fn bounds_match_the_observation_length() {
-        for vessel in [false, true] {
-            let mut cfg = if vessel {
-                PathFollowingConfig::vessel_navigation()
-            } else {
-                PathFollowingConfig::default()
-            };
-            cfg.vessel
-                .iter_mut()
-                .for_each(|v| v.flow_rate = crate::fluid::FlowRateConfig::Constant { value: 1e-4 });
-            let mut env = PathEnv::new(cfg).unwrap();
-            let (lo, hi) = path_obs_bounds(6, vessel);
-            assert_eq!(lo.len(), env.obs_dim());
-            assert_eq!(path_obs_names(6, vessel).len(), env.obs_dim());
-            let mut obs = vec![0.0; env.obs_dim()];
-            env.reset(Some(3), &mut obs).unwrap();
-            for _ in 0..4 {
-                env.step(&[0.0, 0.3], &mut obs).unwrap();
-                for (k, v) in obs.iter().enumerate() {
-                    assert!(lo[k] <= *v && *v <= hi[k], "obs {k} = {v}");
-                }
-            }
-        }
-    }
-}
+mod tests;
