@@ -10,7 +10,7 @@
 //! against the thesis loop itself is `drive/motor.rs`'s unit test.
 
 use flagellum_core::config::builtin;
-use flagellum_core::drive::{MotorConfig, MotorJoints, PrescribedLoop};
+use flagellum_core::drive::{JointLevel, MotorConfig, MotorJoints, PrescribedLoop};
 use flagellum_core::env::{
     ActionMode, Actuation, PathConfig, PathEnv, PathFollowingConfig, path_info_index,
 };

@@ -9,7 +9,9 @@ use crate::integrate::{OdeSystem, Stepper};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 use crate::waveform::{JointReference, WaveShape, WaveformReference};
 
+use super::level::{ActionScale, JointLevel, component};
 use super::motor::{Held, MotorJoints};
+use crate::fluid::Flow;
 
 /// A command ramp: from (phi0, the previous wave) at `t0` to (phi1, the
 /// current wave) at `t0 + h`, along the smoothstep.
@@ -227,27 +229,6 @@ impl PrescribedLoop {
         self.motor = motor.map(Box::new);
     }
 
-    /// The motors, with motor actuation.
-    pub fn motor(&self) -> Option<&MotorJoints> {
-        self.motor.as_deref()
-    }
-
-    /// The motors, with motor actuation (to mark a decision's report).
-    pub fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
-        self.motor.as_deref_mut()
-    }
-
-    /// Replaces the robot's fluid field.
-    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
-        self.swimmer.set_flow(flow);
-        self.continuous = false;
-    }
-
-    /// The robot (geometry, fluid, flow).
-    pub fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
-    }
-
     /// Starts a ramp from the command in force now to `cmd` over `h` s (phi_t
     /// clamped to +-pi/2, alpha_w to [0, 1]); [`PrescribedLoop::run`] then
     /// integrates it (past its end the command holds). Call it when the
@@ -366,20 +347,6 @@ impl PrescribedLoop {
         (&self.shape.alpha, &self.shape.alphadot)
     }
 
-    /// Writes every link's (theta_i, x_i, y_i) now (3 N values) into `out`,
-    /// using `z` (N+2) as scratch for the generalized coordinates.
-    pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
-        self.update_shape();
-        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
-        let alpha = match self.motor.as_deref() {
-            Some(m) => m.joints().0,
-            None => &self.shape.alpha,
-        };
-        let sw = &mut self.swimmer;
-        sw.write_z(theta, q, alpha, z);
-        sw.write_link_poses(z, out)
-    }
-
     /// Generalized coordinates z (link angles, head position) now.
     pub fn coordinates(&mut self) -> Result<Vec<f64>> {
         let (a, _) = self.joint_state();
@@ -405,23 +372,6 @@ impl PrescribedLoop {
             },
             alpha_w: self.reference.alpha_w(),
         }
-    }
-
-    /// Sets the clock to `t` (s), within round-off of the current time (see
-    /// [`crate::drive::Drive::snap_time`]).
-    pub fn snap_time(&mut self, t: f64) {
-        if self.shape_t == self.t && (t - self.t).abs() <= 1e-12 * t.abs().max(1.0) {
-            // A snap by round-off: the shape held is the one now, to the same round-off.
-            self.shape_t = t;
-        }
-        self.t = t;
-    }
-
-    /// (Energy dissipated in the fluid, joint work) since the last restart (J),
-    /// integrated with the motion.
-    pub fn energy(&self) -> (f64, f64) {
-        let m = self.swimmer.body_state_dim();
-        (self.state[m], self.state[m + 1])
     }
 }
 
@@ -484,6 +434,90 @@ impl InnerLoop for PrescribedLoop {
     }
 }
 
+impl JointLevel for PrescribedLoop {
+    fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    fn set_flow(&mut self, flow: Flow) {
+        self.swimmer.set_flow(flow);
+        self.continuous = false;
+    }
+
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn snap_time(&mut self, t: f64) {
+        if self.shape_t == self.t && (t - self.t).abs() <= 1e-12 * t.abs().max(1.0) {
+            // A snap by round-off: the shape held is the one now, to the same round-off.
+            self.shape_t = t;
+        }
+        self.t = t;
+    }
+
+    fn head_pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+
+    fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        PrescribedLoop::restart(self, theta_head, q, t0)
+    }
+
+    /// The waveform mode's action: alpha_w = (a_0 + 1) / 2, phi_t = a_1 phi_max.
+    fn begin_decision(&mut self, action: &[f32], scale: &ActionScale, dt: f64) -> Result<()> {
+        let cmd = GaitCommand {
+            alpha_w: 0.5 * (component(action, 0) + 1.0),
+            phi_t: component(action, 1) * scale.phi_max,
+        };
+        self.begin(cmd, dt)
+    }
+
+    fn sub_step(&mut self, h: f64) -> Result<()> {
+        self.run(h)
+    }
+
+    fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
+        let (a, r) = self.joint_state();
+        alpha.copy_from_slice(a);
+        rate.copy_from_slice(r);
+        Ok(())
+    }
+
+    fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
+        self.update_shape();
+        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        let alpha = match self.motor.as_deref() {
+            Some(m) => m.joints().0,
+            None => &self.shape.alpha,
+        };
+        let sw = &mut self.swimmer;
+        sw.write_z(theta, q, alpha, z);
+        sw.write_link_poses(z, out)
+    }
+
+    fn power(&mut self) -> Result<(f64, f64)> {
+        InnerLoop::power(self)
+    }
+
+    fn energy(&self) -> (f64, f64) {
+        let m = self.swimmer.body_state_dim();
+        (self.state[m], self.state[m + 1])
+    }
+
+    fn motor(&self) -> Option<&MotorJoints> {
+        self.motor.as_deref()
+    }
+
+    fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
+        self.motor.as_deref_mut()
+    }
+
+    fn command(&self) -> Option<GaitCommand> {
+        Some(PrescribedLoop::command(self))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -507,7 +541,7 @@ mod tests {
         for _ in 0..80 {
             lp.advance(lp.command(), 0.05).unwrap();
         }
-        assert!((lp.time() - 4.0).abs() < 1e-12);
+        assert!((InnerLoop::time(&lp) - 4.0).abs() < 1e-12);
         let mut sw = Swimmer::from_config(&cfg).unwrap();
         let reference = WaveformReference::new(&cfg.waveform, &sw.links().length).unwrap();
         let opts = RunOptions {
@@ -518,12 +552,12 @@ mod tests {
         };
         let (traj, _) = run_prescribed(&mut sw, &reference, &opts).unwrap();
         let end = traj.head_pose.last().unwrap();
-        let p = lp.head_pose();
+        let p = InnerLoop::head_pose(&lp);
         assert!((p[0] - end[0]).abs() < 1e-10, "{p:?} {end:?}");
         // run_prescribed starts the head at the origin.
         assert!((p[1] - 0.1 - end[1]).abs() < 1e-10 && (p[2] + 0.2 - end[2]).abs() < 1e-10);
         // Low Re: joint power equals fluid dissipation at any instant.
-        let (pj, pd) = lp.power().unwrap();
+        let (pj, pd) = InnerLoop::power(&mut lp).unwrap();
         assert!(pj > 0.0 && (pj - pd).abs() < 1e-10 * pd);
     }
 
@@ -555,7 +589,7 @@ mod tests {
         let mut lp = PrescribedLoop::new(&cfg, 0.0, [0.0, 0.0]).unwrap();
         let mut fresh = ShapeBuffers::new(lp.n_joints());
         let mut check = |lp: &mut PrescribedLoop| {
-            let t = lp.time();
+            let t = InnerLoop::time(&*lp);
             let mut none = f64::NAN;
             let mut scratch = ShapeBuffers::new(lp.n_joints());
             Ramped {
@@ -578,10 +612,10 @@ mod tests {
             check(&mut lp);
             lp.run(0.05).unwrap();
             check(&mut lp);
-            lp.snap_time(lp.time() + 1e-3);
+            lp.snap_time(InnerLoop::time(&lp) + 1e-3);
             check(&mut lp);
             lp.run(0.01).unwrap();
-            let t = lp.time();
+            let t = InnerLoop::time(&lp);
             lp.snap_time(t * (1.0 + f64::EPSILON));
             let (a, _) = lp.joint_state();
             let a0 = a.to_vec();

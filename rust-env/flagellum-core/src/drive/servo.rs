@@ -6,7 +6,9 @@ use crate::error::{Error, Result};
 use crate::integrate::{OdeSystem, Stepper};
 use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 
+use super::level::{ActionScale, JointLevel, component};
 use super::motor::{Held, MotorJoints};
+use crate::fluid::Flow;
 
 /// The joints from `from` at `t0` to `to` at `t0 + h`:
 /// `alpha(t) = a0 + (a1 - a0) S(tau)`, `S = 3 tau^2 - 2 tau^3`, `tau = (t - t0) / h`,
@@ -55,11 +57,6 @@ pub struct JointServo {
 }
 
 impl JointServo {
-    /// Replaces the robot's fluid field.
-    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
-        self.swimmer.set_flow(flow);
-    }
-
     /// The robot of `cfg` (built `swimmer`), straight and at rest at t = 0,
     /// integrated by fixed RK4 steps of `sim.dt` (see [`JointServo::set_stepper`]).
     pub fn new(swimmer: Swimmer, cfg: &RobotConfig) -> Result<JointServo> {
@@ -85,65 +82,27 @@ impl JointServo {
         self.stepper = stepper;
     }
 
-    /// The robot.
-    pub fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
-    }
-
-    /// Sets the clock to `t` (s), within round-off of the current time (see
-    /// [`crate::drive::Drive::snap_time`]).
-    pub fn snap_time(&mut self, t: f64) {
-        self.t = t;
-    }
-
-    /// Time now (s).
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// Head pose (theta_N rad, q_x m, q_y m) now.
-    pub fn head_pose(&self) -> [f64; 3] {
-        [self.state[0], self.state[1], self.state[2]]
-    }
-
-    /// Starts over straight and at rest, head pose (theta_head, q), time `t0`,
-    /// energies zero.
-    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) {
-        self.state.fill(0.0);
-        self.state[0] = theta_head;
-        self.state[1] = q[0];
-        self.state[2] = q[1];
-        self.t = t0;
-        self.t0 = t0;
-        self.angles.fill(0.0);
-        self.target.fill(0.0);
-        self.shape = ShapeBuffers::new(self.angles.len());
-        self.stepper.reset();
-        if let Some(m) = self.motor.as_mut() {
-            m.restart(&self.angles, t0);
-        }
-    }
-
     /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
     /// default); takes effect at the next [`JointServo::restart`].
     pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
         self.motor = motor.map(Box::new);
     }
 
-    /// The motors, with motor actuation.
-    pub fn motor(&self) -> Option<&MotorJoints> {
-        self.motor.as_deref()
-    }
-
-    /// The motors, with motor actuation (to mark a decision's report).
-    pub fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
-        self.motor.as_deref_mut()
-    }
-
     /// Starts an interval of `h` s that moves every joint from its angle now to
     /// `target` (rad) along a smoothstep; [`JointServo::run`] then integrates it.
     pub fn begin(&mut self, target: &[f64], h: f64) -> Result<()> {
-        if target.len() != self.target.len() || target.iter().any(|v| !v.is_finite()) {
+        if target.len() != self.target.len() {
+            return Err(Error::Numerical(format!(
+                "joint targets must be {} finite values",
+                self.target.len()
+            )));
+        }
+        self.begin_with(h, |k| target[k])
+    }
+
+    /// [`JointServo::begin`] with joint k's target `target(k)` (rad).
+    fn begin_with(&mut self, h: f64, target: impl Fn(usize) -> f64) -> Result<()> {
+        if (0..self.target.len()).any(|k| !target(k).is_finite()) {
             return Err(Error::Numerical(format!(
                 "joint targets must be {} finite values",
                 self.target.len()
@@ -154,7 +113,9 @@ impl JointServo {
         }
         self.reference_now();
         self.angles.copy_from_slice(&self.shape.alpha);
-        self.target.copy_from_slice(target);
+        for (k, t) in self.target.iter_mut().enumerate() {
+            *t = target(k);
+        }
         self.t0 = self.t;
         self.h = h;
         Ok(())
@@ -212,9 +173,64 @@ impl JointServo {
         src.shape(t, &mut self.shape);
         (&self.shape.alpha, &self.shape.alphadot)
     }
+}
 
-    /// Writes every link's (theta_i, x_i, y_i) now into `out` (3 N), `z` (N+2) scratch.
-    pub fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
+impl JointLevel for JointServo {
+    fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    fn set_flow(&mut self, flow: Flow) {
+        self.swimmer.set_flow(flow);
+    }
+
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn snap_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
+    fn head_pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+
+    fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        self.state.fill(0.0);
+        self.state[0] = theta_head;
+        self.state[1] = q[0];
+        self.state[2] = q[1];
+        self.t = t0;
+        self.t0 = t0;
+        self.angles.fill(0.0);
+        self.target.fill(0.0);
+        self.shape = ShapeBuffers::new(self.angles.len());
+        self.stepper.reset();
+        if let Some(m) = self.motor.as_mut() {
+            m.restart(&self.angles, t0);
+        }
+        Ok(())
+    }
+
+    /// The joint mode's action: joint k's reference a_k joint_max, reached
+    /// along a smoothstep over the decision.
+    fn begin_decision(&mut self, action: &[f32], scale: &ActionScale, dt: f64) -> Result<()> {
+        self.begin_with(dt, |k| component(action, k) * scale.joint_max)
+    }
+
+    fn sub_step(&mut self, h: f64) -> Result<()> {
+        self.run(h)
+    }
+
+    fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
+        let (a, r) = self.joint_state();
+        alpha.copy_from_slice(a);
+        rate.copy_from_slice(r);
+        Ok(())
+    }
+
+    fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
         self.reference_now();
         let alpha = match self.motor.as_deref() {
@@ -225,14 +241,7 @@ impl JointServo {
         self.swimmer.write_link_poses(z, out)
     }
 
-    /// (Energy dissipated in the fluid, joint work) since the restart (J).
-    pub fn energy(&self) -> (f64, f64) {
-        let m = self.swimmer.body_state_dim();
-        (self.state[m], self.state[m + 1])
-    }
-
-    /// (Joint power, fluid dissipation) now (W).
-    pub fn power(&mut self) -> Result<(f64, f64)> {
+    fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.t;
         let m = self.swimmer.body_state_dim();
         if let Some(motor) = self.motor.as_deref() {
@@ -259,5 +268,18 @@ impl JointServo {
         };
         sys.rhs(t, &self.state, &mut self.deriv)?;
         Ok((self.deriv[m + 1], self.deriv[m]))
+    }
+
+    fn energy(&self) -> (f64, f64) {
+        let m = self.swimmer.body_state_dim();
+        (self.state[m], self.state[m + 1])
+    }
+
+    fn motor(&self) -> Option<&MotorJoints> {
+        self.motor.as_deref()
+    }
+
+    fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
+        self.motor.as_deref_mut()
     }
 }

@@ -3,8 +3,11 @@
 
 use crate::config::{Model, RobotConfig};
 use crate::error::{Error, Result};
+use crate::fluid::Flow;
 use crate::integrate::{OdeSystem, Stepper};
 use crate::swimmer::{ENERGY_SLOTS, Swimmer};
+
+use super::level::{ActionScale, JointLevel, component};
 
 /// The torque-driven ODE with the joint torques `action_torque` held and
 /// spring stops at +-`limit` rad of stiffness `stiffness` N m/rad: the torque
@@ -113,48 +116,14 @@ impl TorqueDrive {
         self.stepper = stepper;
     }
 
-    /// Replaces the robot's fluid field.
-    pub fn set_flow(&mut self, flow: crate::fluid::Flow) {
-        self.swimmer.set_flow(flow);
-    }
-
-    /// The robot.
-    pub fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
-    }
-
-    /// Sets the clock to `t` (s), within round-off of the current time (see
-    /// [`crate::drive::Drive::snap_time`]).
-    pub fn snap_time(&mut self, t: f64) {
-        self.t = t;
-    }
-
-    /// Time now (s).
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// Head pose (theta_N rad, q_x m, q_y m) now.
-    pub fn head_pose(&self) -> [f64; 3] {
-        let n = self.swimmer.n_links();
-        [self.state[n - 1], self.state[n], self.state[n + 1]]
-    }
-
-    /// Starts over straight and at rest, head pose (theta_head, q), time `t0`.
-    pub fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
-        let alpha = vec![0.0; self.swimmer.n_joints()];
-        let z = self.swimmer.initial_state(theta_head, q, &alpha)?;
-        self.state.fill(0.0);
-        self.state[..z.len()].copy_from_slice(&z);
-        self.torque.fill(0.0);
-        self.t = t0;
-        self.stepper.reset();
-        Ok(())
-    }
-
     /// Holds the joint torques `torque` (N m) for `h` s.
     pub fn advance(&mut self, torque: &[f64], h: f64) -> Result<()> {
         self.torque.copy_from_slice(torque);
+        self.hold(h)
+    }
+
+    /// Integrates `h` s with the joint torques held.
+    fn hold(&mut self, h: f64) -> Result<()> {
         let t = self.t;
         let mut sys = LimitedTorque {
             swimmer: &mut self.swimmer,
@@ -188,9 +157,54 @@ impl TorqueDrive {
         };
         sys.rhs(self.t, &self.state, &mut self.deriv)
     }
+}
 
-    /// Writes the joint angles (rad) and rates (rad/s) now, tail joint first.
-    pub fn joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
+impl JointLevel for TorqueDrive {
+    fn swimmer(&self) -> &Swimmer {
+        &self.swimmer
+    }
+
+    fn set_flow(&mut self, flow: Flow) {
+        self.swimmer.set_flow(flow);
+    }
+
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn snap_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
+    fn head_pose(&self) -> [f64; 3] {
+        let n = self.swimmer.n_links();
+        [self.state[n - 1], self.state[n], self.state[n + 1]]
+    }
+
+    fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
+        let alpha = vec![0.0; self.swimmer.n_joints()];
+        let z = self.swimmer.initial_state(theta_head, q, &alpha)?;
+        self.state.fill(0.0);
+        self.state[..z.len()].copy_from_slice(&z);
+        self.torque.fill(0.0);
+        self.t = t0;
+        self.stepper.reset();
+        Ok(())
+    }
+
+    /// The torque mode's action: joint k's torque a_k max_torque, held.
+    fn begin_decision(&mut self, action: &[f32], scale: &ActionScale, _dt: f64) -> Result<()> {
+        for (k, u) in self.torque.iter_mut().enumerate() {
+            *u = component(action, k) * scale.max_torque;
+        }
+        Ok(())
+    }
+
+    fn sub_step(&mut self, h: f64) -> Result<()> {
+        self.hold(h)
+    }
+
+    fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
         self.evaluate()?;
         let m = self.swimmer.n_links() + 2;
         let zdot = match self.swimmer.model() {
@@ -204,22 +218,19 @@ impl TorqueDrive {
         Ok(())
     }
 
-    /// Writes every link's (theta_i, x_i, y_i) now into `out` (3 N values).
-    pub fn write_link_poses(&mut self, out: &mut [f64]) -> Result<()> {
+    fn write_link_poses(&mut self, _z: &mut [f64], out: &mut [f64]) -> Result<()> {
         let m = self.swimmer.n_links() + 2;
         self.swimmer.write_link_poses(&self.state[..m], out)
     }
 
-    /// (Energy dissipated in the fluid, joint work) since the restart (J).
-    pub fn energy(&self) -> (f64, f64) {
-        let d = self.swimmer.state_dim();
-        (self.state[d], self.state[d + 1])
-    }
-
-    /// (Total joint power of the acting torques, fluid dissipation) now (W).
-    pub fn power(&mut self) -> Result<(f64, f64)> {
+    fn power(&mut self) -> Result<(f64, f64)> {
         self.evaluate()?;
         let d = self.swimmer.state_dim();
         Ok((self.deriv[d + 1], self.deriv[d]))
+    }
+
+    fn energy(&self) -> (f64, f64) {
+        let d = self.swimmer.state_dim();
+        (self.state[d], self.state[d + 1])
     }
 }

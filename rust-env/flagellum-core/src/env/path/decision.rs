@@ -3,6 +3,7 @@
 //! the waypoints, the wall and the heading loop are sampled).
 
 use super::*;
+use crate::drive::ActionScale;
 
 /// The heading loop's config in the heading mode.
 pub(super) fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig {
@@ -51,32 +52,22 @@ pub(super) fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result
 }
 
 impl PathEnv {
-    /// Starts the decision's command on the drive.
+    /// Starts the decision: the drive reads the action as its mode does
+    /// ([`crate::drive::JointLevel::begin_decision`]); in the heading mode the heading loop
+    /// reads it at every sub-step instead.
     pub(super) fn command(&mut self, action: &[f32]) -> Result<()> {
-        let a = |k: usize| f64::from(action[k].clamp(-1.0, 1.0));
-        let dt = self.cfg.control_dt;
-        match (&mut self.drive, self.cfg.action_mode) {
-            (Drive::Gait(g), ActionMode::Waveform) => {
-                let cmd = GaitCommand {
-                    alpha_w: 0.5 * (a(0) + 1.0),
-                    phi_t: a(1) * self.cfg.phi_max,
-                };
-                g.begin(cmd, dt)?;
-            }
-            (Drive::Joint(j), _) => {
-                for (k, t) in self.targets.iter_mut().enumerate() {
-                    *t = a(k) * self.cfg.joint_max;
-                }
-                j.begin(&self.targets, dt)?;
-            }
-            (Drive::Torque(_), _) => {
-                for (k, t) in self.targets.iter_mut().enumerate() {
-                    *t = a(k) * self.cfg.max_torque;
-                }
-            }
-            _ => {}
+        let heading = self.ep.as_ref().is_some_and(|ep| ep.controller.is_some());
+        if heading {
+            return Ok(());
         }
-        Ok(())
+        let scale = ActionScale {
+            phi_max: self.cfg.phi_max,
+            joint_max: self.cfg.joint_max,
+            max_torque: self.cfg.max_torque,
+        };
+        self.drive
+            .level_mut()
+            .begin_decision(action, &scale, self.cfg.control_dt)
     }
 
     /// Runs one decision's sub-steps; returns (along-track progress on the
@@ -85,31 +76,32 @@ impl PathEnv {
         self.command(action)?;
         let n = self.n_sub;
         let h = self.cfg.control_dt / n as f64;
-        let p0 = self.drive.head_pose();
+        let p0 = self.drive.level().head_pose();
         let (w0, w1) = self.ep.as_ref().expect("checked by step").wm.segment();
         let f0 = path_frame(w0, w1, [p0[1], p0[2]]);
         let mut switched = 0;
         let mut wall = false;
         for _ in 0..n {
             let ep = self.ep.as_mut().expect("checked by step");
-            match &mut self.drive {
-                Drive::Gait(g) => match ep.controller.as_mut() {
-                    // Heading mode: the loops re-command the gait every sub-step.
-                    Some(ctrl) => {
-                        let pose = g.head_pose();
-                        let beta = ep.wm.frame([pose[1], pose[2]]).beta;
-                        let a0 = f64::from(action[0].clamp(-1.0, 1.0));
-                        let out = ctrl.step_heading(pose, beta + a0 * self.cfg.heading_max)?;
-                        g.advance(out.command, h)?;
-                    }
-                    None => g.run(h)?,
-                },
-                Drive::Joint(s) => s.run(h)?,
-                Drive::Torque(d) => d.advance(&self.targets, h)?,
+            match ep.controller.as_mut() {
+                // Heading mode: the loops re-command the gait every sub-step.
+                Some(ctrl) => {
+                    let pose = self.drive.level().head_pose();
+                    let beta = ep.wm.frame([pose[1], pose[2]]).beta;
+                    let a0 = f64::from(action[0].clamp(-1.0, 1.0));
+                    let out = ctrl.step_heading(pose, beta + a0 * self.cfg.heading_max)?;
+                    let gait = self.drive.gait_mut().ok_or_else(|| {
+                        Error::Numerical("the heading loop found no gait drive".into())
+                    })?;
+                    gait.advance(out.command, h)?;
+                }
+                None => self.drive.level_mut().sub_step(h)?,
             }
             ep.sub_steps += 1;
-            self.drive.snap_time(ep.t_start + ep.sub_steps as f64 * h);
-            let p = self.drive.head_pose();
+            self.drive
+                .level_mut()
+                .snap_time(ep.t_start + ep.sub_steps as f64 * h);
+            let p = self.drive.level().head_pose();
             if ep.wm.update([p[1], p[2]]) {
                 switched += 1;
             }
@@ -121,7 +113,7 @@ impl PathEnv {
                 break;
             }
         }
-        let p1 = self.drive.head_pose();
+        let p1 = self.drive.level().head_pose();
         let f1 = path_frame(w0, w1, [p1[1], p1[2]]);
         let ep = self.ep.as_mut().expect("checked by step");
         ep.prev_pose = p0;

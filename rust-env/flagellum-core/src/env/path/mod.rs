@@ -86,8 +86,8 @@ use crate::error::{Error, Result};
 use crate::fluid::{Flow, Vessel};
 use crate::guidance::los::path_frame;
 use crate::guidance::{
-    ControllerConfig, GaitCommand, HeadingConfig, InnerLoop, NestedController, Path,
-    WaypointManager, axis_path, wrap_angle,
+    ControllerConfig, HeadingConfig, InnerLoop, NestedController, Path, WaypointManager, axis_path,
+    wrap_angle,
 };
 use crate::swimmer::{ENERGY_SLOTS, Swimmer};
 
@@ -170,8 +170,6 @@ pub struct PathEnv {
     radii: Vec<f64>,
     alpha: Vec<f64>,
     rate: Vec<f64>,
-    /// Joint references (joint mode) or torques (torque mode) of the decision.
-    targets: Vec<f64>,
     /// Scratch: generalized coordinates (N+2) and link poses (3 N).
     z: Vec<f64>,
     poses: Vec<f64>,
@@ -240,7 +238,6 @@ impl PathEnv {
             radii: links.radius.clone(),
             alpha: vec![0.0; n_joints],
             rate: vec![0.0; n_joints],
-            targets: vec![0.0; n_joints],
             z: vec![0.0; n_links + 2],
             poses: vec![0.0; 3 * n_links],
             energy_mark: (0.0, 0.0),
@@ -309,7 +306,9 @@ impl PathEnv {
 
     /// Every link's (theta_i, x_i, y_i) (rad, m), index 0 the tail tip.
     pub fn link_poses(&mut self) -> Result<Vec<[f64; 3]>> {
-        self.drive.write_link_poses(&mut self.z, &mut self.poses)?;
+        self.drive
+            .level_mut()
+            .write_link_poses(&mut self.z, &mut self.poses)?;
         Ok(self
             .poses
             .chunks_exact(3)
@@ -423,9 +422,10 @@ impl PathEnv {
             };
             let (s, c) = dir.sin_cos();
             self.drive
+                .level_mut()
                 .set_flow(Flow::Uniform(Vector2::new(speed * c, speed * s)));
         }
-        self.drive.restart(theta0, start, t_start)?;
+        self.drive.level_mut().restart(theta0, start, t_start)?;
         let controller = if self.cfg.action_mode == ActionMode::Heading {
             Some(NestedController::new(
                 &heading_controller(&self.cfg),
@@ -437,7 +437,7 @@ impl PathEnv {
         } else {
             None
         };
-        let pose = self.drive.head_pose();
+        let pose = self.drive.level().head_pose();
         let mut angles = vec![0.0; self.window];
         angles[0] = pose[0];
         self.ep = Some(Episode {
@@ -455,9 +455,10 @@ impl PathEnv {
         self.steps = 0;
         self.done = false;
         self.error = None;
-        self.energy_mark = self.drive.energy();
+        self.energy_mark = self.drive.level().energy();
         let outcome = self
             .drive
+            .level_mut()
             .power()
             .and_then(|p| self.observe(obs).map(|c| (p, c)));
         let (power, clearance) = outcome.map_err(|e| Error::Numerical(format!("reset: {e}")))?;
@@ -489,7 +490,7 @@ impl PathEnv {
             ));
         }
         self.steps += 1;
-        self.energy_mark = self.drive.energy();
+        self.energy_mark = self.drive.level().energy();
         self.drive.mark_motor();
         match self.decide(action) {
             Ok((ds, switched, wall)) => self.finish(ds, switched, wall, obs),
@@ -505,7 +506,7 @@ impl PathEnv {
         obs: &mut [f32],
     ) -> Result<PathOutcome> {
         let l = self.body_length;
-        let power = match self.drive.power() {
+        let power = match self.drive.level_mut().power() {
             Ok(p) => p,
             Err(e) => return Ok(self.fail(e, obs)),
         };
@@ -513,10 +514,10 @@ impl PathEnv {
             Ok(c) => c,
             Err(e) => return Ok(self.fail(e, obs)),
         };
-        let (e1, j1) = self.drive.energy();
+        let (e1, j1) = self.drive.level().energy();
         let energy = (e1 - self.energy_mark.0, j1 - self.energy_mark.1);
         let ep = self.ep.as_ref().expect("checked by step");
-        let p = self.drive.head_pose();
+        let p = self.drive.level().head_pose();
         let frame = ep.wm.frame([p[1], p[2]]);
         let success = ep.wm.done();
         let off = frame.cross.abs() > self.cfg.corridor;
@@ -568,7 +569,7 @@ impl PathEnv {
     fn cardiac_phase(&self) -> f64 {
         match self.cardiac_period {
             Some(period) => {
-                let t = self.drive.time() + self.vessel.as_ref().map_or(0.0, |v| v.phase());
+                let t = self.drive.level().time() + self.vessel.as_ref().map_or(0.0, |v| v.phase());
                 (t / period).rem_euclid(1.0)
             }
             None => 0.0,
@@ -587,14 +588,15 @@ impl PathEnv {
         clear: f64,
     ) {
         let Some(ep) = &self.ep else { return };
-        let p = self.drive.head_pose();
+        let p = self.drive.level().head_pose();
         let frame = ep.wm.frame([p[1], p[2]]);
-        let t = self.drive.time();
+        let t = self.drive.level().time();
         let flow_speed = match &self.vessel {
             Some(v) => v.axial_velocity(0.0, t),
             None => {
                 let f = self
                     .drive
+                    .level()
                     .swimmer()
                     .flow()
                     .sample(&Vector2::new(p[1], p[2]), t);
@@ -604,6 +606,7 @@ impl PathEnv {
         let b = |f: bool| f64::from(u8::from(f));
         let motor = self
             .drive
+            .level()
             .motor()
             .map(MotorJoints::report)
             .unwrap_or_default();

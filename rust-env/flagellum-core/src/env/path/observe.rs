@@ -191,7 +191,9 @@ impl PathEnv {
     pub(super) fn wall_clearance(&mut self) -> Result<f64> {
         match &self.vessel {
             Some(v) => {
-                self.drive.write_link_poses(&mut self.z, &mut self.poses)?;
+                self.drive
+                    .level_mut()
+                    .write_link_poses(&mut self.z, &mut self.poses)?;
                 Ok(v.chain_clearance(&self.poses, &self.lengths, &self.radii))
             }
             None => Ok(f64::INFINITY),
@@ -201,13 +203,15 @@ impl PathEnv {
     /// Writes the observation; returns the wall clearance (m; +inf without a vessel).
     pub(super) fn observe(&mut self, obs: &mut [f32]) -> Result<f64> {
         let (l, dt) = (self.body_length, self.cfg.control_dt);
-        self.drive.joint_state(&mut self.alpha, &mut self.rate)?;
+        self.drive
+            .level_mut()
+            .write_joint_state(&mut self.alpha, &mut self.rate)?;
         let clearance = self.wall_clearance()?;
         let phase = self.cardiac_phase();
         let Some(ep) = &self.ep else {
             return Ok(clearance);
         };
-        let p = self.drive.head_pose();
+        let p = self.drive.level().head_pose();
         let q = [p[1], p[2]];
         let frame = ep.wm.frame(q);
         let (_, w1) = ep.wm.segment();
@@ -225,15 +229,16 @@ impl PathEnv {
         } else {
             0.0
         };
-        let cmd = self.drive.command().unwrap_or(GaitCommand {
+        let cmd = self.drive.level().command().unwrap_or(GaitCommand {
             phi_t: 0.0,
             alpha_w: 0.0,
         });
         let v = self
             .drive
+            .level()
             .swimmer()
             .flow()
-            .sample(&Vector2::new(q[0], q[1]), self.drive.time());
+            .sample(&Vector2::new(q[0], q[1]), self.drive.level().time());
         let (hs, hc) = p[0].sin_cos();
         let (lb, rb, ab) = (
             f64::from(LENGTH_BOUND),
