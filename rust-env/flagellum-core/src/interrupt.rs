@@ -1,4 +1,6 @@
-//! Cooperative cancellation of long calls (Ctrl-C) and the work-size limits.
+//! Cooperative cancellation of long calls (Ctrl-C). The work-size limits
+//! are checked where each run is built ([`crate::integrate::check_work`],
+//! [`crate::sim::check_prescribed`]).
 //!
 //! Every integrator step calls [`check`]. Every [`POLL_EVERY`] steps it looks
 //! at the cancellation token of the current thread's scope ([`with_poll`]) and,
@@ -27,15 +29,6 @@ pub const POLL_INTERVAL: Duration = Duration::from_millis(20);
 /// Integrator steps between two looks at the token and the clock (a cheap
 /// thread-local counter in between).
 pub const POLL_EVERY: u32 = 32;
-
-/// Most fixed integrator steps one call may take (1e8: about 10 minutes of the
-/// 6-link robot's torque-driven RK4 at 6 us a step): larger requests are refused
-/// up front as [`Error::InvalidInput`] naming the argument.
-pub const MAX_STEPS_PER_CALL: f64 = 1e8;
-
-/// Most RK4 steps of one prescribed-shape run (1e7: about 15 minutes of the
-/// 6-link robot at 95 us a step, which solves the body balances every stage).
-pub const MAX_PRESCRIBED_STEPS: f64 = 1e7;
 
 /// The cancellation flag of one call, shared with its worker threads.
 pub type Token = Arc<AtomicBool>;
@@ -200,115 +193,6 @@ pub fn wait_polling(latch: &Latch) {
     }
 }
 
-/// Refuses a call of `steps` fixed integrator steps above [`MAX_STEPS_PER_CALL`],
-/// naming `field` (the argument that sets the work) and the limit.
-pub fn check_work(field: &str, steps: f64, what: &str) -> Result<()> {
-    if steps.is_finite() && steps <= MAX_STEPS_PER_CALL {
-        Ok(())
-    } else {
-        Err(Error::input(
-            field,
-            format!(
-                "{what} needs {} integrator steps, more than the limit of {:.0e} per call; split the call or use a larger step",
-                crate::error::fmt_num(steps),
-                MAX_STEPS_PER_CALL
-            ),
-        ))
-    }
-}
-
-/// Most trajectory samples x links one prescribed-shape run may record (5e7,
-/// about 1 GB of trajectory arrays).
-pub const MAX_SAMPLE_VALUES: f64 = 5e7;
-
-/// Most fixed steps per beat period of a prescribed-shape run (1e6): the step
-/// size floor relative to the period.
-pub const MAX_STEPS_PER_PERIOD: f64 = 1e6;
-
-/// Checks the size of a prescribed-shape run ([`crate::sim::run_prescribed`])
-/// of a reference with `period` (s) on `n_links` links before it starts: at
-/// least one measured sample after the transient (else `mean_speed` would be
-/// 0/0), at most [`MAX_SAMPLE_VALUES`] recorded values, a step `dt` (fixed
-/// RK4) of at least `period / MAX_STEPS_PER_PERIOD` and at most
-/// [`MAX_PRESCRIBED_STEPS`] steps in all. Each failure names the argument.
-pub fn check_prescribed(opts: &crate::sim::RunOptions, period: f64, n_links: usize) -> Result<()> {
-    use crate::error::fmt_num;
-    if !(period.is_finite() && period > 0.0) {
-        return Err(Error::input(
-            "reference",
-            format!(
-                "its period must be a finite number > 0, got {}",
-                fmt_num(period)
-            ),
-        ));
-    }
-    for (field, v) in [
-        ("periods", opts.periods),
-        ("transient_periods", opts.transient_periods),
-    ] {
-        if !v.is_finite() {
-            return Err(Error::input(field, format!("must be finite, got {v}")));
-        }
-    }
-    let spp = opts.samples_per_period as f64;
-    let total = (opts.periods * spp).round();
-    let first = (opts.transient_periods * spp).round();
-    if opts.periods > 0.0 && opts.transient_periods >= 0.0 && total <= first {
-        return Err(Error::input(
-            "transient_periods",
-            format!(
-                "leaves no measured sample: periods - transient_periods = {} must be at least one sample interval, 1/samples_per_period = {}",
-                fmt_num(opts.periods - opts.transient_periods),
-                fmt_num(1.0 / spp)
-            ),
-        ));
-    }
-    if total * n_links as f64 > MAX_SAMPLE_VALUES {
-        return Err(Error::input(
-            "periods",
-            format!(
-                "periods x samples_per_period x n_links = {} exceeds the limit of {:.0e} recorded values; lower periods or samples_per_period",
-                fmt_num(total * n_links as f64),
-                MAX_SAMPLE_VALUES
-            ),
-        ));
-    }
-    if let crate::sim::Integrator::Rk4 { dt } = opts.integrator {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::input(
-                "dt",
-                format!("must be a finite number > 0, got {}", fmt_num(dt)),
-            ));
-        }
-        let floor = period / MAX_STEPS_PER_PERIOD;
-        if dt < floor {
-            return Err(Error::input(
-                "dt",
-                format!(
-                    "must be at least period / {:.0e} = {} s (the step size floor relative to the period {} s), got {}",
-                    MAX_STEPS_PER_PERIOD,
-                    fmt_num(floor),
-                    fmt_num(period),
-                    fmt_num(dt)
-                ),
-            ));
-        }
-        let sample_dt = period / spp.max(1.0);
-        let steps = total * (sample_dt / dt).ceil().max(1.0);
-        if steps.is_nan() || steps > MAX_PRESCRIBED_STEPS {
-            return Err(Error::input(
-                "periods",
-                format!(
-                    "this run needs {} RK4 steps (periods x period / dt), more than the limit of {:.0e} per run; lower periods or raise dt",
-                    fmt_num(steps),
-                    MAX_PRESCRIBED_STEPS
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -357,31 +241,5 @@ mod tests {
                 assert_eq!(r, Err(Error::Interrupted));
             },
         );
-    }
-
-    #[test]
-    fn work_limit_names_the_field() {
-        let e = check_work("n_steps", 1e12, "this call").unwrap_err();
-        assert!(e.to_string().contains("`n_steps`"), "{e}");
-        assert!(check_work("n_steps", 1e6, "this call").is_ok());
-        assert!(check_work("n_steps", f64::NAN, "this call").is_err());
-    }
-
-    #[test]
-    fn prescribed_runs_without_a_measured_sample_or_endless_are_refused() {
-        let mut o = crate::sim::RunOptions {
-            periods: 2.0,
-            transient_periods: 1.99,
-            ..Default::default()
-        };
-        let e = check_prescribed(&o, 2.0, 7).unwrap_err();
-        assert!(e.to_string().contains("`transient_periods`"), "{e}");
-        o.transient_periods = 1.0;
-        assert!(check_prescribed(&o, 2.0, 7).is_ok());
-        let e = check_prescribed(&o, 2e6, 7).unwrap_err();
-        assert!(e.to_string().contains("`dt`"), "{e}");
-        o.periods = 1e4;
-        let e = check_prescribed(&o, 2.0, 7).unwrap_err();
-        assert!(e.to_string().contains("`periods`"), "{e}");
     }
 }

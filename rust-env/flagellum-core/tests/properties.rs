@@ -7,7 +7,7 @@ use flagellum_core::Error;
 use flagellum_core::cardio::{CvsNumerics, CvsParams, settled_beat};
 use flagellum_core::config::RobotConfig;
 use flagellum_core::env::{SwimConfig, SwimEnv};
-use flagellum_core::interrupt::check_prescribed;
+use flagellum_core::sim::check_prescribed;
 use flagellum_core::sim::{RunOptions, run_prescribed};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::{GaitTable, JointReference, WaveformReference};

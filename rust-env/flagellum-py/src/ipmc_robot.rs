@@ -42,7 +42,7 @@ fn ipmc_robot_run<'py>(
             .py();
         }
     };
-    flagellum_core::interrupt::check_work("duration", duration / ts, "duration / ts").py()?;
+    flagellum_core::integrate::check_work("duration", duration / ts, "duration / ts").py()?;
     // The ideal case runs the PID only to get the sample times and references.
     let ideal = c.is_none();
     let pid = c.unwrap_or(IpmcController::thesis_pid());

@@ -3,7 +3,6 @@
 
 use flagellum_core::config::{Model, RobotConfig};
 use flagellum_core::integrate::Rk4;
-use flagellum_core::interrupt;
 use flagellum_core::sim::{Integrator, RunOptions, TorqueSystem, run_prescribed, run_torque};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
@@ -211,7 +210,7 @@ impl PySwimmer {
         let n_steps = n_steps.map_or(Ok(1), |n| count_arg("n_steps", n, 0))?;
         let h = step_size(dt.unwrap_or(self.dt))?;
         finite_arg("t", t)?;
-        interrupt::check_work("n_steps", n_steps as f64, "this call").py()?;
+        flagellum_core::integrate::check_work("n_steps", n_steps as f64, "this call").py()?;
         if u.len() != self.inner.n_joints() {
             return Err(crate::invalid_input(
                 "torque",
@@ -256,7 +255,7 @@ impl PySwimmer {
         let u: Vec<f64> = torques.as_array().iter().copied().collect();
         let h = step_size(dt.unwrap_or(self.dt))?;
         let work = torques.shape()[0] as f64 * substeps as f64;
-        interrupt::check_work("torques", work, "K rows x substeps").py()?;
+        flagellum_core::integrate::check_work("torques", work, "K rows x substeps").py()?;
         let inner = &mut self.inner;
         let tr = crate::interrupt::detach(py, || run_torque(inner, &y0, &u, substeps, h))?;
         let k = tr.dissipated_power.len();
@@ -356,7 +355,7 @@ impl PySwimmer {
             RefArg::Gait(g) => &g.inner,
         };
         if samples_per_period > 0 {
-            interrupt::check_prescribed(&opts, r.period(), self.inner.n_links()).py()?;
+            flagellum_core::sim::check_prescribed(&opts, r.period(), self.inner.n_links()).py()?;
         }
         let inner = &mut self.inner;
         let (traj, sum) = crate::interrupt::detach(py, || run_prescribed(inner, r, &opts))?;

@@ -127,7 +127,7 @@ pub fn settled_beat(p: &CvsParams, numerics: &CvsNumerics) -> Result<SettledBeat
     numerics.validate()?;
     let t_c = p.period();
     let per_beat = (t_c / numerics.dt_max.min(1e-4)).ceil();
-    crate::interrupt::check_work(
+    crate::integrate::check_work(
         "numerics.dt_max",
         numerics.beats as f64 * per_beat,
         "numerics.beats x t_c / dt_max",

@@ -572,7 +572,7 @@ impl PathFollowingConfig {
                 ));
             }
             self.motor.validate("motor")?;
-            crate::interrupt::check_work(
+            crate::integrate::check_work(
                 "motor.ts",
                 self.control_dt / self.motor.ts,
                 "one decision (control_dt / motor.ts)",
@@ -589,7 +589,7 @@ impl PathFollowingConfig {
             ));
         }
         require_in_range("inner_dt", self.inner_dt, 1e-6, self.control_dt)?;
-        crate::interrupt::check_work(
+        crate::integrate::check_work(
             "control_dt",
             self.control_dt / self.fixed_dt.unwrap_or(self.inner_dt),
             "one decision (control_dt / fixed_dt)",

@@ -44,7 +44,7 @@ const E7: f64 = -1.0 / 40.0;
 /// on 2026-12-21 (loaded 2-core machine, all-ones torque actions): a default
 /// 0.5 s decision takes 1.5-11 ms, one at `max_torque` = 0.1 N m 0.22 s, and
 /// a 60 s decision at 0.1 N m, which took 14 s, now ends at this limit. The
-/// work limit of an adaptive run, as [`crate::interrupt::MAX_STEPS_PER_CALL`]
+/// work limit of an adaptive run, as [`crate::integrate::MAX_STEPS_PER_CALL`]
 /// is that of the fixed steps: a decision stiff enough to need more ends as a
 /// numerical failure naming the limit instead of running for minutes or hours
 /// ([`DormandPrince::limit_work`]).

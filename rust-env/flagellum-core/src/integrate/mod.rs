@@ -1,14 +1,18 @@
-//! ODE integrators: fixed-step classical RK4 for the hot loop and an adaptive
-//! embedded Dormand-Prince 5(4) with error control for validation runs.
+//! ODE integrators: fixed-step classical RK4, adaptive embedded
+//! Dormand-Prince 5(4) with error control and a work budget, the [`Stepper`]
+//! rule a drive integrates an interval with, and the work-size limit of a
+//! call of fixed steps ([`check_work`]).
 //!
 //! Both work on a caller-owned state slice and preallocated workspaces, so a
 //! step allocates nothing.
 
 mod dopri;
+mod limits;
 mod rk4;
 mod stepper;
 
 pub use dopri::{AdaptiveStats, DormandPrince, MAX_STEPS_PER_DECISION};
+pub use limits::{MAX_STEPS_PER_CALL, check_work};
 pub use rk4::Rk4;
 pub use stepper::Stepper;
 
