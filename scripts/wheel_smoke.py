@@ -63,8 +63,10 @@ def main() -> None:
     from gymnasium.wrappers import PassiveEnvChecker
 
     import flagellum.envs
+    from flagellum.names import DEPRECATED_IDS
 
-    ids = sorted(i for i in gym.registry if i.startswith("flagellum/"))
+    # The current ids (a deprecated alias warns, and makes one of them).
+    ids = sorted(i for i in gym.registry if i.startswith("flagellum/") and i not in DEPRECATED_IDS)
     assert len(ids) >= 3, ids
     for env_id in ids:
         t0 = step(f"gymnasium.make({env_id!r}): check_env and the passive checker")

@@ -29,7 +29,7 @@ needs_energy = pytest.mark.skipif(
 )
 
 PATH_ID = "flagellum/PathFollowing-v1"
-VESSEL_ID = "flagellum/VesselNavigation-v0"
+VESSEL_ID = "flagellum/VesselNavigation-v1"
 MODES = ("waveform", "heading", "joint", "torque")
 SHIPPED = (
     "still",

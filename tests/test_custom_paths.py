@@ -14,7 +14,7 @@ from flagellum import _core
 from flagellum.envs._config import path_config
 
 PF = "flagellum/PathFollowing-v1"
-VN = "flagellum/VesselNavigation-v0"
+VN = "flagellum/VesselNavigation-v1"
 THESIS = [[0.0, 0.0], [0.2, 0.0], [0.2, 1.0], [1.0, 1.0], [1.5, 0.0], [2.0, -0.5], [2.5, -1.0]]
 
 

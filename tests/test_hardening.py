@@ -40,8 +40,8 @@ def test_nan_in_a_robot_override_names_the_field_and_range(value: float) -> None
 @pytest.mark.parametrize(
     ("env_id", "kwargs", "field"),
     [
-        ("flagellum/VesselNavigation-v0", {"vessel": {"radius": NAN}}, "vessel.radius"),
-        ("flagellum/VesselNavigation-v0", {"control_dt": NAN}, "control_dt"),
+        ("flagellum/VesselNavigation-v1", {"vessel": {"radius": NAN}}, "vessel.radius"),
+        ("flagellum/VesselNavigation-v1", {"control_dt": NAN}, "control_dt"),
         ("flagellum/PathFollowing-v1", {"corridor": INF}, "corridor"),
         ("flagellum/PathFollowing-v1", {"action_mode": "heading", "inner_dt": NAN}, "inner_dt"),
         ("flagellum/Swim-v0", {"max_torque": NAN}, "max_torque"),

@@ -152,7 +152,7 @@ def test_baseline_command_reports_the_los_episodes(capsys, tmp_path):
     png = tmp_path / "tracks.png"
     assert main(["baseline", "--task", "vessel", "--episodes", "2", "--plot", str(png)]) == 0
     out = capsys.readouterr().out
-    assert "| flagellum/VesselNavigation-v0" in out and "success" in out
+    assert "| flagellum/VesselNavigation-v1" in out and "success" in out
     assert png.stat().st_size > 10_000
     assert main(["baseline", "--task", "path", "--episodes", "1", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

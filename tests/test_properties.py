@@ -135,7 +135,7 @@ def test_swim_kwargs_and_actions_finite_or_fail_named(kwargs, actions):
 
 @settings(SETTINGS, max_examples=12)
 @given(
-    task=st.sampled_from(["flagellum/PathFollowing-v1", "flagellum/VesselNavigation-v0"]),
+    task=st.sampled_from(["flagellum/PathFollowing-v1", "flagellum/VesselNavigation-v1"]),
     mode=st.sampled_from(["waveform", "heading", "joint", "torque"]),
     kwargs=st.fixed_dictionaries(
         {},

@@ -1,5 +1,5 @@
 """rl-baselines3-zoo on our ids: ``python -m rl_zoo3.train --algo ppo --env
-flagellum/VesselNavigation-v0 --gym-packages flagellum.envs --conf-file configs/zoo/ppo.yml``
+flagellum/VesselNavigation-v1 --gym-packages flagellum.envs --conf-file configs/zoo/ppo.yml``
 trains with the hyperparameters we ship (a few hundred decisions here)."""
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """The docs site's env cards (``make docs`` runs this before ``mkdocs build``): for every
-registered ``flagellum/...`` id, ``docs/gen/envs/<name>.md`` (a summary table from the env
-itself, then its docstring, which follows Gymnasium's template: description, action and
-observation spaces with their tables, rewards, episode end, arguments, version history) and
-``<name>.gif``, an animation the env renders itself (``render_mode="rgb_array"``) under a
-simple policy: a travelling torque wave for Swim, the zero heading offset (the env's own LOS
-law) in the heading mode for the path tasks. Generated, git-ignored."""
+registered ``flagellum/...`` id but the deprecated aliases, ``docs/gen/envs/<name>.md`` (a
+summary table from the env itself, then its docstring, which follows Gymnasium's template:
+description, action and observation spaces with their tables, rewards, episode end,
+arguments, version history) and ``<name>.gif``, an animation the env renders itself
+(``render_mode="rgb_array"``) under a simple policy: a travelling torque wave for Swim, the
+zero heading offset (the env's own LOS law) in the heading mode for the path tasks.
+Generated, git-ignored."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import numpy as np
 from PIL import Image
 
 import flagellum.envs  # noqa: F401  (registers the ids)
+from flagellum.names import DEPRECATED_IDS
 
 OUT = Path(__file__).resolve().parents[1] / "gen" / "envs"
 #: Frames per animation, and the width they are scaled to (px).
@@ -89,7 +91,7 @@ def card(env_id: str) -> str:
 
 def main() -> int:
     OUT.mkdir(parents=True, exist_ok=True)
-    ids = sorted(i for i in gym.registry if i.startswith("flagellum/"))
+    ids = sorted(i for i in gym.registry if i.startswith("flagellum/") and i not in DEPRECATED_IDS)
     for env_id in ids:
         name = env_id.split("/", 1)[1]
         (OUT / f"{name}.md").write_text(card(env_id))

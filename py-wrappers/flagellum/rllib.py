@@ -12,9 +12,9 @@ Needs ``ray[rllib]`` and torch; Ray pins its own gymnasium (``make rllib-venv`` 
 ``.venv-rllib`` with them). Command line (the driver; ``--address`` joins a running cluster,
 see ``scripts/ray_local_cluster.sh`` and the README's "More than one machine")::
 
-    python -m flagellum.rllib train --env flagellum/VesselNavigation-v0 --address auto \\
+    python -m flagellum.rllib train --env flagellum/VesselNavigation-v1 --address auto \\
         --env-runners 2 --envs-per-runner 8 --iterations 20 --out runs/rllib_vessel
-    python -m flagellum.rllib tune --env flagellum/VesselNavigation-v0 --address auto \\
+    python -m flagellum.rllib tune --env flagellum/VesselNavigation-v1 --address auto \\
         --seeds 0,1 --lr 1e-4,3e-4 --iterations 10 --out runs/rllib_tune
 
 Both print one JSON line per iteration (or trial) and write ``results.json`` to ``--out``.
@@ -35,6 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 from .names import PATH_TASK_BY_SHORT_NAME as TASKS  # the tasks this module trains on
+from .names import current_id
 
 #: LOS-baseline episode metrics, logged as ``env_runners/<name>`` means.
 EPISODE_METRICS = (
@@ -476,7 +477,7 @@ def tune_sweep(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _env_id(name: str) -> str:
-    return TASKS.get(name, name)
+    return str(current_id(TASKS.get(name, name)))
 
 
 def _write(out: str | None, record: Mapping[str, Any]) -> None:

@@ -41,6 +41,7 @@ from ..names import (
     SWIM_ID,
     VESSEL_ID,
     algorithm_class,
+    current_id,
 )
 
 _FIELDS = {
@@ -179,7 +180,7 @@ def validate(raw: Mapping[str, Any], check_env: bool = True) -> AgentConfig:
         raise _err(unknown[0], f"unknown field (allowed: {', '.join(sorted(_FIELDS))})")
     env_kwargs = _table(raw, "env_kwargs")
     suite = raw.get("suite")
-    env_id = raw.get("env_id")
+    env_id = current_id(raw.get("env_id"))
     if suite is not None:
         if not isinstance(suite, str):
             raise _err("suite", f"must be a suite name, got {suite!r}")

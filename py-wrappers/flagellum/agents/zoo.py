@@ -2,7 +2,7 @@
 under ``runs/zoo`` unless ``-f``/``--log-folder`` is given: :func:`zoo_args`).
 
 The same command line as ``python -m rl_zoo3.train`` (``--algo ppo --env
-flagellum/VesselNavigation-v0 --conf-file configs/zoo/ppo.yml ...``; ``--gym-packages
+flagellum/VesselNavigation-v1 --conf-file configs/zoo/ppo.yml ...``; ``--gym-packages
 flagellum.envs`` is implied), but the zoo's ``n_envs`` environments are one native Rust batch
 (:mod:`flagellum.envs.sb3`) instead of a ``DummyVecEnv`` of single envs, for the training
 env and the evaluation env alike. What the zoo wraps around its envs is kept: a
@@ -30,7 +30,7 @@ def _adapters() -> dict[str, Any]:
     return {
         "flagellum/Swim-v0": sb3.SwimSB3VecEnv,
         "flagellum/PathFollowing-v1": sb3.PathFollowingSB3VecEnv,
-        "flagellum/VesselNavigation-v0": sb3.VesselNavigationSB3VecEnv,
+        "flagellum/VesselNavigation-v1": sb3.VesselNavigationSB3VecEnv,
     }
 
 

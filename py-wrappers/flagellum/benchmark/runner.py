@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..names import VESSEL_ID
 from ..policies import RandomPolicy as RandomPolicy  # the floor (re-exported)
 from .metrics import EpisodeMetrics, EpisodeRecorder
 from .suites import Suite
@@ -55,11 +56,7 @@ def vector_env(suite: Suite, num_envs: int, **overrides: Any) -> tuple[Any, Any]
 
     probe = suite.make_env(**overrides)
     steps = suite.max_episode_steps(**overrides)
-    cls = (
-        VesselNavigationVectorEnv
-        if suite.env_id == "flagellum/VesselNavigation-v0"
-        else PathFollowingVectorEnv
-    )
+    cls = VesselNavigationVectorEnv if suite.env_id == VESSEL_ID else PathFollowingVectorEnv
     venv = cls(num_envs=num_envs, max_episode_steps=steps, **suite.kwargs(**overrides))
     return venv, probe
 

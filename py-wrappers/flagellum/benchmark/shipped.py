@@ -177,7 +177,7 @@ def _check_zip(path: Path, where: str, name: str) -> None:
 
 def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy:
     """Checks one ``[[policy]]`` entry (files relative to ``base``)."""
-    from ..names import ALGORITHMS, PATH_TASKS
+    from ..names import ALGORITHMS, PATH_TASKS, current_id
 
     unknown = sorted(set(raw) - _FIELDS)
     if unknown:
@@ -185,8 +185,9 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
     for key in ("name", "env_id", "action_mode", "algorithm", "file"):
         if not isinstance(raw.get(key), str) or not raw[key]:
             raise _err(where, key, f"must be a non-empty string, got {raw.get(key)!r}")
-    if raw["env_id"] not in PATH_TASKS:
-        raise _err(where, "env_id", f"must be one of {PATH_TASKS}, got {raw['env_id']!r}")
+    env_id = current_id(raw["env_id"])
+    if env_id not in PATH_TASKS:
+        raise _err(where, "env_id", f"must be one of {PATH_TASKS}, got {env_id!r}")
     if raw["algorithm"] not in ALGORITHMS:
         raise _err(where, "algorithm", f"must be one of {ALGORITHMS}, got {raw['algorithm']!r}")
     if raw["action_mode"] not in ACTION_MODES:
@@ -245,7 +246,7 @@ def parse_entry(raw: Mapping[str, Any], base: Path, where: str) -> ShippedPolicy
         name=raw["name"],
         group=str(raw.get("group", raw["name"])),
         suites=tuple(suites),
-        env_id=raw["env_id"],
+        env_id=env_id,
         action_mode=raw["action_mode"],
         algorithm=raw["algorithm"],
         file=path,

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .._toml import read_toml_input
+from ..names import PATH_TASKS, current_id
 from ..resources import data_dir
 
 #: The first evaluation seed; training, tuning and model selection use seeds below it.
@@ -29,7 +30,8 @@ MIN_EVAL = 50
 MIN_EVAL_FRONTIER = 20
 #: Most evaluation episodes of a suite (or of each frontier point): 10_000, as ``--episodes``.
 MAX_EVAL = 10_000
-ENV_IDS = ("flagellum/PathFollowing-v1", "flagellum/VesselNavigation-v0")
+#: The env ids a suite may name (a deprecated alias of one is read as that id).
+ENV_IDS = PATH_TASKS
 _FIELDS = {
     "name",
     "description",
@@ -184,7 +186,7 @@ def validate(raw: Mapping[str, Any], where: str = "suite", build: bool = True) -
     name = raw.get("name")
     if not isinstance(name, str) or not name or "@" in name:
         raise _err(where, "name", f"must be a non-empty string without '@', got {name!r}")
-    env_id = raw.get("env_id")
+    env_id = current_id(raw.get("env_id"))
     if env_id not in ENV_IDS:
         raise _err(where, "env_id", f"must be one of {', '.join(ENV_IDS)}, got {env_id!r}")
     tl = raw.get("time_limit")

@@ -159,7 +159,7 @@ def cases(batch_envs: int, threads: int) -> list[_Case]:
             True,
         ),
     ]
-    for task in ("PathFollowing-v1", "VesselNavigation-v0"):
+    for task in ("PathFollowing-v1", "VesselNavigation-v1"):
         for mode in MODES:
             kw: dict[str, Any] = {"action_mode": mode}
             if mode in ("joint", "torque"):

@@ -127,7 +127,7 @@ def run(
     # Every mode with ideal actuation, and the modes that take motors with motor actuation.
     cases = [(mode, "ideal") for mode in path_modes]
     cases += [(mode, "motor") for mode in path_modes if mode in MOTOR_MODES]
-    for env_id, name in ((PATH_ID, "PathFollowing-v1"), (VESSEL_ID, "VesselNavigation-v0")):
+    for env_id, name in ((PATH_ID, "PathFollowing-v1"), (VESSEL_ID, "VesselNavigation-v1")):
         for mode, actuation in cases:
             motor = ", motor actuation" if actuation == "motor" else ""
             label = f"{name} {mode}{motor} (0.5 s decisions)"

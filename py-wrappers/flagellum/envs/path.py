@@ -1,5 +1,5 @@
 """The path tasks as Gymnasium environments: ``flagellum/PathFollowing-v1`` and
-``flagellum/VesselNavigation-v0`` (one robot each, stepped in Rust)."""
+``flagellum/VesselNavigation-v1`` (one robot each, stepped in Rust)."""
 
 from __future__ import annotations
 
@@ -320,7 +320,7 @@ class PathFollowingEnv(_PathTaskEnv):
 
 class VesselNavigationEnv(_PathTaskEnv):
     __doc__ = (
-        """Follow waypoints along a vessel in pulsatile flow (``flagellum/VesselNavigation-v0``).
+        """Follow waypoints along a vessel in pulsatile flow (``flagellum/VesselNavigation-v1``).
 
     ## Description
 
@@ -355,11 +355,15 @@ class VesselNavigationEnv(_PathTaskEnv):
 
     ## Version History
 
-    * v0: initial version; since this release the path length and segments are ``path``
-      fields (``vessel.length`` and ``vessel.n_segments`` are gone), custom waypoints,
-      energy integrated over every physics step, accuracy-controlled integration.
+    * v1: v0 with its arguments changed: the path length and segments moved from
+      ``vessel.length`` and ``vessel.n_segments`` to ``path`` (``n_segments``,
+      ``min_length``, ``max_length``); custom waypoints, energy integrated over every physics
+      step, accuracy-controlled integration. These changes first shipped under the v0 id;
+      ``flagellum/VesselNavigation-v0`` is now a deprecated alias of v1 (the same env, with a
+      ``DeprecationWarning``).
+    * v0: initial version: the path given by ``vessel.length`` and ``vessel.n_segments``.
     """
     )
 
     _task = "vessel_navigation"
-    _title = "flagellum/VesselNavigation-v0"
+    _title = "flagellum/VesselNavigation-v1"

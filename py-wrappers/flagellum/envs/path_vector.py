@@ -1,6 +1,6 @@
 """The native batch of the path tasks as ``gymnasium.vector.VectorEnv``s
 (``gymnasium.make_vec("flagellum/PathFollowing-v1", num_envs=M)`` and
-``gymnasium.make_vec("flagellum/VesselNavigation-v0", num_envs=M)``)."""
+``gymnasium.make_vec("flagellum/VesselNavigation-v1", num_envs=M)``)."""
 
 from __future__ import annotations
 
@@ -182,7 +182,7 @@ class PathFollowingVectorEnv(NativeVectorEnv):
 
 
 class VesselNavigationVectorEnv(PathFollowingVectorEnv):
-    """M ``flagellum/VesselNavigation-v0`` robots stepped together in Rust
+    """M ``flagellum/VesselNavigation-v1`` robots stepped together in Rust
     (``gymnasium.make_vec``); see :class:`PathFollowingVectorEnv` for the batch semantics
     and :class:`flagellum.envs.VesselNavigationEnv` for the task. The flow table is computed
     once and shared by the M robots."""

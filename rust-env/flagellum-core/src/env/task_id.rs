@@ -12,7 +12,7 @@ pub enum Task {
     /// `flagellum/PathFollowing-v1`: a waypoint path in fluid at rest or a
     /// uniform current ([`super::PathEnv`]).
     PathFollowing,
-    /// `flagellum/VesselNavigation-v0`: waypoints in a vessel's pulsatile
+    /// `flagellum/VesselNavigation-v1`: waypoints in a vessel's pulsatile
     /// flow ([`super::PathEnv`] with a vessel).
     VesselNavigation,
 }
@@ -35,7 +35,7 @@ impl Task {
         match self {
             Task::Swim => "flagellum/Swim-v0",
             Task::PathFollowing => "flagellum/PathFollowing-v1",
-            Task::VesselNavigation => "flagellum/VesselNavigation-v0",
+            Task::VesselNavigation => "flagellum/VesselNavigation-v1",
         }
     }
 
