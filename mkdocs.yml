@@ -44,7 +44,7 @@ nav:
   - Environments:
       - Swim-v0: gen/envs/Swim-v0.md
       - PathFollowing-v1: gen/envs/PathFollowing-v1.md
-      - VesselNavigation-v0: gen/envs/VesselNavigation-v0.md
+      - VesselNavigation-v1: gen/envs/VesselNavigation-v1.md
       - Environments in depth: envs.md
       - Vector and batch API: batch.md
       - Rendering: render_path.md

@@ -36,7 +36,7 @@ def frame(env_id: str, steps: int, name: str, **kwargs) -> None:
 if __name__ == "__main__":
     frame("flagellum/PathFollowing-v1", 120, "path_following_frame.png")
     frame(
-        "flagellum/VesselNavigation-v0",
+        "flagellum/VesselNavigation-v1",
         90,
         "vessel_navigation_frame.png",
         vessel={"direction": "upstream"},

@@ -1,4 +1,4 @@
-"""The README's RLlib learning curve: PPO on VesselNavigation-v0 on the local two-node Ray
+"""The README's RLlib learning curve: PPO on VesselNavigation-v1 on the local two-node Ray
 cluster, from the JSON lines ``python -m flagellum.rllib train`` prints (one per iteration).
 
     grep '^{"iteration"' runs/rllib_vessel_curve.log > docs/data/rllib_vessel_curve.jsonl
@@ -33,7 +33,7 @@ def main(path: str, out: str = "docs/img/rllib_vessel_curve.png") -> None:
     ax[1].plot(steps, ok, ".", alpha=0.4)
     ax[1].plot(steps[k - 1 :], np.convolve(ok, np.ones(k) / k, mode="valid"), "-")
     ax[1].set(xlabel="decisions (thousands)", ylabel="success rate", ylim=(-0.05, 1.05))
-    fig.suptitle("RLlib PPO, VesselNavigation-v0, 2 nodes x 1 env runner x 8 robots", fontsize=10)
+    fig.suptitle("RLlib PPO, VesselNavigation-v1, 2 nodes x 1 env runner x 8 robots", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     for i in range(4, len(rows), 5):
