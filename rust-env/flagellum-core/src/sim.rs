@@ -210,12 +210,17 @@ fn validate(opts: &RunOptions) -> Result<()> {
 }
 
 /// Runs the prescribed-shape ("ideal discretized") motion of `swimmer`
-/// under `reference` and measures it.
+/// under `reference` and measures it; its size is checked first
+/// ([`check_prescribed`]).
 pub fn run_prescribed(
     swimmer: &mut Swimmer,
     reference: &dyn JointReference,
     opts: &RunOptions,
 ) -> Result<(Trajectory, SwimSummary)> {
+    // The work-size limits first (with no samples, validate names that).
+    if opts.samples_per_period > 0 {
+        check_prescribed(opts, reference.period(), swimmer.n_links())?;
+    }
     validate(opts)?;
     let period = reference.period();
     let n = swimmer.n_links();
@@ -349,6 +354,31 @@ pub struct TorqueTrajectory {
     pub wall_contact_time: Option<f64>,
 }
 
+/// Advances the torque-driven `state` in place by `n_steps` RK4 steps of
+/// `h` s from time `t` with the joint torques `torque` (N m) held. Refuses a
+/// wrong `torque` length or more than [`crate::integrate::MAX_STEPS_PER_CALL`]
+/// steps, naming the argument.
+pub fn step_torque(
+    swimmer: &mut Swimmer,
+    state: &mut [f64],
+    torque: &[f64],
+    t: f64,
+    h: f64,
+    n_steps: usize,
+) -> Result<()> {
+    crate::integrate::check_work("n_steps", n_steps as f64, "this call")?;
+    let nj = swimmer.n_joints();
+    if torque.len() != nj {
+        return Err(Error::input(
+            "torque",
+            format!("expected {nj} values, got {}", torque.len()),
+        ));
+    }
+    let mut rk = Rk4::new(state.len());
+    let mut sys = TorqueSystem { swimmer, torque };
+    rk.integrate(&mut sys, t, state, h, n_steps).map(|_| ())
+}
+
 /// Runs the torque-driven dynamics from `state` under a torque schedule:
 /// `torques` holds K rows of N-1 torques (N m), row k held for `substeps`
 /// RK4 steps of `dt` (zero-order hold, as a controller would apply them).
@@ -382,6 +412,7 @@ pub fn run_torque(
         return Err(Error::input("dt/substeps", "need dt > 0 and substeps >= 1"));
     }
     let k = torques.len() / nj;
+    crate::integrate::check_work("torques", (k * substeps) as f64, "K rows x substeps")?;
     let mut out = TorqueTrajectory::default();
     let mut y = state.to_vec();
     let mut dy = vec![0.0; dim];

@@ -1,9 +1,6 @@
 //! The IPMC robot's per-link tracking (Table 6.6) and its swimming speed.
 
-use flagellum_core::joint_control::ipmc::{
-    CarangiformReference, IpmcController, IpmcTrackingOptions, gait_from_deflections, swim_gait,
-    track_robot,
-};
+use flagellum_core::joint_control::ipmc::{IpmcController, IpmcTrackingOptions, robot_run};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -24,7 +21,6 @@ fn ipmc_robot_run<'py>(
     swim_periods: f64,
     swim_dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let r = CarangiformReference::thesis();
     let opts = IpmcTrackingOptions {
         ts,
         duration,
@@ -42,23 +38,7 @@ fn ipmc_robot_run<'py>(
             .py();
         }
     };
-    flagellum_core::integrate::check_work("duration", duration / ts, "duration / ts").py()?;
-    // The ideal case runs the PID only to get the sample times and references.
-    let ideal = c.is_none();
-    let pid = c.unwrap_or(IpmcController::thesis_pid());
-    let (tr, s) = crate::interrupt::detach(py, || {
-        let tr = track_robot(&r, &pid, &opts)?;
-        let series: Vec<Vec<f64>> = tr
-            .iter()
-            .map(|t| match ideal {
-                false => t.output.clone(),
-                true => t.reference.clone(),
-            })
-            .collect();
-        let g = gait_from_deflections(&tr[0].time, &series, r.link_length, r.period(), 200)?;
-        let s = swim_gait(&g, swim_periods, swim_dt)?;
-        Ok((tr, s))
-    })?;
+    let (tr, s) = crate::interrupt::detach(py, || robot_run(c, &opts, swim_periods, swim_dt))?;
     let d = PyDict::new(py);
     let (iae, itae): (Vec<f64>, Vec<f64>) = if c.is_some() {
         tr.iter().map(|t| (t.iae, t.itae)).unzip()

@@ -2,8 +2,7 @@
 //! kinematics and power.
 
 use flagellum_core::config::{Model, RobotConfig};
-use flagellum_core::integrate::Rk4;
-use flagellum_core::sim::{Integrator, RunOptions, TorqueSystem, run_prescribed, run_torque};
+use flagellum_core::sim::{Integrator, RunOptions, run_prescribed, run_torque, step_torque};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::JointReference;
 use numpy::{
@@ -210,22 +209,9 @@ impl PySwimmer {
         let n_steps = n_steps.map_or(Ok(1), |n| count_arg("n_steps", n, 0))?;
         let h = step_size(dt.unwrap_or(self.dt))?;
         finite_arg("t", t)?;
-        flagellum_core::integrate::check_work("n_steps", n_steps as f64, "this call").py()?;
-        if u.len() != self.inner.n_joints() {
-            return Err(crate::invalid_input(
-                "torque",
-                format!("expected {} values, got {}", self.inner.n_joints(), u.len()),
-            ));
-        }
         let inner = &mut self.inner;
         crate::interrupt::detach(py, || {
-            let mut rk = Rk4::new(y.len());
-            let mut sys = TorqueSystem {
-                swimmer: inner,
-                torque: &u,
-            };
-            rk.integrate(&mut sys, t, &mut y, h, n_steps as usize)
-                .map(|_| ())
+            step_torque(inner, &mut y, &u, t, h, n_steps as usize)
         })?;
         Ok(y.into_pyarray(py))
     }
@@ -254,8 +240,6 @@ impl PySwimmer {
         let substeps = substeps.map_or(Ok(1), |n| count_arg("substeps", n, 1))? as usize;
         let u: Vec<f64> = torques.as_array().iter().copied().collect();
         let h = step_size(dt.unwrap_or(self.dt))?;
-        let work = torques.shape()[0] as f64 * substeps as f64;
-        flagellum_core::integrate::check_work("torques", work, "K rows x substeps").py()?;
         let inner = &mut self.inner;
         let tr = crate::interrupt::detach(py, || run_torque(inner, &y0, &u, substeps, h))?;
         let k = tr.dissipated_power.len();
@@ -354,9 +338,6 @@ impl PySwimmer {
             RefArg::Wave(w) => &w.inner,
             RefArg::Gait(g) => &g.inner,
         };
-        if samples_per_period > 0 {
-            flagellum_core::sim::check_prescribed(&opts, r.period(), self.inner.n_links()).py()?;
-        }
         let inner = &mut self.inner;
         let (traj, sum) = crate::interrupt::detach(py, || run_prescribed(inner, r, &opts))?;
         let n = self.inner.n_links();

@@ -389,6 +389,35 @@ pub fn swim_gait(gait: &GaitTable, periods: f64, dt: f64) -> Result<SwimSummary>
     Ok(run_prescribed(&mut sw, gait, &opts)?.1)
 }
 
+/// The IPMC robot's experiment (Table 6.6): every link tracks Table 6.5's
+/// references under `controller` (None: ideal, the references themselves;
+/// the PID still runs for the sample times), then `ipmc_3link` swims the
+/// achieved angles for `swim_periods` at RK4 step `swim_dt`. Refuses more
+/// than [`crate::integrate::MAX_STEPS_PER_CALL`] samples, naming `duration`.
+/// Returns each link's tracking and the swim.
+pub fn robot_run(
+    controller: Option<IpmcController>,
+    opts: &IpmcTrackingOptions,
+    swim_periods: f64,
+    swim_dt: f64,
+) -> Result<(Vec<LinkTracking>, SwimSummary)> {
+    crate::integrate::check_work("duration", opts.duration / opts.ts, "duration / ts")?;
+    let r = CarangiformReference::thesis();
+    let ideal = controller.is_none();
+    let pid = controller.unwrap_or(IpmcController::thesis_pid());
+    let tr = track_robot(&r, &pid, opts)?;
+    let series: Vec<Vec<f64>> = tr
+        .iter()
+        .map(|t| match ideal {
+            false => t.output.clone(),
+            true => t.reference.clone(),
+        })
+        .collect();
+    let g = gait_from_deflections(&tr[0].time, &series, r.link_length, r.period(), 200)?;
+    let s = swim_gait(&g, swim_periods, swim_dt)?;
+    Ok((tr, s))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
