@@ -3,8 +3,7 @@
 
 use crate::joint_control::{actuator, controller};
 use flagellum_core::config::RobotConfig;
-use flagellum_core::error::require_positive;
-use flagellum_core::guidance::los::{heading_law, los_heading};
+use flagellum_core::guidance::los::los_phi_t;
 use flagellum_core::guidance::{
     ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, SpeedConfig,
     SpeedPi, TrialConfig, from_json, run_follow, run_follow_torque, run_trial,
@@ -262,7 +261,8 @@ impl PySpeedPi {
 /// mean_theta), -phi_max, phi_max) (rad; cross and lookahead in m). `beta`, `cross` and
 /// `mean_theta` have one length; the gains must be finite and > 0.
 #[pyfunction]
-fn los_phi_t<'py>(
+#[pyo3(name = "los_phi_t")]
+fn los_phi_t_py<'py>(
     py: Python<'py>,
     beta: PyReadonlyArray1<'py, f64>,
     cross: PyReadonlyArray1<'py, f64>,
@@ -271,34 +271,14 @@ fn los_phi_t<'py>(
     k_ph: f64,
     phi_max: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    for (name, v) in [
-        ("lookahead", lookahead),
-        ("k_ph", k_ph),
-        ("phi_max", phi_max),
-    ] {
-        require_positive(name, v).py()?;
-    }
     let (b, c, m) = (beta.as_slice()?, cross.as_slice()?, mean_theta.as_slice()?);
-    if c.len() != b.len() || m.len() != b.len() {
-        return Err(crate::invalid_input(
-            "cross/mean_theta",
-            format!(
-                "must have the length of beta ({}), got {} and {}",
-                b.len(),
-                c.len(),
-                m.len()
-            ),
-        ));
-    }
-    let phi: Vec<f64> = (0..b.len())
-        .map(|i| heading_law(los_heading(b[i], c[i], lookahead), m[i], k_ph, phi_max))
-        .collect();
+    let phi = los_phi_t(b, c, m, lookahead, k_ph, phi_max).py()?;
     Ok(phi.into_pyarray(py))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySpeedPi>()?;
-    m.add_function(wrap_pyfunction!(los_phi_t, m)?)?;
+    m.add_function(wrap_pyfunction!(los_phi_t_py, m)?)?;
     m.add_function(wrap_pyfunction!(follow, m)?)?;
     m.add_function(wrap_pyfunction!(trial, m)?)?;
     m.add_function(wrap_pyfunction!(path_waypoints, m)?)?;

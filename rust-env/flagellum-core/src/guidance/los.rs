@@ -2,6 +2,7 @@
 //! section 6.
 
 use super::wrap_angle;
+use crate::error::{Error, Result, require_positive};
 
 /// Position in the frame of the segment from `w0` to `w1`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,6 +43,44 @@ pub fn los_heading(beta: f64, cross: f64, delta: f64) -> f64 {
 /// saturated to [-phi_max, phi_max] (rad).
 pub fn heading_law(theta_ref: f64, mean_theta: f64, k_ph: f64, phi_max: f64) -> f64 {
     (k_ph * wrap_angle(theta_ref - mean_theta)).clamp(-phi_max, phi_max)
+}
+
+/// The LOS heading loop over arrays: per element, [`heading_law`] of
+/// [`los_heading`] (phi_t in rad). `beta`, `cross` and `mean_theta` have one
+/// length; `lookahead`, `k_ph` and `phi_max` are finite and > 0 (errors name
+/// the field).
+pub fn los_phi_t(
+    beta: &[f64],
+    cross: &[f64],
+    mean_theta: &[f64],
+    lookahead: f64,
+    k_ph: f64,
+    phi_max: f64,
+) -> Result<Vec<f64>> {
+    for (name, v) in [
+        ("lookahead", lookahead),
+        ("k_ph", k_ph),
+        ("phi_max", phi_max),
+    ] {
+        require_positive(name, v)?;
+    }
+    if cross.len() != beta.len() || mean_theta.len() != beta.len() {
+        return Err(Error::input(
+            "cross/mean_theta",
+            format!(
+                "must have the length of beta ({}), got {} and {}",
+                beta.len(),
+                cross.len(),
+                mean_theta.len()
+            ),
+        ));
+    }
+    Ok((0..beta.len())
+        .map(|i| {
+            let theta_ref = los_heading(beta[i], cross[i], lookahead);
+            heading_law(theta_ref, mean_theta[i], k_ph, phi_max)
+        })
+        .collect())
 }
 
 #[cfg(test)]
