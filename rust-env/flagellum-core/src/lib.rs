@@ -16,6 +16,7 @@ pub mod drive;
 pub mod env;
 pub mod error;
 pub mod fluid;
+pub mod follow;
 pub mod fractional;
 pub mod guidance;
 pub mod integrate;
@@ -24,5 +25,7 @@ pub mod joint_control;
 pub mod sim;
 pub mod swimmer;
 pub mod waveform;
+
+mod shared_table;
 
 pub use error::{Error, Result};

@@ -7,9 +7,10 @@
 use approx::assert_relative_eq;
 use flagellum_core::Error;
 use flagellum_core::config::{RobotConfig, builtin};
-use flagellum_core::guidance::{
-    FollowConfig, PathSpec, StepSchedule, TrialConfig, TrialKind, from_json, run_follow, run_trial,
+use flagellum_core::follow::{
+    FollowConfig, StepSchedule, TrialConfig, TrialKind, from_json, run_follow, run_trial,
 };
+use flagellum_core::guidance::PathSpec;
 use flagellum_core::sim::{RunOptions, run_prescribed};
 use flagellum_core::swimmer::Swimmer;
 use flagellum_core::waveform::{Discretization, WaveShape, WaveformReference};
@@ -22,7 +23,7 @@ fn six_link(shape: WaveShape) -> RobotConfig {
 }
 
 /// Net change of the beat-averaged head angle between two times (rad).
-fn heading_change(rec: &flagellum_core::guidance::GuidedRecord, t0: f64, t1: f64) -> f64 {
+fn heading_change(rec: &flagellum_core::follow::GuidedRecord, t0: f64, t1: f64) -> f64 {
     let at = |t: f64| rec.time.iter().position(|&s| s >= t - 1e-9).unwrap();
     rec.mean_theta[at(t1)] - rec.mean_theta[at(t0)]
 }
@@ -236,7 +237,7 @@ fn thesis_path_is_completed_and_energy_balances() {
 #[test]
 fn bad_configs_name_the_field() {
     let robot = six_link(WaveShape::Harmonic);
-    let field = |r: flagellum_core::Result<flagellum_core::guidance::FollowResult>| match r {
+    let field = |r: flagellum_core::Result<flagellum_core::follow::FollowResult>| match r {
         Err(Error::InvalidConfig { field, .. }) => field,
         Err(e) => panic!("{e:?}"),
         Ok(_) => panic!("accepted"),

@@ -5,9 +5,8 @@
 
 use flagellum_core::actuator::{Actuator, DcMotor};
 use flagellum_core::config::{RobotConfig, builtin};
-use flagellum_core::guidance::{
-    FollowConfig, FollowResult, PathSpec, run_follow, run_follow_torque,
-};
+use flagellum_core::follow::{FollowConfig, FollowResult, run_follow, run_follow_torque};
+use flagellum_core::guidance::PathSpec;
 use flagellum_core::joint_control::ControllerSpec;
 use flagellum_core::waveform::Discretization;
 

@@ -3,10 +3,12 @@
 
 use crate::joint_control::{actuator, controller};
 use flagellum_core::config::RobotConfig;
+use flagellum_core::follow::{
+    FollowConfig, GuidedRecord, TrialConfig, from_json, run_follow, run_follow_torque, run_trial,
+};
 use flagellum_core::guidance::los::los_phi_t;
 use flagellum_core::guidance::{
-    ControllerConfig, FollowConfig, GuidedRecord, NestedController, Path, PathSpec, SpeedConfig,
-    SpeedPi, TrialConfig, from_json, run_follow, run_follow_torque, run_trial,
+    ControllerConfig, NestedController, Path, PathSpec, SpeedConfig, SpeedPi,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,

@@ -404,7 +404,7 @@ pub enum Flow {
     Shear(f64),
     /// A straight vessel with a wall (its flow table stored once per
     /// snapshot, shared by every environment of a batch).
-    Vessel(#[serde(with = "crate::env::snapshot::shared")] Arc<Vessel>),
+    Vessel(#[serde(with = "crate::shared_table")] Arc<Vessel>),
     /// Any other field (a Rust caller's own; an environment snapshot
     /// refuses it, as a trait object has no serialized form).
     #[serde(skip)]

@@ -20,7 +20,7 @@ pub struct GaitCommand {
 /// A torque-driven joint loop implements it by holding the full state
 /// (z or (z, zdot)), building alpha_ref(t) from the waveform with the
 /// commanded phi_t and alpha_w, and running its joint controllers and
-/// actuators inside [`InnerLoop::advance`]; [`super::follow_with`] then drives it
+/// actuators inside [`InnerLoop::advance`]; [`crate::follow::follow_with`] then drives it
 /// unchanged.
 pub trait InnerLoop {
     /// Current time (s).

@@ -11,27 +11,24 @@
 //! * [`SpeedPi`]: the PI on the beat-averaged forward speed setting alpha_w [4.47].
 //! * [`BeatAverager`]: moving averages over one beat period (the head oscillates).
 //! * [`NestedController`]: all of them at one control sample time, giving the
-//!   gait command (phi_t, alpha_w) to an [`InnerLoop`] (the joint level): here
-//!   [`PrescribedLoop`], ideal joint servos that follow the waveform exactly,
-//!   or [`TorqueLoop`], joint controllers and actuators tracking it (Figure 4.11).
-//! * [`run_follow`] / [`run_trial`]: closed-loop simulations and their metrics.
+//!   gait command (phi_t, alpha_w) to an [`InnerLoop`] (the joint level, in
+//!   [`crate::drive`]: [`crate::drive::PrescribedLoop`], ideal joint servos
+//!   that follow the waveform exactly, or [`crate::drive::TorqueLoop`], joint
+//!   controllers and actuators tracking it, Figure 4.11).
+//!
+//! The closed-loop runs that compose these with a joint level are in
+//! [`crate::follow`], above both.
 //!
 //! Angles in rad wrapped to (-pi, pi], lengths in m, times in s.
 
 mod averager;
-mod follow;
 mod inner;
 pub mod los;
 mod nested;
 mod path;
 mod speed;
 
-pub use crate::drive::{PrescribedLoop, TorqueLoop};
 pub use averager::BeatAverager;
-pub use follow::{
-    FollowConfig, FollowMetrics, FollowResult, GuidedRecord, StepSchedule, TrialConfig, TrialKind,
-    follow_with, from_json, run_follow, run_follow_torque, run_trial,
-};
 pub use inner::{GaitCommand, InnerLoop};
 pub use nested::{ControllerConfig, ControllerOutput, HeadingConfig, NestedController};
 pub use path::{

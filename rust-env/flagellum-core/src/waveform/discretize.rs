@@ -60,8 +60,8 @@ pub struct WaveformReference {
     knots: Vec<Knot>,
     /// The fitting method tabulated over one beat ([`WaveformReference::tabulated`]).
     #[serde(
-        serialize_with = "crate::env::snapshot::shared::serialize_opt",
-        deserialize_with = "crate::env::snapshot::shared::deserialize_opt"
+        serialize_with = "crate::shared_table::serialize_opt",
+        deserialize_with = "crate::shared_table::deserialize_opt"
     )]
     table: Option<Arc<FitTable>>,
     /// The table's Fourier coefficients at the current alpha_w.

@@ -43,8 +43,8 @@ impl GaitTable {
     /// `gait.period`): fewer than 3 rows, non-finite or non-increasing times,
     /// zero joints, wrong number of values, non-finite angles, a non-positive
     /// or non-finite period, a period not longer than the time span, knots
-    /// closer than [`MIN_INTERVAL`], a period over [`MAX_PERIOD`] or an angle
-    /// beyond [`MAX_ANGLE`].
+    /// closer than `MIN_INTERVAL`, a period over `MAX_PERIOD` or an angle
+    /// beyond `MAX_ANGLE`.
     pub fn new(
         times: &[f64],
         angles_row_major: &[f64],

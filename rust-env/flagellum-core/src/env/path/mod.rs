@@ -150,8 +150,8 @@ pub struct PathEnv {
     drive: Drive,
     /// The vessel (the swimmer's flow field's own `Arc`), stored once per snapshot.
     #[serde(
-        serialize_with = "super::snapshot::shared::serialize_opt",
-        deserialize_with = "super::snapshot::shared::deserialize_opt"
+        serialize_with = "crate::shared_table::serialize_opt",
+        deserialize_with = "crate::shared_table::deserialize_opt"
     )]
     vessel: Option<Arc<Vessel>>,
     /// Period of the flow's beat (s), vessel task with a pulsatile flow.

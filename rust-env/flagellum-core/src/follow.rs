@@ -1,16 +1,18 @@
 //! Closed-loop runs: path following with the nested controller
 //! ([`run_follow`]) and the thesis's open-loop turning and heading trials
-//! ([`run_trial`]), with their time series and metrics.
+//! ([`run_trial`]), with their time series and metrics. They compose the
+//! guidance ([`crate::guidance`]) with a joint level ([`crate::drive`]), so
+//! they sit above both.
 
 use serde::{Deserialize, Serialize};
 
-use super::inner::{GaitCommand, InnerLoop};
-use super::nested::{ControllerConfig, ControllerOutput, NestedController};
-use super::path::PathSpec;
 use crate::actuator::Actuator;
 use crate::config::RobotConfig;
 use crate::drive::{PrescribedLoop, TorqueLoop};
 use crate::error::{Error, Result, require_in_range};
+use crate::guidance::{
+    ControllerConfig, ControllerOutput, GaitCommand, InnerLoop, NestedController, PathSpec,
+};
 use crate::joint_control::ControllerSpec;
 use crate::waveform::WaveShape;
 
@@ -405,7 +407,7 @@ impl Unwrapper {
     fn next(&mut self, a: f64) -> f64 {
         let v = match self.last {
             None => a,
-            Some(p) => p + super::wrap_angle(a - p),
+            Some(p) => p + crate::guidance::wrap_angle(a - p),
         };
         self.last = Some(v);
         v
