@@ -190,17 +190,40 @@ mod tests {
 
     #[test]
     fn bad_link_number() {
+        // The kind, the field and the allowed values, in the error and its message.
+        let e = IpmcLink::thesis(4).unwrap_err();
         assert!(
-            matches!(IpmcLink::thesis(4), Err(Error::InvalidInput { field, .. }) if field == "link")
+            matches!(&e, Error::InvalidInput { field, .. } if field == "link"),
+            "{e:?}"
         );
-        assert!(
-            IpmcLink {
-                a0: 0.0,
-                b2: 1.0,
-                b1: 1.0
-            }
-            .validate()
-            .is_err()
+        assert_eq!(
+            e.to_string(),
+            "invalid input `link`: IPMC link must be 1, 2 or 3, got 4"
         );
+        // Each coefficient is checked, and named, on its own: finite and > 0.
+        let good = IpmcLink::thesis(1).unwrap();
+        assert!(good.validate().is_ok());
+        for (field, bad, shown) in [
+            ("ipmc.a0", IpmcLink { a0: 0.0, ..good }, "0"),
+            ("ipmc.b2", IpmcLink { b2: -1.0, ..good }, "-1"),
+            (
+                "ipmc.b1",
+                IpmcLink {
+                    b1: f64::NAN,
+                    ..good
+                },
+                "NaN",
+            ),
+        ] {
+            let e = bad.validate().unwrap_err();
+            assert!(
+                matches!(&e, Error::InvalidConfig { field: f, .. } if f == field),
+                "{e:?}"
+            );
+            assert_eq!(
+                e.to_string(),
+                format!("invalid config field `{field}`: must be a finite number > 0, got {shown}")
+            );
+        }
     }
 }

@@ -567,9 +567,18 @@ mod tests {
 
     #[test]
     fn rejects_bad_input() {
+        // The kind, the field and the allowed range, in the error and its message.
         let mut r = CarangiformReference::thesis();
         r.wavelength = -1.0;
-        assert!(track_robot(&r, &IpmcController::thesis_pid(), &Default::default()).is_err());
+        let e = track_robot(&r, &IpmcController::thesis_pid(), &Default::default()).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidConfig { field, .. } if field == "reference.wavelength"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "invalid config field `reference.wavelength`: must be a finite number > 0, got -1"
+        );
         let c = IpmcController::FracIntegrator {
             k: 1.0,
             lambda: 1.5,
@@ -578,6 +587,27 @@ mod tests {
             n: 4,
         };
         let link = IpmcLink::thesis(1).unwrap();
-        assert!(track_link(&link, &c, |_| 0.0, &Default::default()).is_err());
+        let e = track_link(&link, &c, |_| 0.0, &Default::default()).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidInput { field, .. } if field == "controller.lambda"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "invalid input `controller.lambda`: must be in (0, 1], got 1.5"
+        );
+        // The same controller with an order inside (0, 1] tracks.
+        let c = IpmcController::FracIntegrator {
+            k: 1.0,
+            lambda: 0.62,
+            w_b: 1e-3,
+            w_h: 1e2,
+            n: 4,
+        };
+        let short = IpmcTrackingOptions {
+            duration: 1.0,
+            ..Default::default()
+        };
+        assert!(track_link(&link, &c, |_| 0.0, &short).is_ok());
     }
 }
