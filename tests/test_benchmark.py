@@ -10,23 +10,22 @@ import pytest
 
 import flagellum.envs  # noqa: F401
 from flagellum.benchmark import baselines as bl
-from flagellum.benchmark import suites
-from flagellum.benchmark.metrics import wilson_interval
+from flagellum.benchmark import paired, suites
+from flagellum.benchmark.metrics import summarize, wilson_interval
 from flagellum.benchmark.runner import RandomPolicy, run_policy
 from flagellum.envs.baseline import HeadingLOSPolicy, LOSPolicy
 from flagellum.envs.path import INFO_KEYS, PATH_DEFAULTS
 
-# Main's path-task contract (ENVS/BENCHMARK.md): the generator's turn bounds in degrees, the
-# uniform current, info["energy"]. Until the env has them, the tests that need them skip
-# (with this reason in the report) instead of failing; they run as soon as it does.
-HAS_PATH_CONTRACT = "min_turn_deg" in PATH_DEFAULTS["path"] and "current" in PATH_DEFAULTS
-HAS_ENERGY = "energy" in INFO_KEYS
-needs_path_contract = pytest.mark.skipif(
-    not HAS_PATH_CONTRACT, reason="env lacks path.min_turn_deg / current (main's contract)"
-)
-needs_energy = pytest.mark.skipif(
-    not HAS_ENERGY, reason="env lacks info['energy'] (main's contract)"
-)
+# The path-task contract the suites are written against (ENVS/BENCHMARK.md): the generator's
+# turn bounds in degrees, the uniform current, info["energy"]. The env ships them, so a
+# missing one is a defect: it fails here (it used to skip the tests that need it).
+
+
+def test_env_has_the_benchmark_contract():
+    assert "min_turn_deg" in PATH_DEFAULTS["path"] and "max_turn_deg" in PATH_DEFAULTS["path"]
+    assert "current" in PATH_DEFAULTS
+    assert "energy" in INFO_KEYS
+
 
 PATH_ID = "flagellum/PathFollowing-v1"
 VESSEL_ID = "flagellum/VesselNavigation-v0"
@@ -49,10 +48,7 @@ def test_every_spec_suite_is_shipped():
 
 @pytest.mark.parametrize(
     "name",
-    [
-        pytest.param(n, marks=needs_path_contract) if n in ("still", "sharp", "current") else n
-        for n in SHIPPED
-    ],
+    SHIPPED,
 )
 def test_suite_loads_builds_and_uses_evaluation_seeds(name):
     s = suites.load_suite(name)  # builds its env(s): a bad keyword fails here
@@ -69,7 +65,6 @@ def test_suite_loads_builds_and_uses_evaluation_seeds(name):
     env.close()
 
 
-@needs_path_contract
 def test_suite_settings_reach_the_env():
     sharp = suites.load_suite("sharp")
     env = sharp.make_env()
@@ -210,7 +205,6 @@ def test_heading_tuned_gains_reach_the_env():
     assert cfg["speed"]["enabled"]  # the rest of the speed table kept
 
 
-@needs_energy
 def test_runner_batch_equals_single_env_loop():
     """The runner's batched episodes equal a plain single-env loop on the same seeds."""
     s = suites.Suite("t", "", PATH_ID, 20.0, 50)
@@ -230,6 +224,70 @@ def test_runner_batch_equals_single_env_loop():
         assert (n, bool(info["success"])) == (e.decisions, e.success)
         assert ret == pytest.approx(e.ret, rel=1e-6) and energy == pytest.approx(e.energy, rel=1e-6)
         np.testing.assert_allclose(env.unwrapped.waypoints, e.waypoints)
+
+
+class ConstantPolicy:
+    """The same action for every robot whatever it observes (SB3's ``predict``)."""
+
+    def __init__(self, action):
+        self.action = np.asarray(action, dtype=np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.tile(self.action, (len(obs), 1)), state
+
+
+def _runs(episodes):
+    return paired.Runs.from_records(
+        [
+            {"training_seed": 0, "path_seed": e.seed, **{k: getattr(e, k) for k in KEYS}}
+            for e in episodes
+        ]
+    )
+
+
+KEYS = ("success", "time", "energy")
+
+
+def test_metrics_and_verdict_tell_los_from_constant_policies():
+    """The benchmark's numbers respond to the policy. On the same 8 paths (2 segments of
+    0.5-1 m turning by 25-45 deg): the benchmark's LOS (the thesis gains) finishes every one; the straight gait LOS starts from
+    (alpha_w 0.5, phi_t 0), held without feedback, misses the turns on most and swims farther
+    off the path; joints held straight never move: no waypoint, no energy, the time limit
+    charged as its time. The paired rule says LOS beats doing nothing (and not the reverse)."""
+    path = {"n_segments": 2, "min_length": 0.5, "max_length": 1.0}
+    s = suites.Suite("short", "", PATH_ID, 100.0, 50, path={**path, "min_turn_deg": 25.0})
+    seeds = list(range(8))
+    (spec,) = [b for b in bl.baselines("short", "waveform") if b.name == "los-thesis"]
+    los = bl.run_spec(spec, s, seeds=seeds)  # the benchmark's own LOS row
+    straight = run_policy(ConstantPolicy([0.0, 0.0]), s, seeds=seeds)
+    still = run_policy(
+        ConstantPolicy([0.0] * 6), s, seeds=seeds, overrides={"action_mode": "joint"}
+    )
+    for a, b, c in zip(los, straight, still, strict=True):  # the same paths for all three
+        np.testing.assert_array_equal(a.waypoints, b.waypoints)
+        np.testing.assert_array_equal(a.waypoints, c.waypoints)
+    sums = {
+        name: summarize(name, "short", eps)
+        for name, eps in (("los", los), ("straight", straight), ("still", still))
+    }
+    assert sums["los"].successes == 8
+    assert 0 < sums["straight"].successes <= 4
+    assert sums["still"].successes == 0
+    # (measured: 0.082 m against 0.136 m)
+    assert sums["los"].mean_abs_cross_track < 0.75 * sums["straight"].mean_abs_cross_track
+    # (straight's corridor penalties put its mean return below still's 0)
+    assert sums["los"].mean_return > max(sums["straight"].mean_return, 0.0)
+    assert sums["still"].mean_return == 0.0
+    for e in los:
+        assert e.end == "success" and e.waypoints_reached == e.n_waypoints == 2
+        assert 0 < e.time < s.time_limit and e.energy > 0.05
+    for e in still:
+        assert e.end == "time limit" and e.waypoints_reached == 0 and e.decisions == 200
+        assert e.time == s.time_limit and e.energy == pytest.approx(0.0, abs=1e-12)
+    assert {e.end for e in straight} == {"success", "corridor"}
+    verdict = paired.compare(_runs(los), _runs(still))
+    assert verdict.outcome == "beats" and verdict.success == (1.0, 0.0), verdict
+    assert paired.compare(_runs(still), _runs(los)).outcome == "loses"
 
 
 def test_random_policy_is_seeded():
