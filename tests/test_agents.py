@@ -10,6 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# Optional: Stable-Baselines3 (and torch) are the `rl` extra: the envs work without them, and
+# the RLlib venv (make test-rllib) has no SB3. `make build` installs the extra, so `make test`
+# runs this module; elsewhere it skips as a whole, reported by -ra (and it is marked `torch`).
 pytest.importorskip("stable_baselines3")
 from flagellum import cli, policies
 from flagellum.agents import common
@@ -17,13 +20,6 @@ from flagellum.agents import evaluate as evaluate_mod
 from flagellum.agents import train as train_mod
 
 ROOT = Path(__file__).resolve().parents[1]
-# The `sharp` suite needs main's path generator (turn bounds in degrees); skip until then.
-from flagellum.envs.path import PATH_DEFAULTS  # noqa: E402
-
-needs_path_contract = pytest.mark.skipif(
-    "min_turn_deg" not in PATH_DEFAULTS["path"],
-    reason="env lacks path.min_turn_deg (main's contract)",
-)
 
 pytestmark = pytest.mark.torch
 
@@ -44,13 +40,16 @@ def _write(path: Path, cfg: dict) -> Path:
     return path
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=needs_path_contract) if "sharp" in n else n
-        for n in sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
-    ],
-)
+SHIPPED_CONFIGS = sorted(p.stem for p in (ROOT / "configs" / "agents").glob("*.toml"))
+
+
+def test_agent_configs_are_shipped():
+    # An empty glob would parametrize nothing and pass: the configs are part of the checkout.
+    assert len(SHIPPED_CONFIGS) >= 3, SHIPPED_CONFIGS
+    assert any("sharp" in n for n in SHIPPED_CONFIGS)
+
+
+@pytest.mark.parametrize("name", SHIPPED_CONFIGS)
 def test_shipped_configs_load(name):
     cfg = common.load_config(ROOT / "configs" / "agents" / f"{name}.toml")
     assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
@@ -172,7 +171,11 @@ def test_path_run_writes_resolved_config_monitor_and_best_model(tmp_path, monkey
     assert rows[0].episodes == 1
 
 
-def test_success_is_reported_as_is_success():
+def test_success_is_reported_as_is_success(tmp_path):
+    """``is_success`` is the episode's ``success``, False and True: time limits (3 steps on
+    the default path), then a 0.2 m straight path in a 5 cm corridor where one robot's
+    episodes leave the corridor and the other's reach the waypoint; the monitor's
+    ``success`` column records the same."""
     cfg = common.validate(_path_cfg(env_kwargs={"max_episode_steps": 3}))
     venv = common.make_vec_env(cfg)
     venv.reset()
@@ -181,6 +184,23 @@ def test_success_is_reported_as_is_success():
         _, _, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
         seen += [i for i, d in zip(infos, dones, strict=True) if d]
     assert len(seen) == 2 and all(i["is_success"] is i["success"] is False for i in seen)
+    venv.close()
+
+    kw = {"max_episode_steps": 20, "corridor": 0.05, "path": {"waypoints": [[0, 0], [0.2, 0]]}}
+    cfg = common.validate(_path_cfg(env_kwargs=kw))
+    venv = common.make_vec_env(cfg, monitor_file=tmp_path / "m")
+    venv.reset()
+    seen = []
+    for _ in range(14):
+        _, _, dones, infos = venv.step(np.array([[0.0, 0.0], [0.0, 1.0]], dtype=np.float32))
+        seen += [i for i, d in zip(infos, dones, strict=True) if d]
+    venv.close()
+    assert all(i["is_success"] is i["success"] is (i["waypoints_reached"] == 1) for i in seen)
+    assert {i["is_success"] for i in seen} == {True, False}
+    assert any(i["left_corridor"] for i in seen if not i["is_success"])
+    with open(tmp_path / "m.monitor.csv") as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    assert [r["success"] for r in rows] == [str(i["success"]) for i in seen]
 
 
 def test_seeds_of_training_and_selection_stay_below_10000():
@@ -218,7 +238,6 @@ def test_training_seeds_share_no_env_stream_and_env_i_is_that_streams_single_env
     venv.close()
 
 
-@needs_path_contract
 def test_suite_config_trains_on_the_suite_env():
     cfg = common.validate(_path_cfg(suite="sharp", env_kwargs={"action_mode": "heading"}))
     assert cfg.env_id == "flagellum/PathFollowing-v1" and cfg.action_mode == "heading"
