@@ -2,13 +2,24 @@
 actions, gait tables and CVS parameters, every case ends in finite results or a
 ``ValueError``/``RuntimeError`` naming the field, never a panic, a hang or a silent NaN.
 
+Only the documented failures count as such: a ``ValueError`` whose message starts with
+``invalid config field `X```/``invalid input `X``` for a field ``X`` the property varied and
+says what was expected or what it got, or a ``RuntimeError`` that is a ``numerical failure:``
+(``rust-env/flagellum-core/src/error.rs``). Half of each property's examples draw ordinary
+values only (the other half the wild ones), and each property counts the examples that reach
+its finite-results branch: ``test_every_property_reaches_its_finite_branch`` fails if too few
+did, so a property that only ever exercised its error path cannot pass unnoticed.
+
 The budget is bounded (``max_examples`` per property, no deadline, derandomized so a
-failure reproduces) so the file adds a few tens of seconds to ``make test``.
+failure reproduces and the counts are the same every run) so the file adds a few tens of
+seconds to ``make test``.
 """
 
 from __future__ import annotations
 
 import re
+from collections import Counter
+from collections.abc import Callable, Collection
 
 import gymnasium as gym
 import numpy as np
@@ -26,8 +37,16 @@ SETTINGS = settings(
     suppress_health_check=[HealthCheck.too_slow],
 )
 
-#: Error messages name a field in backquotes (``invalid config field `body.length`: ...``).
-NAMED = re.compile(r"`[^`]+`")
+#: The documented ValueError messages: the kind, the field in backquotes, then the reason.
+NAMED = re.compile(r"^invalid (?:config field|input) `([^`]+)`: (.+)$", re.S)
+#: The reason says what is allowed or what it got.
+REASON = re.compile(r"\b(?:got|expected|need|must|not finite)\b")
+#: The documented RuntimeError: a numerical failure, saying what failed.
+NUMERICAL = re.compile(r"^numerical failure: \S")
+
+#: Per property: the examples run and those that reached the finite-results branch.
+EXAMPLES: Counter[str] = Counter()
+FINITE: Counter[str] = Counter()
 
 
 def wild(lo: float, hi: float) -> st.SearchStrategy:
@@ -44,10 +63,36 @@ def wild(lo: float, hi: float) -> st.SearchStrategy:
     )
 
 
-def named_failure(e: Exception) -> None:
+def ordinary_or_wild(
+    ordinary: dict[str, st.SearchStrategy], odd: dict[str, st.SearchStrategy]
+) -> st.SearchStrategy:
+    """Keyword dicts: half of them every key drawn from ``ordinary`` (so the finite
+    branch is reached), half each key optionally drawn from ``odd``."""
+    return st.one_of(st.fixed_dictionaries(ordinary), st.fixed_dictionaries({}, optional=odd))
+
+
+def named_failure(e: Exception, fields: Collection[str]) -> None:
+    """``e`` is one of the documented failures, naming one of ``fields`` (a field
+    ending in ``.`` or ``[`` stands for the fields under it; case-insensitive: the CVS
+    model's thesis symbols, ``R_S``, are aliases of the fields its messages name, ``r_s``)."""
     msg = str(e)
-    assert NAMED.search(msg) or isinstance(e, RuntimeError), msg
     assert len(msg) < 600, msg
+    if isinstance(e, RuntimeError) and not isinstance(e, ValueError):
+        assert NUMERICAL.match(msg), f"undocumented RuntimeError: {msg}"
+        return
+    m = NAMED.match(msg)
+    assert m, f"no field named: {msg}"
+    field, reason = m.groups()
+    field = field.lower()
+    assert any(
+        field == f.lower() or (f[-1] in ".[" and field.startswith(f.lower())) for f in fields
+    ), f"`{field}` is not one of {sorted(fields)}: {msg}"
+    assert REASON.search(reason), f"no limit or value stated: {msg}"
+
+
+def count(name: str, finite: bool) -> None:
+    EXAMPLES[name] += 1
+    FINITE[name] += finite
 
 
 def finite_tree(x: object) -> bool:
@@ -60,44 +105,65 @@ def finite_tree(x: object) -> bool:
     return True
 
 
+ROBOT_FIELDS = {
+    "body.n_links": st.integers(2, 6),
+    "body.length": st.floats(0.01, 0.2),
+    "body.radius": st.floats(0.001, 0.02),
+    "waveform.amplitude": st.floats(0.001, 0.1),
+    "waveform.frequency": st.floats(0.5, 3.0),
+}
+
+
 @SETTINGS
 @given(
-    n_links=st.one_of(st.integers(2, 6), st.sampled_from([0, 1, -3, 10**9]), st.just(np.int64(4))),
-    length=wild(0.01, 0.2),
-    radius=wild(0.001, 0.02),
-    amplitude=wild(0.001, 0.1),
-    frequency=wild(0.5, 3.0),
+    overrides=ordinary_or_wild(
+        ROBOT_FIELDS,
+        {
+            "body.n_links": st.one_of(
+                st.integers(2, 6), st.sampled_from([0, 1, -3, 10**9]), st.just(np.int64(4))
+            ),
+            "body.length": wild(0.01, 0.2),
+            "body.radius": wild(0.001, 0.02),
+            "waveform.amplitude": wild(0.001, 0.1),
+            "waveform.frequency": wild(0.5, 3.0),
+        },
+    )
 )
-def test_robot_configs_swim_finite_or_fail_named(n_links, length, radius, amplitude, frequency):
-    overrides = {
-        "body.n_links": n_links,
-        "body.length": length,
-        "body.radius": radius,
-        "waveform.amplitude": amplitude,
-        "waveform.frequency": frequency,
-    }
+def test_robot_configs_swim_finite_or_fail_named(overrides):
     try:
         r = Robot("six_link", overrides)
         res = r.swim(periods=0.6, transient_periods=0.0, samples_per_period=10)
     except (ValueError, RuntimeError) as e:
-        named_failure(e)
+        # body.c_par: links too stubby for the slender-rod drag default, which names the
+        # field to give instead (a consequence of body.length / body.radius).
+        named_failure(e, {*ROBOT_FIELDS, "body.c_par"})
+        count("robot", False)
         return
     assert finite_tree(res.summary)
     assert finite_tree(res.trajectory)
+    count("robot", True)
+
+
+SWIM_KWARGS = {
+    "control_dt": wild(0.01, 0.2),
+    "frame_skip": st.one_of(st.integers(1, 8), st.sampled_from([0, -1, 10**7, 2.5])),
+    "max_torque": wild(1e-4, 1e-2),
+    "joint_limit": wild(0.1, 2.0),
+    "ctrl_cost_weight": wild(0.0, 1.0),
+    "reset_noise_scale": wild(0.0, 0.5),
+}
 
 
 @SETTINGS
 @given(
-    kwargs=st.fixed_dictionaries(
-        {},
-        optional={
-            "control_dt": wild(0.01, 0.2),
-            "frame_skip": st.one_of(st.integers(1, 8), st.sampled_from([0, -1, 10**7, 2.5])),
-            "max_torque": wild(1e-4, 1e-2),
-            "joint_limit": wild(0.1, 2.0),
-            "ctrl_cost_weight": wild(0.0, 1.0),
-            "reset_noise_scale": wild(0.0, 0.5),
+    kwargs=ordinary_or_wild(
+        {
+            "control_dt": st.floats(0.01, 0.2),
+            "frame_skip": st.integers(1, 8),
+            "max_torque": st.floats(1e-4, 1e-2),
+            "joint_limit": st.floats(0.1, 2.0),
         },
+        SWIM_KWARGS,
     ),
     actions=st.lists(
         st.lists(
@@ -113,8 +179,10 @@ def test_swim_kwargs_and_actions_finite_or_fail_named(kwargs, actions):
     try:
         env = gym.make("flagellum/Swim-v0", **kwargs)
     except (ValueError, RuntimeError) as e:
-        named_failure(e)
+        named_failure(e, SWIM_KWARGS)
+        count("swim", False)
         return
+    stepped = False
     try:
         obs, _ = env.reset(seed=0)
         assert np.all(np.isfinite(obs))
@@ -123,27 +191,36 @@ def test_swim_kwargs_and_actions_finite_or_fail_named(kwargs, actions):
             try:
                 obs, reward, term, trunc, _ = env.step(a)
             except ValueError as e:
-                named_failure(e)
+                named_failure(e, {"action"})
                 assert not np.all(np.isfinite(a))
                 continue
             assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+            stepped = True
             if term or trunc:
                 env.reset()
     finally:
         env.close()
+    count("swim", stepped)
+
+
+PATH_KWARGS = {
+    "control_dt": wild(0.1, 0.5),
+    "corridor": wild(0.5, 5.0),
+    "inner_dt": wild(0.01, 0.1),
+}
 
 
 @settings(SETTINGS, max_examples=12)
 @given(
     task=st.sampled_from(["flagellum/PathFollowing-v1", "flagellum/VesselNavigation-v0"]),
     mode=st.sampled_from(["waveform", "heading", "joint", "torque"]),
-    kwargs=st.fixed_dictionaries(
-        {},
-        optional={
-            "control_dt": wild(0.1, 0.5),
-            "corridor": wild(0.5, 5.0),
-            "inner_dt": wild(0.01, 0.1),
+    kwargs=ordinary_or_wild(
+        {
+            "control_dt": st.floats(0.1, 0.5),
+            "corridor": st.floats(0.5, 5.0),
+            "inner_dt": st.floats(0.01, 0.1),
         },
+        PATH_KWARGS,
     ),
     seed=st.integers(0, 2**31),
 )
@@ -151,7 +228,8 @@ def test_path_task_kwargs_and_actions_finite_or_fail_named(task, mode, kwargs, s
     try:
         env = gym.make(task, action_mode=mode, **kwargs)
     except (ValueError, RuntimeError) as e:
-        named_failure(e)
+        named_failure(e, PATH_KWARGS)
+        count("path", False)
         return
     try:
         obs, _ = env.reset(seed=seed)
@@ -164,6 +242,7 @@ def test_path_task_kwargs_and_actions_finite_or_fail_named(task, mode, kwargs, s
                 break
     finally:
         env.close()
+    count("path", True)
 
 
 @SETTINGS
@@ -183,13 +262,25 @@ def test_vector_actions_only_n_by_d_real(swim_vec, shape, dtype):
             v.step(a)
 
 
+#: Ordinary gait tables: 3-8 increasing sample times at least 10 ms apart in [0, 2] s.
+ORDINARY_TIMES = st.lists(st.integers(0, 200), min_size=3, max_size=8, unique=True).map(
+    lambda ts: [t / 100 for t in sorted(ts)]
+)
+
+
 @SETTINGS
 @given(
-    times=st.lists(wild(0.0, 2.0), min_size=1, max_size=8),
-    angle=st.one_of(st.floats(-1.0, 1.0), st.sampled_from([1e6, float("nan"), float("inf")])),
-    period=st.one_of(st.none(), wild(0.5, 5.0)),
+    table=st.one_of(
+        st.tuples(ORDINARY_TIMES, st.floats(-1.0, 1.0), st.none()),
+        st.tuples(
+            st.lists(wild(0.0, 2.0), min_size=1, max_size=8),
+            st.one_of(st.floats(-1.0, 1.0), st.sampled_from([1e6, float("nan"), float("inf")])),
+            st.one_of(st.none(), wild(0.5, 5.0)),
+        ),
+    )
 )
-def test_gait_tables_swim_finite_or_fail_named(times, angle, period):
+def test_gait_tables_swim_finite_or_fail_named(table):
+    times, angle, period = table
     r = Robot("purcell")
     try:
         with np.errstate(invalid="ignore", over="ignore"):
@@ -197,31 +288,65 @@ def test_gait_tables_swim_finite_or_fail_named(times, angle, period):
         g = r.gait(times, angles, period)
         res = r.swim(g, periods=1.2, transient_periods=0.2, samples_per_period=10)
     except (ValueError, RuntimeError) as e:
-        named_failure(e)
+        named_failure(e, {"gait."})
+        count("gait", False)
         return
     assert finite_tree(res.summary)
+    count("gait", True)
+
+
+CVS_PARAMS = {
+    "R_S": wild(0.5, 2.0),
+    "C_S": wild(0.5, 2.0),
+    "v0": wild(0.0, 40.0),
+    "hr": wild(50.0, 150.0),
+    "e_max": wild(1.0, 3.0),
+    "initial.lvv": wild(80.0, 200.0),
+}
 
 
 @settings(SETTINGS, max_examples=20)
 @given(
-    params=st.fixed_dictionaries(
-        {},
-        optional={
-            "R_S": wild(0.5, 2.0),
-            "C_S": wild(0.5, 2.0),
-            "v0": wild(0.0, 40.0),
-            "hr": wild(50.0, 150.0),
-            "e_max": wild(1.0, 3.0),
-            "initial.lvv": wild(80.0, 200.0),
+    params=ordinary_or_wild(
+        {
+            "R_S": st.floats(0.5, 2.0),
+            "C_S": st.floats(0.5, 2.0),
+            "hr": st.floats(50.0, 150.0),
+            "e_max": st.floats(1.0, 3.0),
         },
+        CVS_PARAMS,
     )
 )
 def test_cvs_params_settle_finite_or_fail_named(params):
     try:
         b = cardio.settled_beat(params, beats=2)
     except (ValueError, RuntimeError) as e:
-        named_failure(e)
+        named_failure(e, CVS_PARAMS)
+        count("cvs", False)
         return
     assert finite_tree(b.indices)
     for name in ("lvp", "ap", "aop", "lvv"):
         assert np.all(b.waveforms[name] > -0.5), name
+    count("cvs", True)
+
+
+#: Each property and the share of its examples that must reach the finite branch.
+PROPERTIES: dict[str, tuple[Callable[[], None], float]] = {
+    "robot": (test_robot_configs_swim_finite_or_fail_named, 0.3),
+    "swim": (test_swim_kwargs_and_actions_finite_or_fail_named, 0.3),
+    "path": (test_path_task_kwargs_and_actions_finite_or_fail_named, 0.3),
+    "gait": (test_gait_tables_swim_finite_or_fail_named, 0.3),
+    "cvs": (test_cvs_params_settle_finite_or_fail_named, 0.3),
+}
+
+
+def test_every_property_reaches_its_finite_branch():
+    """Runs after the properties above (file order) and reads their counts; a property
+    not run in this session (``-k``) is run here first. Derandomized: the same examples
+    every run, so the shares are fixed numbers, not a flaky draw."""
+    for name, (prop, share) in PROPERTIES.items():
+        if EXAMPLES[name] == 0:
+            prop()
+        n, hit = EXAMPLES[name], FINITE[name]
+        assert n > 0, name
+        assert hit >= share * n, f"{name}: {hit} of {n} examples reached the finite branch"
