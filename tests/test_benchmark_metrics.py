@@ -68,6 +68,7 @@ def test_iqm_of_known_arrays():
 
 
 def test_iqm_interval_through_rliable():
+    # Optional: rliable is the `rl` extra (only this interval uses it).
     pytest.importorskip("rliable")
     scores = [0.1, 0.5, 0.6, 0.7, 0.9]
     point, (lo, hi) = iqm_interval(scores, reps=2000, seed=1)
@@ -129,6 +130,7 @@ def test_summary_counts_and_medians():
 
 
 def test_summarize_seeds_widens_the_interval():
+    # Optional: rliable is the `rl` extra (only this interval uses it).
     pytest.importorskip("rliable")
     runs = {0: _eps(50, 50), 1: _eps(50, 48), 2: _eps(50, 10), 3: _eps(50, 49), 4: _eps(50, 47)}
     s = summarize_seeds("ppo", "s", runs, reps=500)

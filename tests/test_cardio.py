@@ -103,6 +103,7 @@ def test_normalized_elastances_peak_near_one() -> None:
 
 
 def test_plot_is_written(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Optional: matplotlib is the `plot`/`envs` extra (only the human window and plots use it).
     pytest.importorskip("matplotlib")
     path = tmp_path / "beat.png"
     assert main(["cvs", "--beats", "5", "--plot", str(path)]) == 0

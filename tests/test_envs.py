@@ -52,6 +52,7 @@ def test_gymnasium_check_env_passes_without_warnings(kwargs):
 
 
 def test_sb3_check_env_passes_without_warnings():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -250,6 +251,7 @@ def test_rgb_array_frames_follow_the_motion():
 
 
 def test_human_render_shows_the_rgb_frames_headless():
+    # Optional: matplotlib is the `plot`/`envs` extra (only the human window and plots use it).
     pytest.importorskip("matplotlib")
     import matplotlib
 
@@ -276,6 +278,7 @@ def test_human_render_shows_the_rgb_frames_headless():
 
 
 def test_sb3_vecenv_adapter_terminal_observation():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import SwimSB3VecEnv
 
@@ -302,6 +305,7 @@ def test_sb3_vecenv_adapter_terminal_observation():
 
 @pytest.mark.torch
 def test_short_ppo_run_through_sb3_adapter():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
@@ -362,6 +366,7 @@ def test_bench_command_measures_every_case(capsys):
 
 @pytest.mark.torch
 def test_short_sac_run_through_sb3_adapter():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import SAC
 

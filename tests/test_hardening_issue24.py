@@ -164,6 +164,7 @@ def test_swim_vector_env_refuses_any_reset_option() -> None:
 
 
 def test_sb3_set_options_is_refused_not_ignored() -> None:
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv, SwimSB3VecEnv
 

@@ -12,6 +12,7 @@ import time
 
 import pytest
 
+# The platform, not the package: the test delivers SIGINT to a child process.
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="SIGINT delivery is POSIX")
 
 # Each case: set-up, then the long call (each runs for tens of seconds to minutes

@@ -29,6 +29,7 @@ def test_checkers_pass_on_every_id_and_mode(env_id, mode):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env)
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -186,6 +186,7 @@ def test_benchmark_policy_refuses_bad_input(args, needle, tmp_path):
 
 @pytest.mark.torch
 def test_benchmark_own_policy_against_the_baselines_without_an_index(tmp_path):
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     out = _benchmark(
         "--suite", "sharp", "--episodes", "1", "--modes", "waveform", "--no-progress",

@@ -21,6 +21,7 @@ def test_check_env_passes_without_warnings():
 
 
 def test_sb3_check_env_passes_without_warnings():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -84,6 +85,7 @@ def test_make_vec_sync_and_bad_arguments():
 
 
 def test_los_policy_runs_in_sb3_evaluation_loop():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor

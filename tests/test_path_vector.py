@@ -192,6 +192,7 @@ def test_copy_flag_and_bad_arguments():
 
 
 def test_sb3_adapter_terminal_observation_and_time_limit_flag():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv
 
@@ -232,6 +233,7 @@ def test_sb3_adapter_terminal_observation_and_time_limit_flag():
 def test_sb3_adapter_final_infos_equal_the_full_ones_where_episodes_end():
     # infos="final" (what training uses) builds only finished envs' dicts: on the same
     # seeds and actions they equal "all" mode's, and every other env gets an empty dict.
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv
 
@@ -267,6 +269,7 @@ def test_sb3_adapter_final_infos_equal_the_full_ones_where_episodes_end():
 
 
 def test_two_ppo_iterations_through_the_sb3_adapter():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
@@ -316,6 +319,7 @@ def test_vessel_batch_equals_single_envs_in_every_action_mode(mode):
 
 
 def test_vessel_sb3_adapter_reports_episode_ends():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import VesselNavigationSB3VecEnv
 

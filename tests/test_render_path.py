@@ -315,6 +315,7 @@ def test_bad_input_names_the_argument(name, value):
 
 
 def test_human_viewer_and_record_video_take_the_frames(tmp_path):
+    # Optional: matplotlib is the `plot`/`envs` extra (only the human window and plots use it).
     pytest.importorskip("matplotlib")
     import matplotlib
 
@@ -326,6 +327,7 @@ def test_human_viewer_and_record_video_take_the_frames(tmp_path):
     viewer.show(frame(robot_at=(0.6, -1.0)))
     viewer.close()
 
+    # Optional: moviepy is the `envs` extra (only gymnasium's RecordVideo uses it).
     pytest.importorskip("moviepy")
     import gymnasium as gym
     from gymnasium import spaces

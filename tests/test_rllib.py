@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# Optional: Ray RLlib has its own venv (make test-rllib, .venv-rllib: Ray pins its own
+# gymnasium); in the main .venv this module skips.
 pytest.importorskip("ray.rllib")
 
 from gymnasium.vector import AutoresetMode

@@ -165,6 +165,7 @@ def test_a_vector_env_copies_and_restores_with_autoresets_pending(env_id: str) -
 
 
 def test_the_sb3_adapter_pickles_and_restores() -> None:
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv
 

@@ -69,6 +69,7 @@ def _not_oversubscribed(seen: dict) -> None:
 
 @pytest.mark.torch
 def test_train_puts_the_policy_in_force_during_learn(tmp_path):
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     torch = pytest.importorskip("torch")
     from flagellum.agents import common, train
 
@@ -86,6 +87,7 @@ def test_train_puts_the_policy_in_force_during_learn(tmp_path):
 
 @pytest.mark.torch
 def test_config_threads_are_checked_and_used(tmp_path):
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     pytest.importorskip("torch")
     from flagellum.agents import common, train
 
@@ -103,11 +105,12 @@ def test_config_threads_are_checked_and_used(tmp_path):
 
 @pytest.mark.torch
 def test_sb3_adapter_lowers_torch_threads_that_would_oversubscribe():
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     torch = pytest.importorskip("torch")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv
 
     cores = threads.usable_cores()
-    if cores < 2:
+    if cores < 2:  # the machine, not the package: one core cannot be oversubscribed
         pytest.skip("needs two cores to oversubscribe")
     torch.set_num_threads(cores)
     venv = PathFollowingSB3VecEnv(num_envs=2, threads=2)
@@ -120,6 +123,7 @@ def test_sb3_adapter_lowers_torch_threads_that_would_oversubscribe():
 
 @pytest.mark.torch
 def test_time_to_solve_stops_after_the_first_evaluation_at_the_target(monkeypatch):
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     pytest.importorskip("torch")
     from flagellum.agents import common, solve
 
@@ -150,6 +154,7 @@ def test_time_to_solve_stops_after_the_first_evaluation_at_the_target(monkeypatc
 
 @pytest.mark.torch
 def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     pytest.importorskip("torch")
     import gymnasium as gym
 
@@ -182,6 +187,7 @@ def test_success_rate_matches_single_env_episodes_on_the_same_seeds():
 
 @pytest.mark.torch
 def test_success_rate_rejects_early_and_exactly_when_the_first_episodes_all_fail():
+    # Optional: torch comes with the `rl` extra (SB3); the test is marked `torch` too.
     pytest.importorskip("torch")
     from flagellum.agents import common, solve
     from flagellum.policies import RandomPolicy

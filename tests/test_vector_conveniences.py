@@ -119,6 +119,7 @@ def test_min_chunk_path_tasks_thread_from_two_envs_swim_from_nine():
 
 
 def test_sb3_get_attr_env_method_set_attr_reach_the_envs():
+    # Optional: SB3 is the `rl` extra (the envs need none of it; the RLlib venv has none).
     pytest.importorskip("stable_baselines3")
     from flagellum.envs.sb3 import PathFollowingSB3VecEnv, SwimSB3VecEnv
 

@@ -47,6 +47,7 @@ def test_zoo_file_is_keyed_by_our_env_ids_and_evaluates_nothing():
 
 @pytest.mark.torch
 def test_rl_zoo3_trains_ppo_on_vessel_navigation_with_our_conf_file(tmp_path):
+    # Optional: rl_zoo3 is the `zoo` extra.
     pytest.importorskip("rl_zoo3")
     # Small enough for a test: 2 envs x 32 decisions per update, one epoch.
     params = ["n_envs:2", "n_steps:32", "batch_size:32", "n_epochs:1"]
@@ -71,6 +72,7 @@ def test_zoo_on_the_native_batch_trains_and_logs_one_monitor(tmp_path):
     # flagellum.agents.zoo: the zoo's n_envs envs are one native batch, so the run holds a
     # single VecMonitor file (not one Monitor file per env, as with DummyVecEnv) whose
     # columns carry the path task's success.
+    # Optional: rl_zoo3 is the `zoo` extra.
     pytest.importorskip("rl_zoo3")
     _zoo(
         "flagellum.agents.zoo",

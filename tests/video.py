@@ -13,6 +13,7 @@ import pytest
 def assert_records_video(env: Any, folder: Path, steps: int) -> None:
     """Records one episode of ``env`` (reset with seed 0, then ``steps`` random actions) with
     RecordVideo into ``folder``, closes it and asserts an MP4 is there."""
+    # Optional: moviepy is the `envs` extra (only gymnasium's RecordVideo uses it).
     pytest.importorskip("moviepy")
     env = gym.wrappers.RecordVideo(env, str(folder), episode_trigger=lambda e: True)
     env.reset(seed=0)
