@@ -148,7 +148,7 @@ impl PrescribedLoop {
                 phi_t: phi,
                 alpha_w: reference.alpha_w(),
             },
-            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
             state: vec![0.0; dim],
             deriv: vec![0.0; dim],
             swimmer,

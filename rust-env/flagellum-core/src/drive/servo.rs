@@ -63,7 +63,7 @@ impl JointServo {
         let nj = swimmer.n_joints();
         let dim = swimmer.body_state_dim() + ENERGY_SLOTS;
         Ok(JointServo {
-            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
             state: vec![0.0; dim],
             deriv: vec![0.0; dim],
             swimmer,

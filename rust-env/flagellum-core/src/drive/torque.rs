@@ -99,7 +99,7 @@ impl TorqueDrive {
         let dim = swimmer.state_dim() + ENERGY_SLOTS;
         let nj = swimmer.n_joints();
         Ok(TorqueDrive {
-            stepper: Stepper::fixed(dim, cfg.sim.dt)?,
+            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
             state: vec![0.0; dim],
             deriv: vec![0.0; dim],
             swimmer,

@@ -665,6 +665,18 @@ impl PathFollowingConfig {
         require_in_range("reset_noise_scale", self.reset_noise_scale, 0.0, 1.0)
     }
 
+    /// Sub-steps per decision, round(control_dt / inner_dt) and at least 1:
+    /// the one place the count is decided (the env's loop, the heading
+    /// loop's sample time and the step rules use it).
+    pub fn sub_steps(&self) -> usize {
+        (self.control_dt / self.inner_dt).round().max(1.0) as usize
+    }
+
+    /// One sub-step (s), control_dt / [`PathFollowingConfig::sub_steps`].
+    pub fn sub_dt(&self) -> f64 {
+        self.control_dt / self.sub_steps() as f64
+    }
+
     /// Action values per decision for an `n_joints` robot.
     pub fn action_dim(&self, n_joints: usize) -> usize {
         match self.action_mode {

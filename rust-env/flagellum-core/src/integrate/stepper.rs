@@ -21,10 +21,11 @@ pub enum Stepper {
 }
 
 impl Stepper {
-    /// Fixed RK4 steps of at most `h` s on a `dim`-component state.
-    pub fn fixed(dim: usize, h: f64) -> Result<Stepper> {
+    /// Fixed RK4 steps of at most `h` s on a `dim`-component state; a bad
+    /// `h` is refused naming `field`, the config field it came from.
+    pub fn fixed(field: &str, dim: usize, h: f64) -> Result<Stepper> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(Error::config("sim.dt", format!("must be > 0, got {h}")));
+            return Err(Error::config(field, format!("must be > 0, got {h}")));
         }
         Ok(Stepper::Fixed {
             h,
@@ -120,7 +121,7 @@ mod tests {
     #[test]
     fn both_rules_land_on_the_interval_end() {
         for mut s in [
-            Stepper::fixed(1, 0.05).unwrap(),
+            Stepper::fixed("dt", 1, 0.05).unwrap(),
             Stepper::adaptive(1, 1e-10, 1e-12, 0.1),
         ] {
             let mut y = [0.0];
@@ -129,6 +130,7 @@ mod tests {
             // sin(0.75); RK4 at h = 0.05 is exact to ~h^4/2880.
             assert!((y[0] - 0.75f64.sin()).abs() < 1e-8, "{y:?}");
         }
-        assert!(Stepper::fixed(1, 0.0).is_err());
+        let e = Stepper::fixed("fixed_dt", 1, 0.0).unwrap_err().to_string();
+        assert!(e.contains("`fixed_dt`"), "{e}");
     }
 }

@@ -8,7 +8,7 @@ use crate::drive::ActionScale;
 /// The heading loop's config in the heading mode.
 pub(super) fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig {
     ControllerConfig {
-        control_dt: cfg.control_dt / (cfg.control_dt / cfg.inner_dt).round().max(1.0),
+        control_dt: cfg.sub_dt(),
         acceptance_radius: cfg.acceptance_radius,
         half_plane: cfg.half_plane,
         heading: HeadingConfig {

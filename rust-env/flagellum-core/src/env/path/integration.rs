@@ -51,20 +51,19 @@ pub const TORQUE_ATOL: f64 = 1e-10;
 
 /// The stepper of a drive with a `dim`-component state.
 pub fn stepper(cfg: &PathFollowingConfig, dim: usize) -> Result<Stepper> {
-    let n_sub = (cfg.control_dt / cfg.inner_dt).round().max(1.0);
-    let sub = cfg.control_dt / n_sub;
+    let sub = cfg.sub_dt();
     // Every adaptive rule shares the work limit of one decision (issue 24).
     let adaptive = |rtol, atol| Stepper::adaptive_decision(dim, rtol, atol, sub, cfg.control_dt);
     if let Some(h) = cfg.fixed_dt {
-        return Stepper::fixed(dim, h);
+        return Stepper::fixed("fixed_dt", dim, h);
     }
     if cfg.robot.model == Model::MediumRe {
         return Ok(adaptive(TORQUE_RTOL, TORQUE_ATOL));
     }
     match cfg.action_mode {
-        ActionMode::Waveform => Stepper::fixed(dim, sub / WAVEFORM_STEPS),
+        ActionMode::Waveform => Stepper::fixed("inner_dt", dim, sub / WAVEFORM_STEPS),
         ActionMode::Heading => Ok(adaptive(HEADING_RTOL, HEADING_ATOL)),
-        ActionMode::Joint => Stepper::fixed(dim, sub / JOINT_STEPS),
+        ActionMode::Joint => Stepper::fixed("inner_dt", dim, sub / JOINT_STEPS),
         ActionMode::Torque => Ok(adaptive(TORQUE_RTOL, TORQUE_ATOL)),
     }
 }

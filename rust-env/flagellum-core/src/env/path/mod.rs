@@ -222,7 +222,7 @@ impl PathEnv {
         let obs_dim = PATH_BASE_OBS + 2 * n_joints + if vessel.is_some() { 3 } else { 0 };
         Ok(PathEnv {
             action_dim: cfg.action_dim(n_joints),
-            n_sub: (cfg.control_dt / cfg.inner_dt).round().max(1.0) as usize,
+            n_sub: cfg.sub_steps(),
             rng: Xoshiro256PlusPlus::seed_from_u64(0),
             drive,
             vessel,
