@@ -5,12 +5,13 @@
 use crate::config::RobotConfig;
 use crate::error::{Error, Result};
 use crate::guidance::{GaitCommand, InnerLoop};
-use crate::integrate::{OdeSystem, Stepper};
-use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
+use crate::integrate::OdeSystem;
+use crate::swimmer::{PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 use crate::waveform::{JointReference, WaveShape, WaveformReference};
 
 use super::level::{ActionScale, JointLevel, component};
 use super::motor::{Held, MotorJoints};
+use super::ode::DriveOde;
 use crate::fluid::Flow;
 
 /// A command ramp: from (phi0, the previous wave) at `t0` to (phi1, the
@@ -92,20 +93,15 @@ impl ShapeSource for Ramped<'_> {
 /// impulse the medium-Re body dynamics (velocities as states) would miss.
 ///
 /// Integration: fixed RK4 with step `sim.dt` by default; the path tasks set
-/// their accuracy-controlled rule ([`PrescribedLoop::set_stepper`]).
+/// their accuracy-controlled rule ([`DriveOde::set_stepper`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PrescribedLoop {
-    swimmer: Swimmer,
+    ode: DriveOde,
     /// phi_t and alpha_w of the config, restored by [`PrescribedLoop::restart`].
     initial: GaitCommand,
     reference: WaveformReference,
     /// The wave at the ramp's starting alpha_w.
     previous: WaveformReference,
-    /// Body state, then the energies (J).
-    state: Vec<f64>,
-    deriv: Vec<f64>,
-    stepper: Stepper,
-    t: f64,
     ramp: Ramp,
     shape: ShapeBuffers,
     scratch: ShapeBuffers,
@@ -141,20 +137,16 @@ impl PrescribedLoop {
         wave.phi_t = 0.0;
         let reference = WaveformReference::new(&wave, &swimmer.links().length)?;
         let previous = reference.clone();
-        let dim = swimmer.body_state_dim() + ENERGY_SLOTS;
+        let dim = swimmer.body_state_dim();
         let nj = swimmer.n_joints();
         Ok(PrescribedLoop {
             initial: GaitCommand {
                 phi_t: phi,
                 alpha_w: reference.alpha_w(),
             },
-            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
-            state: vec![0.0; dim],
-            deriv: vec![0.0; dim],
-            swimmer,
+            ode: DriveOde::new(swimmer, dim, 0, cfg.sim.dt)?,
             reference,
             previous,
-            t: 0.0,
             ramp: Ramp {
                 t0: 0.0,
                 h: 1.0,
@@ -168,12 +160,6 @@ impl PrescribedLoop {
             shape_t: f64::NAN,
             motor: None,
         })
-    }
-
-    /// Replaces the integration rule (its state dimension must be the body
-    /// state's plus [`ENERGY_SLOTS`]).
-    pub fn set_stepper(&mut self, stepper: Stepper) {
-        self.stepper = stepper;
     }
 
     /// Evaluates the fitting discretization from a table over one beat
@@ -195,11 +181,11 @@ impl PrescribedLoop {
                 "initial pose and time must be finite",
             ));
         }
-        self.state.fill(0.0);
-        self.state[0] = theta_head;
-        self.state[1] = q[0];
-        self.state[2] = q[1];
-        self.t = t0;
+        self.ode.state.fill(0.0);
+        self.ode.state[0] = theta_head;
+        self.ode.state[1] = q[0];
+        self.ode.state[2] = q[1];
+        self.ode.t = t0;
         let phi = self.initial.phi_t;
         self.ramp = Ramp {
             t0,
@@ -210,7 +196,7 @@ impl PrescribedLoop {
         };
         self.reference.set_alpha_w(self.initial.alpha_w);
         self.previous.set_alpha_w(self.initial.alpha_w);
-        self.stepper.reset();
+        self.ode.stepper.reset();
         self.continuous = false;
         self.shape_t = f64::NAN;
         if self.motor.is_some() {
@@ -252,11 +238,11 @@ impl PrescribedLoop {
         // rates (the smoothstep's rate is zero at both ends); its second
         // derivative jumps, which only the medium-Re dynamics sees.
         let r = self.ramp;
-        let settled = self.t - r.t0 >= r.h * (1.0 - 1e-9);
-        self.continuous &= settled && self.swimmer.model() == crate::config::Model::LowRe;
+        let settled = self.ode.t - r.t0 >= r.h * (1.0 - 1e-9);
+        self.continuous &= settled && self.ode.swimmer.model() == crate::config::Model::LowRe;
         self.shape_t = f64::NAN;
         self.ramp = Ramp {
-            t0: self.t,
+            t0: self.ode.t,
             h,
             phi0: self.ramp.phi1,
             phi1,
@@ -270,7 +256,7 @@ impl PrescribedLoop {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::input("dt", format!("must be > 0, got {dt}")));
         }
-        let t0 = self.t;
+        let t0 = self.ode.t;
         if let Some(motor) = self.motor.as_mut() {
             // The source writes into the motors' own buffer: a cache of its own.
             let mut cached = f64::NAN;
@@ -281,13 +267,19 @@ impl PrescribedLoop {
                 ramp: self.ramp,
                 shape_t: &mut cached,
             };
-            motor.run(&mut self.swimmer, &mut source, &mut self.state, t0, dt)?;
-            self.t = t0 + dt;
+            motor.run(
+                &mut self.ode.swimmer,
+                &mut source,
+                &mut self.ode.state,
+                t0,
+                dt,
+            )?;
+            self.ode.t = t0 + dt;
             self.shape_t = f64::NAN;
             return Ok(());
         }
         let mut sys = PrescribedOde {
-            swimmer: &mut self.swimmer,
+            swimmer: &mut self.ode.swimmer,
             source: Ramped {
                 reference: &self.reference,
                 previous: &self.previous,
@@ -299,18 +291,21 @@ impl PrescribedLoop {
             energy: true,
         };
         let res = if self.continuous {
-            self.stepper
-                .advance_continued(&mut sys, t0, &mut self.state, dt)
+            self.ode
+                .stepper
+                .advance_continued(&mut sys, t0, &mut self.ode.state, dt)
         } else {
-            self.stepper.advance(&mut sys, t0, &mut self.state, dt)
+            self.ode
+                .stepper
+                .advance(&mut sys, t0, &mut self.ode.state, dt)
         };
         self.continuous = res.is_ok();
         res?;
-        self.t = t0 + dt;
-        if self.state.iter().any(|v| !v.is_finite()) {
+        self.ode.t = t0 + dt;
+        if self.ode.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
                 "non-finite body state at t = {}",
-                self.t
+                self.ode.t
             )));
         }
         Ok(())
@@ -326,13 +321,13 @@ impl PrescribedLoop {
                 shape_t: &mut self.shape_t,
             },
             &mut self.shape,
-            &mut self.swimmer,
+            &mut self.ode.swimmer,
         )
     }
 
     /// Evaluates the shape now into `shape` (unless it holds it already).
     fn update_shape(&mut self) {
-        let t = self.t;
+        let t = self.ode.t;
         let (mut src, shape, _) = self.source();
         src.shape(t, shape);
     }
@@ -351,8 +346,8 @@ impl PrescribedLoop {
     pub fn coordinates(&mut self) -> Result<Vec<f64>> {
         let (a, _) = self.joint_state();
         let a = a.to_vec();
-        let s = &self.state;
-        self.swimmer.pose_to_z(s[0], [s[1], s[2]], &a)
+        let s = &self.ode.state;
+        self.ode.swimmer.pose_to_z(s[0], [s[1], s[2]], &a)
     }
 
     /// The waveform's shape.
@@ -363,7 +358,7 @@ impl PrescribedLoop {
     /// phi_t (rad) now and the alpha_w of the current command.
     pub fn command(&self) -> GaitCommand {
         let r = self.ramp;
-        let (s, _, _) = smoothstep(self.t - r.t0, r.h);
+        let (s, _, _) = smoothstep(self.ode.t - r.t0, r.h);
         GaitCommand {
             phi_t: if s >= 1.0 {
                 r.phi1
@@ -377,11 +372,11 @@ impl PrescribedLoop {
 
 impl InnerLoop for PrescribedLoop {
     fn time(&self) -> f64 {
-        self.t
+        self.ode.t
     }
 
     fn head_pose(&self) -> [f64; 3] {
-        [self.state[0], self.state[1], self.state[2]]
+        [self.ode.state[0], self.ode.state[1], self.ode.state[2]]
     }
 
     fn period(&self) -> f64 {
@@ -389,11 +384,11 @@ impl InnerLoop for PrescribedLoop {
     }
 
     fn n_joints(&self) -> usize {
-        self.swimmer.n_joints()
+        self.ode.swimmer.n_joints()
     }
 
     fn body_length(&self) -> f64 {
-        self.swimmer.body_length()
+        self.ode.swimmer.body_length()
     }
 
     fn advance(&mut self, cmd: GaitCommand, h: f64) -> Result<()> {
@@ -402,22 +397,22 @@ impl InnerLoop for PrescribedLoop {
     }
 
     fn power(&mut self) -> Result<(f64, f64)> {
-        let t = self.t;
+        let t = self.ode.t;
         if let Some(m) = self.motor.as_deref() {
             let (alpha, w) = m.joints();
             let res = PrescribedOde {
-                swimmer: &mut self.swimmer,
+                swimmer: &mut self.ode.swimmer,
                 source: Held { alpha, w },
                 shape: &mut self.scratch,
                 energy: true,
             }
-            .rhs(t, &self.state, &mut self.deriv);
+            .rhs(t, &self.ode.state, &mut self.ode.deriv);
             self.shape_t = f64::NAN;
-            let k = self.swimmer.body_state_dim();
-            return res.map(|_| (self.deriv[k + 1], self.deriv[k]));
+            let k = self.ode.swimmer.body_state_dim();
+            return res.map(|_| (self.ode.deriv[k + 1], self.ode.deriv[k]));
         }
-        let state = std::mem::take(&mut self.state);
-        let mut deriv = std::mem::take(&mut self.deriv);
+        let state = std::mem::take(&mut self.ode.state);
+        let mut deriv = std::mem::take(&mut self.ode.deriv);
         let (src, shape, swimmer) = self.source();
         let res = PrescribedOde {
             swimmer,
@@ -426,38 +421,34 @@ impl InnerLoop for PrescribedLoop {
             energy: true,
         }
         .rhs(t, &state, &mut deriv);
-        let m = self.swimmer.body_state_dim();
+        let m = self.ode.swimmer.body_state_dim();
         let out = (deriv[m + 1], deriv[m]);
-        self.state = state;
-        self.deriv = deriv;
+        self.ode.state = state;
+        self.ode.deriv = deriv;
         res.map(|_| out)
     }
 }
 
 impl JointLevel for PrescribedLoop {
-    fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
+    fn ode(&self) -> &DriveOde {
+        &self.ode
+    }
+
+    fn ode_mut(&mut self) -> &mut DriveOde {
+        &mut self.ode
     }
 
     fn set_flow(&mut self, flow: Flow) {
-        self.swimmer.set_flow(flow);
+        self.ode.swimmer.set_flow(flow);
         self.continuous = false;
     }
 
-    fn time(&self) -> f64 {
-        self.t
-    }
-
     fn snap_time(&mut self, t: f64) {
-        if self.shape_t == self.t && (t - self.t).abs() <= 1e-12 * t.abs().max(1.0) {
+        if self.shape_t == self.ode.t && (t - self.ode.t).abs() <= 1e-12 * t.abs().max(1.0) {
             // A snap by round-off: the shape held is the one now, to the same round-off.
             self.shape_t = t;
         }
-        self.t = t;
-    }
-
-    fn head_pose(&self) -> [f64; 3] {
-        [self.state[0], self.state[1], self.state[2]]
+        self.ode.t = t;
     }
 
     fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
@@ -486,23 +477,18 @@ impl JointLevel for PrescribedLoop {
 
     fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         self.update_shape();
-        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        let (theta, q) = (self.ode.state[0], [self.ode.state[1], self.ode.state[2]]);
         let alpha = match self.motor.as_deref() {
             Some(m) => m.joints().0,
             None => &self.shape.alpha,
         };
-        let sw = &mut self.swimmer;
+        let sw = &mut self.ode.swimmer;
         sw.write_z(theta, q, alpha, z);
         sw.write_link_poses(z, out)
     }
 
     fn power(&mut self) -> Result<(f64, f64)> {
         InnerLoop::power(self)
-    }
-
-    fn energy(&self) -> (f64, f64) {
-        let m = self.swimmer.body_state_dim();
-        (self.state[m], self.state[m + 1])
     }
 
     fn motor(&self) -> Option<&MotorJoints> {

@@ -11,6 +11,7 @@
 //! above both (the env's heading loop), not a drive of its own.
 
 use super::MotorJoints;
+use super::ode::DriveOde;
 use crate::error::Result;
 use crate::fluid::Flow;
 use crate::guidance::GaitCommand;
@@ -30,22 +31,38 @@ pub struct ActionScale {
 
 /// The joint level of one path-task environment, as the env uses it.
 pub trait JointLevel {
+    /// The robot and the state the drive integrates.
+    fn ode(&self) -> &DriveOde;
+
+    /// The same, to change.
+    fn ode_mut(&mut self) -> &mut DriveOde;
+
     /// The robot.
-    fn swimmer(&self) -> &Swimmer;
+    fn swimmer(&self) -> &Swimmer {
+        self.ode().swimmer()
+    }
 
     /// Replaces the robot's fluid field (e.g. a new current per episode).
-    fn set_flow(&mut self, flow: Flow);
+    fn set_flow(&mut self, flow: Flow) {
+        self.ode_mut().swimmer.set_flow(flow);
+    }
 
     /// Time now (s).
-    fn time(&self) -> f64;
+    fn time(&self) -> f64 {
+        self.ode().time()
+    }
 
     /// Sets the clock to `t` (s), a caller's exact count of sub-steps that
     /// the drive's own running sum `t + dt` only approximates (it drifts by
     /// an ulp per step); `t` must be within round-off of [`JointLevel::time`].
-    fn snap_time(&mut self, t: f64);
+    fn snap_time(&mut self, t: f64) {
+        self.ode_mut().t = t;
+    }
 
     /// Head pose (theta_N rad, q_x m, q_y m) now.
-    fn head_pose(&self) -> [f64; 3];
+    fn head_pose(&self) -> [f64; 3] {
+        self.ode().head_pose()
+    }
 
     /// Starts over at time `t0` with the head in pose (theta_head, q), the
     /// energies at zero.
@@ -70,7 +87,9 @@ pub trait JointLevel {
 
     /// (Energy dissipated in the fluid, joint work) since the restart (J),
     /// integrated over every physics step.
-    fn energy(&self) -> (f64, f64);
+    fn energy(&self) -> (f64, f64) {
+        self.ode().energy()
+    }
 
     /// The motors, with motor actuation (none by default).
     fn motor(&self) -> Option<&MotorJoints> {

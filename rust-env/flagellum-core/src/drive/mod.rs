@@ -24,6 +24,7 @@ mod level;
 mod motor;
 mod motor_block;
 mod nested;
+mod ode;
 mod servo;
 mod torque;
 
@@ -31,6 +32,7 @@ pub use gait::PrescribedLoop;
 pub use level::{ActionScale, JointLevel};
 pub use motor::{MotorConfig, MotorJoints, MotorReport};
 pub use nested::TorqueLoop;
+pub use ode::DriveOde;
 pub use servo::JointServo;
 pub use torque::{LimitedTorque, TorqueDrive};
 

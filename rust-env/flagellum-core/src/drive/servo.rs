@@ -3,12 +3,12 @@
 
 use crate::config::RobotConfig;
 use crate::error::{Error, Result};
-use crate::integrate::{OdeSystem, Stepper};
-use crate::swimmer::{ENERGY_SLOTS, PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
+use crate::integrate::OdeSystem;
+use crate::swimmer::{PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 
 use super::level::{ActionScale, JointLevel, component};
 use super::motor::{Held, MotorJoints};
-use crate::fluid::Flow;
+use super::ode::DriveOde;
 
 /// The joints from `from` at `t0` to `to` at `t0 + h`:
 /// `alpha(t) = a0 + (a1 - a0) S(tau)`, `S = 3 tau^2 - 2 tau^3`, `tau = (t - t0) / h`,
@@ -39,11 +39,8 @@ impl ShapeSource for Smoothstep<'_> {
 /// with the dissipated energy and joint work integrated alongside.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct JointServo {
-    swimmer: Swimmer,
-    state: Vec<f64>,
-    deriv: Vec<f64>,
-    stepper: Stepper,
-    t: f64,
+    /// The robot, its state with the energies, the rule and the clock.
+    ode: DriveOde,
     /// The current interval: from `angles` at `t0` to `target` at `t0 + h`.
     angles: Vec<f64>,
     target: Vec<f64>,
@@ -58,16 +55,12 @@ pub struct JointServo {
 
 impl JointServo {
     /// The robot of `cfg` (built `swimmer`), straight and at rest at t = 0,
-    /// integrated by fixed RK4 steps of `sim.dt` (see [`JointServo::set_stepper`]).
+    /// integrated by fixed RK4 steps of `sim.dt` (see [`DriveOde::set_stepper`]).
     pub fn new(swimmer: Swimmer, cfg: &RobotConfig) -> Result<JointServo> {
         let nj = swimmer.n_joints();
-        let dim = swimmer.body_state_dim() + ENERGY_SLOTS;
+        let dim = swimmer.body_state_dim();
         Ok(JointServo {
-            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
-            state: vec![0.0; dim],
-            deriv: vec![0.0; dim],
-            swimmer,
-            t: 0.0,
+            ode: DriveOde::new(swimmer, dim, 0, cfg.sim.dt)?,
             angles: vec![0.0; nj],
             target: vec![0.0; nj],
             t0: 0.0,
@@ -75,11 +68,6 @@ impl JointServo {
             shape: ShapeBuffers::new(nj),
             motor: None,
         })
-    }
-
-    /// Replaces the integration rule (body state plus [`ENERGY_SLOTS`]).
-    pub fn set_stepper(&mut self, stepper: Stepper) {
-        self.stepper = stepper;
     }
 
     /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
@@ -116,7 +104,7 @@ impl JointServo {
         for (k, t) in self.target.iter_mut().enumerate() {
             *t = target(k);
         }
-        self.t0 = self.t;
+        self.t0 = self.ode.t;
         self.h = h;
         Ok(())
     }
@@ -124,7 +112,7 @@ impl JointServo {
     /// Integrates `dt` s of the interval begun last (the joints hold their
     /// target past its end).
     pub fn run(&mut self, dt: f64) -> Result<()> {
-        let t = self.t;
+        let t = self.ode.t;
         let mut source = Smoothstep {
             from: &self.angles,
             to: &self.target,
@@ -132,21 +120,29 @@ impl JointServo {
             h: self.h,
         };
         if let Some(motor) = self.motor.as_mut() {
-            motor.run(&mut self.swimmer, &mut source, &mut self.state, t, dt)?;
+            motor.run(
+                &mut self.ode.swimmer,
+                &mut source,
+                &mut self.ode.state,
+                t,
+                dt,
+            )?;
         } else {
             let mut sys = PrescribedOde {
-                swimmer: &mut self.swimmer,
+                swimmer: &mut self.ode.swimmer,
                 source,
                 shape: &mut self.shape,
                 energy: true,
             };
-            self.stepper.advance(&mut sys, t, &mut self.state, dt)?;
+            self.ode
+                .stepper
+                .advance(&mut sys, t, &mut self.ode.state, dt)?;
         }
-        self.t = t + dt;
-        if self.state.iter().any(|v| !v.is_finite()) {
+        self.ode.t = t + dt;
+        if self.ode.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
                 "non-finite body state at t = {}",
-                self.t
+                self.ode.t
             )));
         }
         Ok(())
@@ -163,7 +159,7 @@ impl JointServo {
 
     /// The references' angles and rates now (into `shape`).
     fn reference_now(&mut self) -> (&[f64], &[f64]) {
-        let t = self.t;
+        let t = self.ode.t;
         let mut src = Smoothstep {
             from: &self.angles,
             to: &self.target,
@@ -176,37 +172,25 @@ impl JointServo {
 }
 
 impl JointLevel for JointServo {
-    fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
+    fn ode(&self) -> &DriveOde {
+        &self.ode
     }
 
-    fn set_flow(&mut self, flow: Flow) {
-        self.swimmer.set_flow(flow);
-    }
-
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    fn snap_time(&mut self, t: f64) {
-        self.t = t;
-    }
-
-    fn head_pose(&self) -> [f64; 3] {
-        [self.state[0], self.state[1], self.state[2]]
+    fn ode_mut(&mut self) -> &mut DriveOde {
+        &mut self.ode
     }
 
     fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
-        self.state.fill(0.0);
-        self.state[0] = theta_head;
-        self.state[1] = q[0];
-        self.state[2] = q[1];
-        self.t = t0;
+        self.ode.state.fill(0.0);
+        self.ode.state[0] = theta_head;
+        self.ode.state[1] = q[0];
+        self.ode.state[2] = q[1];
+        self.ode.t = t0;
         self.t0 = t0;
         self.angles.fill(0.0);
         self.target.fill(0.0);
         self.shape = ShapeBuffers::new(self.angles.len());
-        self.stepper.reset();
+        self.ode.stepper.reset();
         if let Some(m) = self.motor.as_mut() {
             m.restart(&self.angles, t0);
         }
@@ -231,32 +215,32 @@ impl JointLevel for JointServo {
     }
 
     fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
-        let (theta, q) = (self.state[0], [self.state[1], self.state[2]]);
+        let (theta, q) = (self.ode.state[0], [self.ode.state[1], self.ode.state[2]]);
         self.reference_now();
         let alpha = match self.motor.as_deref() {
             Some(m) => m.joints().0,
             None => &self.shape.alpha,
         };
-        self.swimmer.write_z(theta, q, alpha, z);
-        self.swimmer.write_link_poses(z, out)
+        self.ode.swimmer.write_z(theta, q, alpha, z);
+        self.ode.swimmer.write_link_poses(z, out)
     }
 
     fn power(&mut self) -> Result<(f64, f64)> {
-        let t = self.t;
-        let m = self.swimmer.body_state_dim();
+        let t = self.ode.t;
+        let m = self.ode.swimmer.body_state_dim();
         if let Some(motor) = self.motor.as_deref() {
             let (alpha, w) = motor.joints();
             PrescribedOde {
-                swimmer: &mut self.swimmer,
+                swimmer: &mut self.ode.swimmer,
                 source: Held { alpha, w },
                 shape: &mut self.shape,
                 energy: true,
             }
-            .rhs(t, &self.state, &mut self.deriv)?;
-            return Ok((self.deriv[m + 1], self.deriv[m]));
+            .rhs(t, &self.ode.state, &mut self.ode.deriv)?;
+            return Ok((self.ode.deriv[m + 1], self.ode.deriv[m]));
         }
         let mut sys = PrescribedOde {
-            swimmer: &mut self.swimmer,
+            swimmer: &mut self.ode.swimmer,
             source: Smoothstep {
                 from: &self.angles,
                 to: &self.target,
@@ -266,13 +250,8 @@ impl JointLevel for JointServo {
             shape: &mut self.shape,
             energy: true,
         };
-        sys.rhs(t, &self.state, &mut self.deriv)?;
-        Ok((self.deriv[m + 1], self.deriv[m]))
-    }
-
-    fn energy(&self) -> (f64, f64) {
-        let m = self.swimmer.body_state_dim();
-        (self.state[m], self.state[m + 1])
+        sys.rhs(t, &self.ode.state, &mut self.ode.deriv)?;
+        Ok((self.ode.deriv[m + 1], self.ode.deriv[m]))
     }
 
     fn motor(&self) -> Option<&MotorJoints> {

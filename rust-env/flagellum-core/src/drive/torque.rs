@@ -3,11 +3,11 @@
 
 use crate::config::{Model, RobotConfig};
 use crate::error::{Error, Result};
-use crate::fluid::Flow;
-use crate::integrate::{OdeSystem, Stepper};
+use crate::integrate::OdeSystem;
 use crate::swimmer::{ENERGY_SLOTS, Swimmer};
 
 use super::level::{ActionScale, JointLevel, component};
+use super::ode::DriveOde;
 
 /// The torque-driven ODE with the joint torques `action_torque` held and
 /// spring stops at +-`limit` rad of stiffness `stiffness` N m/rad: the torque
@@ -75,11 +75,8 @@ impl OdeSystem for LimitedTorque<'_> {
 /// joint limits, the energies integrated alongside.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TorqueDrive {
-    swimmer: Swimmer,
-    state: Vec<f64>,
-    deriv: Vec<f64>,
-    stepper: Stepper,
-    t: f64,
+    /// The robot, its state with the energies, the rule and the clock.
+    ode: DriveOde,
     torque: Vec<f64>,
     total: Vec<f64>,
     limit: f64,
@@ -89,31 +86,22 @@ pub struct TorqueDrive {
 impl TorqueDrive {
     /// The robot of `cfg` (built `swimmer`); joint stops at +-`limit` rad with
     /// stiffness `stiffness` N m/rad; fixed RK4 steps of `sim.dt` until
-    /// [`TorqueDrive::set_stepper`].
+    /// [`DriveOde::set_stepper`].
     pub fn new(
         swimmer: Swimmer,
         cfg: &RobotConfig,
         limit: f64,
         stiffness: f64,
     ) -> Result<TorqueDrive> {
-        let dim = swimmer.state_dim() + ENERGY_SLOTS;
+        let (dim, pose_at) = (swimmer.state_dim(), swimmer.n_links() - 1);
         let nj = swimmer.n_joints();
         Ok(TorqueDrive {
-            stepper: Stepper::fixed("sim.dt", dim, cfg.sim.dt)?,
-            state: vec![0.0; dim],
-            deriv: vec![0.0; dim],
-            swimmer,
-            t: 0.0,
+            ode: DriveOde::new(swimmer, dim, pose_at, cfg.sim.dt)?,
             torque: vec![0.0; nj],
             total: vec![0.0; nj],
             limit,
             stiffness,
         })
-    }
-
-    /// Replaces the integration rule (state plus [`ENERGY_SLOTS`]).
-    pub fn set_stepper(&mut self, stepper: Stepper) {
-        self.stepper = stepper;
     }
 
     /// Holds the joint torques `torque` (N m) for `h` s.
@@ -124,21 +112,23 @@ impl TorqueDrive {
 
     /// Integrates `h` s with the joint torques held.
     fn hold(&mut self, h: f64) -> Result<()> {
-        let t = self.t;
+        let t = self.ode.t;
         let mut sys = LimitedTorque {
-            swimmer: &mut self.swimmer,
+            swimmer: &mut self.ode.swimmer,
             action_torque: &self.torque,
             total: &mut self.total,
             limit: self.limit,
             stiffness: self.stiffness,
             energy: true,
         };
-        self.stepper.advance(&mut sys, t, &mut self.state, h)?;
-        self.t = t + h;
-        if self.state.iter().any(|v| !v.is_finite()) {
+        self.ode
+            .stepper
+            .advance(&mut sys, t, &mut self.ode.state, h)?;
+        self.ode.t = t + h;
+        if self.ode.state.iter().any(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
                 "non-finite state at t = {}",
-                self.t
+                self.ode.t
             )));
         }
         Ok(())
@@ -148,47 +138,34 @@ impl TorqueDrive {
     /// and `total` the acting torques.
     fn evaluate(&mut self) -> Result<()> {
         let mut sys = LimitedTorque {
-            swimmer: &mut self.swimmer,
+            swimmer: &mut self.ode.swimmer,
             action_torque: &self.torque,
             total: &mut self.total,
             limit: self.limit,
             stiffness: self.stiffness,
             energy: true,
         };
-        sys.rhs(self.t, &self.state, &mut self.deriv)
+        sys.rhs(self.ode.t, &self.ode.state, &mut self.ode.deriv)
     }
 }
 
 impl JointLevel for TorqueDrive {
-    fn swimmer(&self) -> &Swimmer {
-        &self.swimmer
+    fn ode(&self) -> &DriveOde {
+        &self.ode
     }
 
-    fn set_flow(&mut self, flow: Flow) {
-        self.swimmer.set_flow(flow);
-    }
-
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    fn snap_time(&mut self, t: f64) {
-        self.t = t;
-    }
-
-    fn head_pose(&self) -> [f64; 3] {
-        let n = self.swimmer.n_links();
-        [self.state[n - 1], self.state[n], self.state[n + 1]]
+    fn ode_mut(&mut self) -> &mut DriveOde {
+        &mut self.ode
     }
 
     fn restart(&mut self, theta_head: f64, q: [f64; 2], t0: f64) -> Result<()> {
-        let alpha = vec![0.0; self.swimmer.n_joints()];
-        let z = self.swimmer.initial_state(theta_head, q, &alpha)?;
-        self.state.fill(0.0);
-        self.state[..z.len()].copy_from_slice(&z);
+        let alpha = vec![0.0; self.ode.swimmer.n_joints()];
+        let z = self.ode.swimmer.initial_state(theta_head, q, &alpha)?;
+        self.ode.state.fill(0.0);
+        self.ode.state[..z.len()].copy_from_slice(&z);
         self.torque.fill(0.0);
-        self.t = t0;
-        self.stepper.reset();
+        self.ode.t = t0;
+        self.ode.stepper.reset();
         Ok(())
     }
 
@@ -206,31 +183,26 @@ impl JointLevel for TorqueDrive {
 
     fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
         self.evaluate()?;
-        let m = self.swimmer.n_links() + 2;
-        let zdot = match self.swimmer.model() {
-            Model::LowRe => &self.deriv[..m],
-            Model::MediumRe => &self.state[m..2 * m],
+        let m = self.ode.swimmer.n_links() + 2;
+        let zdot = match self.ode.swimmer.model() {
+            Model::LowRe => &self.ode.deriv[..m],
+            Model::MediumRe => &self.ode.state[m..2 * m],
         };
         for k in 0..alpha.len() {
-            alpha[k] = self.state[k + 1] - self.state[k];
+            alpha[k] = self.ode.state[k + 1] - self.ode.state[k];
             rate[k] = zdot[k + 1] - zdot[k];
         }
         Ok(())
     }
 
     fn write_link_poses(&mut self, _z: &mut [f64], out: &mut [f64]) -> Result<()> {
-        let m = self.swimmer.n_links() + 2;
-        self.swimmer.write_link_poses(&self.state[..m], out)
+        let m = self.ode.swimmer.n_links() + 2;
+        self.ode.swimmer.write_link_poses(&self.ode.state[..m], out)
     }
 
     fn power(&mut self) -> Result<(f64, f64)> {
         self.evaluate()?;
-        let d = self.swimmer.state_dim();
-        Ok((self.deriv[d + 1], self.deriv[d]))
-    }
-
-    fn energy(&self) -> (f64, f64) {
-        let d = self.swimmer.state_dim();
-        (self.state[d], self.state[d + 1])
+        let d = self.ode.swimmer.state_dim();
+        Ok((self.ode.deriv[d + 1], self.ode.deriv[d]))
     }
 }

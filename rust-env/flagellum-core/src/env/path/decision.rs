@@ -22,33 +22,31 @@ pub(super) fn heading_controller(cfg: &PathFollowingConfig) -> ControllerConfig 
 
 /// The joint level of `cfg`'s action mode, with its integration rule.
 pub(super) fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result<Drive> {
-    let body = swimmer.body_state_dim() + ENERGY_SLOTS;
-    let full = swimmer.state_dim() + ENERGY_SLOTS;
     let motor = match cfg.actuation {
         Actuation::Ideal => None,
         Actuation::Motor => Some(MotorJoints::new(&swimmer, &cfg.motor)?),
     };
-    Ok(match cfg.action_mode {
+    let mut drive = match cfg.action_mode {
         ActionMode::Waveform | ActionMode::Heading => {
             let mut g = PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?;
             g.tabulate();
-            g.set_stepper(integration::stepper(cfg, body)?);
             g.set_motor(motor);
             Drive::Gait(Box::new(g))
         }
         ActionMode::Joint => {
             let mut j = JointServo::new(swimmer, &cfg.robot)?;
-            j.set_stepper(integration::stepper(cfg, body)?);
             j.set_motor(motor);
             Drive::Joint(j)
         }
         ActionMode::Torque => {
             let k = cfg.joint_limit_stiffness.unwrap_or(10.0 * cfg.max_torque);
-            let mut d = TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k)?;
-            d.set_stepper(integration::stepper(cfg, full)?);
-            Drive::Torque(d)
+            Drive::Torque(TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k)?)
         }
-    })
+    };
+    // The mode's step rule, on the state the drive integrates.
+    let ode = drive.level_mut().ode_mut();
+    ode.set_stepper(integration::stepper(cfg, ode.dim())?);
+    Ok(drive)
 }
 
 impl PathEnv {

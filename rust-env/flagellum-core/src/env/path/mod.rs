@@ -89,7 +89,7 @@ use crate::guidance::{
     ControllerConfig, HeadingConfig, InnerLoop, NestedController, Path, WaypointManager, axis_path,
     wrap_angle,
 };
-use crate::swimmer::{ENERGY_SLOTS, Swimmer};
+use crate::swimmer::Swimmer;
 
 const I_STEPS: usize = path_info_index("elapsed_steps");
 const I_FAILURE: usize = path_info_index("failure");
