@@ -1,5 +1,9 @@
 """Regenerate ``docs/engine.md`` and ``docs/img/*.png``: the swimming engine against the thesis.
 
+One idea in one file (over 700 lines on purpose): the page's every table and figure, each
+section a function that computes its numbers and writes its rows, so the page and its
+provenance are read in one place.
+
 Run from the repository root (about 3-4 minutes on 2 cores; it prints its progress):
 
     .venv/bin/python docs/scripts/engine_report.py
