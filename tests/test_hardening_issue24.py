@@ -338,14 +338,25 @@ def test_zip_check_accepts_the_shipped_policies() -> None:
 # -- 7. Ctrl-C in the CLI --------------------------------------------------------------------
 
 
+#: The CLI's entry point after its imports, which say so on stderr first: the signal is sent
+#: once the run has started, however long a loaded machine takes to import.
+_CLI_AFTER_IMPORTS = (
+    "import sys; import flagellum.cli as cli; print('imported', file=sys.stderr, flush=True); "
+    "sys.exit(cli.main(sys.argv[1:]))"
+)
+
+
 def test_ctrl_c_in_the_cli_is_one_line_and_exit_130() -> None:
     with subprocess.Popen(
-        [sys.executable, "-m", "flagellum.cli", "swim", "six_link", "--periods", "2000"],
+        [sys.executable, "-c", _CLI_AFTER_IMPORTS, "swim", "six_link", "--periods", "2000"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     ) as p:
-        time.sleep(3.0)
+        assert p.stderr is not None
+        assert p.stderr.readline().strip() == "imported"
+        time.sleep(1.0)
+        assert p.poll() is None, "the run ended before the signal"
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=30)
     assert p.returncode == 130, err
