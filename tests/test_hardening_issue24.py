@@ -339,9 +339,13 @@ def test_zip_check_accepts_the_shipped_policies() -> None:
 
 
 #: The CLI's entry point after its imports, which say so on stderr first: the signal is sent
-#: once the run has started, however long a loaded machine takes to import.
+#: once the run has started, however long a loaded machine takes to import. Ctrl-C is given
+#: Python's own handler, as in a terminal: a pytest started in the background (`make test &`)
+#: has SIGINT ignored, which its children would inherit, so Python would never raise
+#: KeyboardInterrupt there.
 _CLI_AFTER_IMPORTS = (
-    "import sys; import flagellum.cli as cli; print('imported', file=sys.stderr, flush=True); "
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "import flagellum.cli as cli; print('imported', file=sys.stderr, flush=True); "
     "sys.exit(cli.main(sys.argv[1:]))"
 )
 
