@@ -117,7 +117,8 @@ fn motor_power_balance_closes() {
     cfg.waveform.discretization = Discretization::Projection;
     let mut lp = PrescribedLoop::new(&cfg, 0.0, [0.0, 0.0]).unwrap();
     let mc = MotorConfig::default();
-    lp.set_motor(Some(MotorJoints::new(lp.swimmer(), &mc).unwrap()));
+    let motor = MotorJoints::new(lp.swimmer(), &mc).unwrap();
+    lp.ode_mut().set_motor(Some(motor));
     lp.restart(0.0, [0.0, 0.0], 0.0).unwrap();
     for k in 0..16 {
         let cmd = GaitCommand {

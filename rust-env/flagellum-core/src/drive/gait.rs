@@ -9,8 +9,8 @@ use crate::integrate::OdeSystem;
 use crate::swimmer::{PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 use crate::waveform::{JointReference, WaveShape, WaveformReference};
 
-use super::level::{ActionScale, JointLevel, component};
-use super::motor::{Held, MotorJoints};
+use super::level::{ActionScale, JointLevel, component, copy_joints};
+use super::motor::Held;
 use super::ode::DriveOde;
 use crate::fluid::Flow;
 
@@ -113,10 +113,6 @@ pub struct PrescribedLoop {
     /// none; see [`Ramped`]). A run's last stage is at its end, so the poses
     /// and the observation after it need no evaluation of their own.
     shape_t: f64,
-    /// Motor actuation: the joints track the waveform through PID-controlled
-    /// DC motors ([`MotorJoints`]) instead of following it exactly.
-    #[serde(default)]
-    motor: Option<Box<MotorJoints>>,
 }
 
 impl PrescribedLoop {
@@ -158,7 +154,6 @@ impl PrescribedLoop {
             scratch: ShapeBuffers::new(nj),
             continuous: false,
             shape_t: f64::NAN,
-            motor: None,
         })
     }
 
@@ -199,20 +194,14 @@ impl PrescribedLoop {
         self.ode.stepper.reset();
         self.continuous = false;
         self.shape_t = f64::NAN;
-        if self.motor.is_some() {
+        if self.ode.motor.is_some() {
             self.update_shape();
             let alpha0 = self.shape.alpha.clone();
-            if let Some(m) = self.motor.as_mut() {
+            if let Some(m) = self.ode.motor.as_mut() {
                 m.restart(&alpha0, t0);
             }
         }
         Ok(())
-    }
-
-    /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
-    /// default); takes effect at the next [`PrescribedLoop::restart`].
-    pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
-        self.motor = motor.map(Box::new);
     }
 
     /// Starts a ramp from the command in force now to `cmd` over `h` s (phi_t
@@ -257,7 +246,7 @@ impl PrescribedLoop {
             return Err(Error::input("dt", format!("must be > 0, got {dt}")));
         }
         let t0 = self.ode.t;
-        if let Some(motor) = self.motor.as_mut() {
+        if let Some(motor) = self.ode.motor.as_mut() {
             // The source writes into the motors' own buffer: a cache of its own.
             let mut cached = f64::NAN;
             let mut source = Ramped {
@@ -335,8 +324,8 @@ impl PrescribedLoop {
     /// Joint angles and rates (rad, rad/s) now, tail joint first (the
     /// motors' with motor actuation, else the reference's).
     pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
-        if self.motor.is_some() {
-            return self.motor.as_deref().expect("checked").joints();
+        if self.ode.motor.is_some() {
+            return self.ode.motor.as_deref().expect("checked").joints();
         }
         self.update_shape();
         (&self.shape.alpha, &self.shape.alphadot)
@@ -398,7 +387,7 @@ impl InnerLoop for PrescribedLoop {
 
     fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.ode.t;
-        if let Some(m) = self.motor.as_deref() {
+        if let Some(m) = self.ode.motor.as_deref() {
             let (alpha, w) = m.joints();
             let res = PrescribedOde {
                 swimmer: &mut self.ode.swimmer,
@@ -469,16 +458,14 @@ impl JointLevel for PrescribedLoop {
     }
 
     fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
-        let (a, r) = self.joint_state();
-        alpha.copy_from_slice(a);
-        rate.copy_from_slice(r);
+        copy_joints(self.joint_state(), alpha, rate);
         Ok(())
     }
 
     fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         self.update_shape();
         let (theta, q) = (self.ode.state[0], [self.ode.state[1], self.ode.state[2]]);
-        let alpha = match self.motor.as_deref() {
+        let alpha = match self.ode.motor.as_deref() {
             Some(m) => m.joints().0,
             None => &self.shape.alpha,
         };
@@ -489,14 +476,6 @@ impl JointLevel for PrescribedLoop {
 
     fn power(&mut self) -> Result<(f64, f64)> {
         InnerLoop::power(self)
-    }
-
-    fn motor(&self) -> Option<&MotorJoints> {
-        self.motor.as_deref()
-    }
-
-    fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
-        self.motor.as_deref_mut()
     }
 
     fn command(&self) -> Option<GaitCommand> {

@@ -91,20 +91,26 @@ pub trait JointLevel {
         self.ode().energy()
     }
 
-    /// The motors, with motor actuation (none by default).
+    /// The motors, with motor actuation.
     fn motor(&self) -> Option<&MotorJoints> {
-        None
+        self.ode().motor.as_deref()
     }
 
     /// The motors, with motor actuation, to mark a decision's report.
     fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
-        None
+        self.ode_mut().motor.as_deref_mut()
     }
 
     /// The gait command in force (the gait drive's; none by default).
     fn command(&self) -> Option<GaitCommand> {
         None
     }
+}
+
+/// Copies joint angles and rates `(a, r)` into `alpha`, `rate`.
+pub(super) fn copy_joints((a, r): (&[f64], &[f64]), alpha: &mut [f64], rate: &mut [f64]) {
+    alpha.copy_from_slice(a);
+    rate.copy_from_slice(r);
 }
 
 /// Action component `k` clamped to [-1, 1].

@@ -1,6 +1,7 @@
 //! What every drive of a path task integrates ([`DriveOde`]): the robot, its
 //! ODE state with the energies, the integration rule and the clock, once.
 
+use super::MotorJoints;
 use crate::error::Result;
 use crate::integrate::Stepper;
 use crate::swimmer::{ENERGY_SLOTS, Swimmer};
@@ -18,6 +19,11 @@ pub struct DriveOde {
     pub(crate) t: f64,
     /// Where (theta_N, q_x, q_y) starts in the state.
     pose_at: usize,
+    /// Motor actuation of a prescribed drive: the joints track their
+    /// references through PID-controlled DC motors ([`MotorJoints`])
+    /// instead of exactly (None: ideal servos).
+    #[serde(default)]
+    pub(crate) motor: Option<Box<MotorJoints>>,
 }
 
 impl DriveOde {
@@ -33,6 +39,7 @@ impl DriveOde {
             swimmer,
             t: 0.0,
             pose_at,
+            motor: None,
         })
     }
 
@@ -56,6 +63,12 @@ impl DriveOde {
     pub fn energy(&self) -> (f64, f64) {
         let e = self.state.len() - ENERGY_SLOTS;
         (self.state[e], self.state[e + 1])
+    }
+
+    /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
+    /// default); takes effect at the drive's next restart.
+    pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
+        self.motor = motor.map(Box::new);
     }
 
     /// Number of state components, energies included.

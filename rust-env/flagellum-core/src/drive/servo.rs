@@ -6,8 +6,8 @@ use crate::error::{Error, Result};
 use crate::integrate::OdeSystem;
 use crate::swimmer::{PrescribedOde, ShapeBuffers, ShapeSource, Swimmer, smoothstep};
 
-use super::level::{ActionScale, JointLevel, component};
-use super::motor::{Held, MotorJoints};
+use super::level::{ActionScale, JointLevel, component, copy_joints};
+use super::motor::Held;
 use super::ode::DriveOde;
 
 /// The joints from `from` at `t0` to `to` at `t0 + h`:
@@ -47,10 +47,6 @@ pub struct JointServo {
     t0: f64,
     h: f64,
     shape: ShapeBuffers,
-    /// Motor actuation: the joints track the references through
-    /// PID-controlled DC motors ([`MotorJoints`]) instead of exactly.
-    #[serde(default)]
-    motor: Option<Box<MotorJoints>>,
 }
 
 impl JointServo {
@@ -66,14 +62,7 @@ impl JointServo {
             t0: 0.0,
             h: 1.0,
             shape: ShapeBuffers::new(nj),
-            motor: None,
         })
-    }
-
-    /// Drives the joints by motors (`Some`) or ideal servos (`None`, the
-    /// default); takes effect at the next [`JointServo::restart`].
-    pub fn set_motor(&mut self, motor: Option<MotorJoints>) {
-        self.motor = motor.map(Box::new);
     }
 
     /// Starts an interval of `h` s that moves every joint from its angle now to
@@ -119,7 +108,7 @@ impl JointServo {
             t0: self.t0,
             h: self.h,
         };
-        if let Some(motor) = self.motor.as_mut() {
+        if let Some(motor) = self.ode.motor.as_mut() {
             motor.run(
                 &mut self.ode.swimmer,
                 &mut source,
@@ -151,8 +140,8 @@ impl JointServo {
     /// Joint angles and rates (rad, rad/s) now (the motors' with motor
     /// actuation, else the references').
     pub fn joint_state(&mut self) -> (&[f64], &[f64]) {
-        if self.motor.is_some() {
-            return self.motor.as_deref().expect("checked").joints();
+        if self.ode.motor.is_some() {
+            return self.ode.motor.as_deref().expect("checked").joints();
         }
         self.reference_now()
     }
@@ -191,7 +180,7 @@ impl JointLevel for JointServo {
         self.target.fill(0.0);
         self.shape = ShapeBuffers::new(self.angles.len());
         self.ode.stepper.reset();
-        if let Some(m) = self.motor.as_mut() {
+        if let Some(m) = self.ode.motor.as_mut() {
             m.restart(&self.angles, t0);
         }
         Ok(())
@@ -208,16 +197,14 @@ impl JointLevel for JointServo {
     }
 
     fn write_joint_state(&mut self, alpha: &mut [f64], rate: &mut [f64]) -> Result<()> {
-        let (a, r) = self.joint_state();
-        alpha.copy_from_slice(a);
-        rate.copy_from_slice(r);
+        copy_joints(self.joint_state(), alpha, rate);
         Ok(())
     }
 
     fn write_link_poses(&mut self, z: &mut [f64], out: &mut [f64]) -> Result<()> {
         let (theta, q) = (self.ode.state[0], [self.ode.state[1], self.ode.state[2]]);
         self.reference_now();
-        let alpha = match self.motor.as_deref() {
+        let alpha = match self.ode.motor.as_deref() {
             Some(m) => m.joints().0,
             None => &self.shape.alpha,
         };
@@ -228,7 +215,7 @@ impl JointLevel for JointServo {
     fn power(&mut self) -> Result<(f64, f64)> {
         let t = self.ode.t;
         let m = self.ode.swimmer.body_state_dim();
-        if let Some(motor) = self.motor.as_deref() {
+        if let Some(motor) = self.ode.motor.as_deref() {
             let (alpha, w) = motor.joints();
             PrescribedOde {
                 swimmer: &mut self.ode.swimmer,
@@ -252,13 +239,5 @@ impl JointLevel for JointServo {
         };
         sys.rhs(t, &self.ode.state, &mut self.ode.deriv)?;
         Ok((self.ode.deriv[m + 1], self.ode.deriv[m]))
-    }
-
-    fn motor(&self) -> Option<&MotorJoints> {
-        self.motor.as_deref()
-    }
-
-    fn motor_mut(&mut self) -> Option<&mut MotorJoints> {
-        self.motor.as_deref_mut()
     }
 }

@@ -30,22 +30,18 @@ pub(super) fn build_drive(cfg: &PathFollowingConfig, swimmer: Swimmer) -> Result
         ActionMode::Waveform | ActionMode::Heading => {
             let mut g = PrescribedLoop::with_swimmer(swimmer, &cfg.robot)?;
             g.tabulate();
-            g.set_motor(motor);
             Drive::Gait(Box::new(g))
         }
-        ActionMode::Joint => {
-            let mut j = JointServo::new(swimmer, &cfg.robot)?;
-            j.set_motor(motor);
-            Drive::Joint(j)
-        }
+        ActionMode::Joint => Drive::Joint(JointServo::new(swimmer, &cfg.robot)?),
         ActionMode::Torque => {
             let k = cfg.joint_limit_stiffness.unwrap_or(10.0 * cfg.max_torque);
             Drive::Torque(TorqueDrive::new(swimmer, &cfg.robot, cfg.joint_limit, k)?)
         }
     };
-    // The mode's step rule, on the state the drive integrates.
+    // The mode's step rule, on the state the drive integrates, and its actuation.
     let ode = drive.level_mut().ode_mut();
     ode.set_stepper(integration::stepper(cfg, ode.dim())?);
+    ode.set_motor(motor);
     Ok(drive)
 }
 
